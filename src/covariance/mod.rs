@@ -1,0 +1,3 @@
+//! Stationary covariances: Lyapunov solvers.
+
+pub mod lyapunov;

@@ -1,0 +1,25 @@
+//! regenopt — design optimiser for regenerative (energy-harvesting) vehicle
+//! suspensions.
+//!
+//! Data flows one way: study file ([`study`]) → design points ([`design`]) →
+//! per point: vehicle model ([`model`]) with its actuator ([`actuator`]),
+//! road shaping filter ([`road`]) and ISO 2631 weighting ([`weighting`]) →
+//! stationary covariance ([`covariance`]) → outputs ([`response`]) → the
+//! sweep engine ([`engine`]) → CSV ([`output`]).
+
+pub mod actuator;
+pub mod covariance;
+pub mod design;
+pub mod engine;
+pub mod linalg;
+pub mod model;
+pub mod output;
+pub mod response;
+pub mod road;
+pub mod statespace;
+pub mod study;
+pub mod weighting;
+
+pub use design::Design;
+pub use response::{Evaluation, Outputs, OUTPUT_NAMES};
+pub use study::{Study, StudyError};

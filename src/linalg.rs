@@ -1,0 +1,37 @@
+//! Small dense helpers shared by the frequency-domain code.
+
+use num_complex::Complex64;
+
+/// Solves `M x = rhs` in place (`rhs` becomes `x`) by Gaussian elimination
+/// with partial pivoting. Intended for the small systems (n ≲ 30) of
+/// frequency responses; a singular matrix yields non-finite entries.
+pub fn complex_solve_in_place(m: &mut [Vec<Complex64>], rhs: &mut [Complex64]) {
+    let n = rhs.len();
+    for k in 0..n {
+        let pivot = (k..n)
+            .max_by(|&i, &j| m[i][k].norm().total_cmp(&m[j][k].norm()))
+            .unwrap_or(k);
+        m.swap(k, pivot);
+        rhs.swap(k, pivot);
+        let inv = Complex64::new(1.0, 0.0) / m[k][k];
+        for i in k + 1..n {
+            let factor = m[i][k] * inv;
+            if factor == Complex64::new(0.0, 0.0) {
+                continue;
+            }
+            for j in k..n {
+                let mkj = m[k][j];
+                m[i][j] -= factor * mkj;
+            }
+            let rk = rhs[k];
+            rhs[i] -= factor * rk;
+        }
+    }
+    for k in (0..n).rev() {
+        let mut acc = rhs[k];
+        for j in k + 1..n {
+            acc -= m[k][j] * rhs[j];
+        }
+        rhs[k] = acc / m[k][k];
+    }
+}

@@ -1,0 +1,106 @@
+//! The paper's quarter car (Fig. 1) with a regenerative actuator.
+//!
+//! States `x = [z1, z2, v1, v2]`: suspension deflection `z1 = x1 - x2`, tire
+//! deflection `z2 = x2 - y`, body and wheel velocities. Input: road velocity
+//! `u = ẏ`.
+//!
+//! `m1 v1' = -k1 z1 - c_p (v1 - v2) + F`
+//! `m2 v2' =  k1 z1 + c_p (v1 - v2) - F - k2 z2 - c2 (v2 - u)`
+
+use super::{VehicleSystem, G};
+use crate::actuator::Actuator;
+use faer::Mat;
+
+/// Quarter-car parameters (SI units).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QuarterCar {
+    /// Sprung mass m1, kg.
+    pub sprung_mass: f64,
+    /// Unsprung mass m2, kg.
+    pub unsprung_mass: f64,
+    /// Suspension stiffness k1, N/m.
+    pub suspension_stiffness: f64,
+    /// Tire stiffness k2, N/m.
+    pub tire_stiffness: f64,
+    /// Tire damping c2, N·s/m.
+    pub tire_damping: f64,
+    /// Parallel viscous damper c_p, N·s/m (dissipates heat, harvests nothing).
+    pub passive_damping: f64,
+}
+
+impl QuarterCar {
+    /// The paper's baseline: m1 = 280 kg, m2 = m1/10, k1 = 16 kN/m,
+    /// k2 = 8 k1, no tire damping, no parallel damper.
+    pub fn paper() -> Self {
+        QuarterCar {
+            sprung_mass: 280.0,
+            unsprung_mass: 28.0,
+            suspension_stiffness: 16_000.0,
+            tire_stiffness: 128_000.0,
+            tire_damping: 0.0,
+            passive_damping: 0.0,
+        }
+    }
+
+    /// Why these parameters are not a physical quarter car, if they are not.
+    pub fn invalidity(&self) -> Option<String> {
+        let positive = [
+            ("vehicle.sprung_mass", self.sprung_mass),
+            ("vehicle.unsprung_mass", self.unsprung_mass),
+            ("vehicle.suspension_stiffness", self.suspension_stiffness),
+            ("vehicle.tire_stiffness", self.tire_stiffness),
+        ];
+        for (key, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Some(format!("{key} must be > 0"));
+            }
+        }
+        for (key, v) in [
+            ("vehicle.tire_damping", self.tire_damping),
+            ("vehicle.passive_damping", self.passive_damping),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Some(format!("{key} must be >= 0"));
+            }
+        }
+        None
+    }
+
+    /// State-space form with the actuator closed in.
+    pub fn state_space(&self, actuator: &Actuator) -> VehicleSystem {
+        let (m1, m2) = (self.sprung_mass, self.unsprung_mass);
+        let (k1, k2, c2, cp) = (
+            self.suspension_stiffness,
+            self.tire_stiffness,
+            self.tire_damping,
+            self.passive_damping,
+        );
+        let (f_body, f_wheel) = actuator.force_coefficients();
+        let force = vec![0.0, 0.0, f_body, f_wheel];
+        // Net force on the body from spring, parallel damper and actuator.
+        let body = [-k1, 0.0, -cp + f_body, cp + f_wheel];
+        let wheel = [k1, -k2, cp - f_body, -cp - f_wheel - c2];
+        let rows = [
+            [0.0, 0.0, 1.0, -1.0],
+            [0.0, 0.0, 0.0, 1.0],
+            body.map(|v| v / m1),
+            wheel.map(|v| v / m2),
+        ];
+        let a = Mat::from_fn(4, 4, |i, j| rows[i][j]);
+        let b_col = [0.0, -1.0, 0.0, c2 / m2];
+        let b = Mat::from_fn(4, 1, |i, _| b_col[i]);
+        let relative_velocity = vec![0.0, 0.0, 1.0, -1.0];
+        let power = actuator.power_form(&force, &relative_velocity);
+        VehicleSystem {
+            a,
+            b,
+            body_accel: rows[2].to_vec(),
+            tire_deflection: vec![0.0, 1.0, 0.0, 0.0],
+            travel: vec![1.0, 0.0, 0.0, 0.0],
+            relative_velocity,
+            force,
+            power,
+            tire_load_per_deflection: k2 / ((m1 + m2) * G),
+        }
+    }
+}

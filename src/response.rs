@@ -1,0 +1,264 @@
+//! Outputs of one design point (DESIGN.md §2), from the stationary covariance
+//! of a random-road response or from the steady state of a harmonic one.
+
+use crate::covariance::lyapunov::{solve_lyapunov, spectral_abscissa, LyapunovError};
+use crate::model::VehicleSystem;
+use crate::road::HarmonicRoad;
+use crate::statespace::Siso;
+use faer::Mat;
+use num_complex::Complex64;
+use std::f64::consts::{PI, SQRT_2};
+
+/// Output column names, in CSV order (after `stable`).
+pub const OUTPUT_NAMES: [&str; 9] = [
+    "a_rms",
+    "a_w_rms",
+    "tire_defl_rms",
+    "tire_load_ratio",
+    "travel_rms",
+    "rel_vel_rms",
+    "force_rms",
+    "power_mean",
+    "power_rms",
+];
+
+/// Stationary outputs of a stable design point (SI units).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Outputs {
+    /// RMS body acceleration, m/s².
+    pub a_rms: f64,
+    /// ISO 2631-1 Wk-weighted RMS body acceleration, m/s² (NaN if not computed).
+    pub a_w_rms: f64,
+    /// RMS dynamic tire deflection, m.
+    pub tire_defl_rms: f64,
+    /// RMS dynamic tire load over static tire load, –.
+    pub tire_load_ratio: f64,
+    /// RMS suspension deflection, m.
+    pub travel_rms: f64,
+    /// RMS relative velocity, m/s.
+    pub rel_vel_rms: f64,
+    /// RMS actuator force, N.
+    pub force_rms: f64,
+    /// Mean electrical power (net; negative = consumes), W.
+    pub power_mean: f64,
+    /// RMS of the instantaneous electrical power, W.
+    pub power_rms: f64,
+}
+
+impl Outputs {
+    /// Values in the order of [`OUTPUT_NAMES`].
+    pub fn values(&self) -> [f64; 9] {
+        [
+            self.a_rms,
+            self.a_w_rms,
+            self.tire_defl_rms,
+            self.tire_load_ratio,
+            self.travel_rms,
+            self.rel_vel_rms,
+            self.force_rms,
+            self.power_mean,
+            self.power_rms,
+        ]
+    }
+
+    /// The value of the output column `name`.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        let i = OUTPUT_NAMES.iter().position(|n| *n == name)?;
+        Some(self.values()[i])
+    }
+}
+
+/// Result of evaluating one design point.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Evaluation {
+    /// Stable point with its outputs.
+    Stable(Outputs),
+    /// Some eigenvalue of A has non-negative real part.
+    Unstable,
+    /// Parameters are not physical (reason given).
+    Invalid(String),
+}
+
+impl Evaluation {
+    /// The outputs, if the point is stable.
+    pub fn outputs(&self) -> Option<&Outputs> {
+        match self {
+            Evaluation::Stable(o) => Some(o),
+            _ => None,
+        }
+    }
+}
+
+fn quad(row: &[f64], p: &Mat<f64>, offset: usize) -> f64 {
+    let mut acc = 0.0;
+    for (i, ri) in row.iter().enumerate() {
+        for (j, rj) in row.iter().enumerate() {
+            acc += ri * rj * p[(offset + i, offset + j)];
+        }
+    }
+    acc
+}
+
+/// Mean and mean square of `p = xᵀ Q x` for zero-mean Gaussian `x` with
+/// covariance `P` (the leading block of `p_full`): `E[p] = tr(QP)`,
+/// `E[p²] = 2 tr((QP)²) + tr(QP)²`.
+fn quadratic_moments(q: &Mat<f64>, p_full: &Mat<f64>) -> (f64, f64) {
+    let n = q.nrows();
+    let m = Mat::from_fn(n, n, |i, j| (0..n).map(|k| q[(i, k)] * p_full[(k, j)]).sum::<f64>());
+    let trace: f64 = (0..n).map(|i| m[(i, i)]).sum();
+    let trace_sq: f64 = (0..n)
+        .flat_map(|i| (0..n).map(move |j| (i, j)))
+        .map(|(i, j)| m[(i, j)] * m[(j, i)])
+        .sum();
+    (trace, 2.0 * trace_sq + trace * trace)
+}
+
+/// The vehicle driven by a road shaping filter (unit white noise in), with
+/// the weighting filter on the body acceleration: `x = [x_v, x_road, x_w]`.
+/// Returns A and the noise input column.
+pub fn augmented_system(
+    vehicle: &VehicleSystem,
+    road: &Siso,
+    weighting: Option<&Siso>,
+) -> (Mat<f64>, Vec<f64>) {
+    let (nv, nf) = (vehicle.order(), road.order());
+    let nw = weighting.map_or(0, Siso::order);
+    let n = nv + nf + nw;
+    let mut a = Mat::zeros(n, n);
+    let mut noise = vec![0.0; n];
+    for i in 0..nv {
+        let bi = vehicle.b[(i, 0)];
+        for j in 0..nv {
+            a[(i, j)] = vehicle.a[(i, j)];
+        }
+        for j in 0..nf {
+            a[(i, nv + j)] = bi * road.c[j];
+        }
+        noise[i] = bi * road.d;
+    }
+    for i in 0..nf {
+        for j in 0..nf {
+            a[(nv + i, nv + j)] = road.a[(i, j)];
+        }
+        noise[nv + i] = road.b[i];
+    }
+    if let Some(w) = weighting {
+        let o = nv + nf;
+        for i in 0..nw {
+            for j in 0..nv {
+                a[(o + i, j)] = w.b[i] * vehicle.body_accel[j];
+            }
+            for j in 0..nw {
+                a[(o + i, o + j)] = w.a[(i, j)];
+            }
+        }
+    }
+    (a, noise)
+}
+
+/// Stationary random-road outputs from the covariance `P` of the augmented
+/// system, `A P + P Aᵀ + b bᵀ = 0`.
+pub fn random_response(
+    vehicle: &VehicleSystem,
+    road: &Siso,
+    weighting: Option<&Siso>,
+) -> Evaluation {
+    let (a, noise) = augmented_system(vehicle, road, weighting);
+    let n = a.nrows();
+    let q = Mat::from_fn(n, n, |i, j| noise[i] * noise[j]);
+    let p = match solve_lyapunov(a.as_ref(), q.as_ref()) {
+        Ok(p) => p,
+        Err(LyapunovError::NotStable { .. }) => return Evaluation::Unstable,
+        Err(e) => return Evaluation::Invalid(e.to_string()),
+    };
+    let rms = |row: &[f64]| quad(row, &p, 0).max(0.0).sqrt();
+    let a_w_rms = match weighting {
+        Some(w) => quad(&w.c, &p, vehicle.order() + road.order()).max(0.0).sqrt(),
+        None => f64::NAN,
+    };
+    let (mean, mean_sq) = quadratic_moments(&vehicle.power, &p);
+    finish(vehicle, rms, a_w_rms, mean, mean_sq)
+}
+
+fn finish(
+    vehicle: &VehicleSystem,
+    rms: impl Fn(&[f64]) -> f64,
+    a_w_rms: f64,
+    power_mean: f64,
+    power_mean_sq: f64,
+) -> Evaluation {
+    let tire_defl_rms = rms(&vehicle.tire_deflection);
+    let out = Outputs {
+        a_rms: rms(&vehicle.body_accel),
+        a_w_rms,
+        tire_defl_rms,
+        tire_load_ratio: tire_defl_rms * vehicle.tire_load_per_deflection,
+        travel_rms: rms(&vehicle.travel),
+        rel_vel_rms: rms(&vehicle.relative_velocity),
+        force_rms: rms(&vehicle.force),
+        power_mean,
+        power_rms: power_mean_sq.max(0.0).sqrt(),
+    };
+    let all_finite = out
+        .values()
+        .iter()
+        .enumerate()
+        .all(|(i, v)| v.is_finite() || (i == 1 && v.is_nan()));
+    if all_finite {
+        Evaluation::Stable(out)
+    } else {
+        Evaluation::Invalid("non-finite output".into())
+    }
+}
+
+/// Complex state amplitudes `X` of the steady state under `u = Re(U e^{jωt})`:
+/// `(jωI - A) X = B U`.
+pub fn state_amplitudes(vehicle: &VehicleSystem, omega: f64, u: Complex64) -> Vec<Complex64> {
+    let n = vehicle.order();
+    let s = Complex64::new(0.0, omega);
+    let mut m: Vec<Vec<Complex64>> = (0..n)
+        .map(|i| {
+            (0..n)
+                .map(|j| if i == j { s } else { Complex64::new(0.0, 0.0) } - vehicle.a[(i, j)])
+                .collect()
+        })
+        .collect();
+    let mut x: Vec<Complex64> = (0..n).map(|i| u * vehicle.b[(i, 0)]).collect();
+    crate::linalg::complex_solve_in_place(&mut m, &mut x);
+    x
+}
+
+/// Steady-state harmonic outputs: RMS over one period, mean power over one period.
+pub fn harmonic_response(
+    vehicle: &VehicleSystem,
+    road: &HarmonicRoad,
+    weighting: Option<&Siso>,
+) -> Evaluation {
+    match spectral_abscissa(vehicle.a.as_ref()) {
+        Ok(max_re) if max_re < 0.0 => {}
+        Ok(_) => return Evaluation::Unstable,
+        Err(e) => return Evaluation::Invalid(e.to_string()),
+    }
+    let omega = 2.0 * PI * road.frequency;
+    // y = Y sin ωt = Re(-jY e^{jωt}), so u = ẏ has amplitude ωY.
+    let x = state_amplitudes(vehicle, omega, Complex64::new(omega * road.amplitude, 0.0));
+    let amp = |row: &[f64]| -> Complex64 { row.iter().zip(&x).map(|(r, xi)| xi * *r).sum() };
+    let rms = |row: &[f64]| amp(row).norm() / SQRT_2;
+    let a_w_rms = match weighting {
+        Some(w) => w.frequency_response(omega).norm() * rms(&vehicle.body_accel),
+        None => f64::NAN,
+    };
+    // p(t) = p0 + Re(p2 e^{2jωt}) with p0 = ½ Re(Xᴴ Q X), p2 = ½ Xᵀ Q X.
+    let q = &vehicle.power;
+    let n = vehicle.order();
+    let (mut xhqx, mut xtqx) = (Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0));
+    for i in 0..n {
+        for j in 0..n {
+            xhqx += x[i].conj() * x[j] * q[(i, j)];
+            xtqx += x[i] * x[j] * q[(i, j)];
+        }
+    }
+    let p0 = 0.5 * xhqx.re;
+    let p2 = 0.5 * xtqx.norm();
+    finish(vehicle, rms, a_w_rms, p0, p0 * p0 + 0.5 * p2 * p2)
+}

@@ -1,0 +1,170 @@
+//! Road excitation: random roads (ISO 8608 classes or a power law) realised
+//! as shaping filters driven by unit white noise, and harmonic input.
+//!
+//! Conventions (DESIGN.md §2): the spatial displacement PSD is one-sided, in
+//! cycles/m, `G_q(n) = G_q(n0) (n/n0)^-w` with `n0 = 0.1` cycles/m. With an
+//! optional cut-off `n_c` it becomes `G_q(n0) (n0² / (n² + n_c²))^(w/2)`.
+//! The vehicle is driven by the road *velocity* `u = ẏ`, whose one-sided
+//! temporal PSD (Hz) at speed `V` is
+//!
+//! `G_u(f) = 2 q (f²/(f² + f_c²)) (f0² / (f² + f_c²))^((w-2)/2)`,
+//! `q = 2 π² G_q(n0) n0² V`, `f0 = V n0`, `f_c = V n_c`.
+//!
+//! For `w = 2` and no cut-off `u` is white with `E[u(t)u(t+τ)] = q δ(τ)`.
+
+use crate::statespace::Siso;
+use std::f64::consts::PI;
+
+/// Reference spatial frequency of ISO 8608, cycles/m.
+pub const N0: f64 = 0.1;
+
+/// ISO 8608 class geometric-mean `G_q(n0)` (m³) for classes A…H (w = 2).
+pub fn iso8608_gq_n0(class: &str) -> Option<f64> {
+    let idx = ["A", "B", "C", "D", "E", "F", "G", "H"]
+        .iter()
+        .position(|c| c.eq_ignore_ascii_case(class))?;
+    Some(16e-6 * 4f64.powi(idx as i32))
+}
+
+/// Converts Wong's power law `S(n) = C_sp n^-N` (n in cycles/m) to `G_q(n0)`.
+pub fn gq_n0_from_power_law(c_sp: f64, waviness: f64) -> f64 {
+    c_sp * N0.powf(-waviness)
+}
+
+/// How a non-rational (w ≠ 2) spectrum is fitted by first-order sections.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilterFit {
+    /// Spatial band (cycles/m) over which the fractional slope is fitted.
+    /// Outside it the filter's gain is flat.
+    pub band: [f64; 2],
+    /// Pole–zero pairs per decade of the band.
+    pub sections_per_decade: f64,
+}
+
+impl Default for FilterFit {
+    /// 1e-4 … 1e3 cycles/m at 1.5 sections per decade (11 sections): every
+    /// quarter-car output within 1e-4 of the exact power law from 5 to 60 m/s
+    /// (see tests/quadrature.rs).
+    fn default() -> Self {
+        FilterFit {
+            band: [1e-4, 1e3],
+            sections_per_decade: 1.5,
+        }
+    }
+}
+
+/// A stationary random road seen at constant speed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RandomRoad {
+    /// `G_q(n0)`, m³ (one-sided spatial PSD at n0 = 0.1 cycles/m).
+    pub gq_n0: f64,
+    /// Waviness `w` (Wong's `N`), dimensionless.
+    pub waviness: f64,
+    /// Vehicle speed `V`, m/s.
+    pub speed: f64,
+    /// Optional low-frequency cut-off `n_c`, cycles/m (0 = none).
+    pub cutoff: f64,
+    /// Fit of the fractional part for w ≠ 2.
+    pub fit: FilterFit,
+}
+
+impl RandomRoad {
+    /// White-velocity intensity `q = 2 π² G_q(n0) n0² V` (m²/s).
+    pub fn white_intensity(&self) -> f64 {
+        2.0 * PI * PI * self.gq_n0 * N0 * N0 * self.speed
+    }
+
+    /// Exact one-sided spatial displacement PSD (m³), n in cycles/m.
+    pub fn spatial_psd(&self, n: f64) -> f64 {
+        self.gq_n0 * (N0 * N0 / (n * n + self.cutoff * self.cutoff)).powf(self.waviness / 2.0)
+    }
+
+    /// Exact one-sided temporal PSD of the road velocity, (m/s)²/Hz, f in Hz.
+    pub fn velocity_psd(&self, f: f64) -> f64 {
+        let w = 2.0 * PI * f;
+        w * w * self.spatial_psd(f / self.speed) / self.speed
+    }
+
+    /// Whether the velocity spectrum is rational (realised exactly).
+    pub fn is_rational(&self) -> bool {
+        self.waviness == 2.0
+    }
+
+    /// Shaping filter from unit white noise `ξ` (E[ξ(t)ξ(t+τ)] = δ(τ)) to the
+    /// road velocity `u`, so that `2 |H(j2πf)|² ≈ G_u(f)`. Exact for w = 2;
+    /// otherwise a cascade of first-order sections (see [`fractional_sections`]).
+    pub fn shaping_filter(&self) -> Siso {
+        let omega_c = 2.0 * PI * self.speed * self.cutoff;
+        let mut sections = Vec::new();
+        if self.cutoff > 0.0 {
+            // s / (s + ω_c): the derivative of the first-order displacement filter.
+            sections.push(Siso::first_order(0.0, omega_c));
+        }
+        let mut gain = self.white_intensity().sqrt();
+        if !self.is_rational() {
+            let alpha = (self.waviness - 2.0) / 2.0;
+            let omega0 = 2.0 * PI * self.speed * N0;
+            let band = self.fit.band.map(|n| 2.0 * PI * self.speed * n);
+            let (fractional, k) =
+                fractional_sections(alpha, omega_c, band, self.fit.sections_per_decade);
+            sections.extend(fractional);
+            gain *= k * omega0.powf(alpha);
+        }
+        Siso::cascade(sections.iter()).scaled(gain)
+    }
+}
+
+/// First-order sections whose product approximates `(s + ω_c)^-α` for
+/// `|s + ω_c|` in `band` (rad/s), and the gain `k` that fixes the level:
+/// `k ∏ (s + ω_c + z_i)/(s + ω_c + p_i) ≈ (s + ω_c)^-α`.
+///
+/// Poles `p_i` are spaced geometrically with ratio `r`, each zero sits at
+/// `z_i = p_i r^α` (an Oustaloup-type recursive distribution): each section
+/// contributes a step of `-α log r` in log-gain spread over its own ratio, so
+/// the mean slope is `-α` and the ripple falls like `exp(-π²/ln r)`. Shifting
+/// by `ω_c` realises the cut-off road exactly in the variable `s + ω_c`.
+pub fn fractional_sections(
+    alpha: f64,
+    omega_c: f64,
+    band: [f64; 2],
+    per_decade: f64,
+) -> (Vec<Siso>, f64) {
+    let decades = (band[1] / band[0]).log10();
+    let count = (decades * per_decade).ceil().max(1.0) as usize;
+    let ratio = (band[1] / band[0]).powf(1.0 / count as f64);
+    let pairs: Vec<(f64, f64)> = (0..count)
+        .map(|i| {
+            let pole = band[0] * ratio.powf(i as f64 + 0.5 - alpha / 2.0);
+            (pole * ratio.powf(alpha), pole)
+        })
+        .collect();
+    // Level: geometric mean of |∏(jσ)| σ^α over one ratio period at mid band
+    // (σ = |s + ω_c|), where the ripple averages out.
+    let mid = (band[0] * band[1]).sqrt();
+    let samples = 64;
+    let mean_log = (0..samples)
+        .map(|j| {
+            let sigma = mid * ratio.powf(j as f64 / samples as f64);
+            let log_mag: f64 = pairs
+                .iter()
+                .map(|&(z, p)| 0.5 * ((sigma * sigma + z * z) / (sigma * sigma + p * p)).ln())
+                .sum();
+            log_mag + alpha * sigma.ln()
+        })
+        .sum::<f64>()
+        / samples as f64;
+    let sections = pairs
+        .iter()
+        .map(|&(z, p)| Siso::first_order(omega_c + z, omega_c + p))
+        .collect();
+    (sections, (-mean_log).exp())
+}
+
+/// Harmonic road input `y = Y sin(2π f t)` at each wheel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HarmonicRoad {
+    /// Zero-to-peak amplitude `Y`, m.
+    pub amplitude: f64,
+    /// Excitation frequency, Hz.
+    pub frequency: f64,
+}

@@ -1,0 +1,547 @@
+//! Study files (TOML): schema, validation with key paths and lines, and the
+//! design grid.
+//!
+//! A study fixes a base [`Design`] and a grid: the cartesian product of the
+//! `[grid]` axes in file order, the last axis varying fastest (like nested
+//! loops). Base values are validated strictly (an error names the key and
+//! its line); values a grid produces are evaluated per point, and a point
+//! that is not physical is reported as such in its row.
+
+use crate::actuator::Actuator;
+use crate::design::{Design, RoadLevel, RoadSpec, PARAMETERS};
+use crate::model::quarter::QuarterCar;
+use crate::road::{iso8608_gq_n0, FilterFit, HarmonicRoad};
+use serde::Deserialize;
+use std::collections::HashMap;
+use std::fmt;
+use std::path::Path;
+
+/// A study-file error: where it is and what was expected.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudyError {
+    /// File name as given (or `<string>`).
+    pub file: String,
+    /// 1-based line, when known.
+    pub line: Option<usize>,
+    /// Dotted key path, when known.
+    pub key: Option<String>,
+    pub message: String,
+}
+
+impl fmt::Display for StudyError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file)?;
+        if let Some(line) = self.line {
+            write!(f, ":{line}")?;
+        }
+        if let Some(key) = &self.key {
+            write!(f, ": key `{key}`")?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
+impl std::error::Error for StudyError {}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StudyFile {
+    name: String,
+    #[serde(default)]
+    description: Option<String>,
+    vehicle: VehicleSection,
+    actuator: ActuatorSection,
+    road: RoadSection,
+    #[serde(default)]
+    grid: Option<toml::Table>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct VehicleSection {
+    #[serde(default = "quarter")]
+    model: String,
+    sprung_mass: f64,
+    unsprung_mass: f64,
+    suspension_stiffness: f64,
+    tire_stiffness: f64,
+    #[serde(default)]
+    tire_damping: f64,
+    #[serde(default)]
+    passive_damping: f64,
+}
+
+fn quarter() -> String {
+    "quarter".into()
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ActuatorSection {
+    motor_constant: f64,
+    #[serde(default)]
+    coil_resistance: f64,
+    load_resistance: f64,
+    #[serde(default)]
+    skyhook_gain: f64,
+    #[serde(default = "one")]
+    damping_multiplier: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RoadSection {
+    kind: String,
+    class: Option<String>,
+    gq_n0: Option<f64>,
+    roughness: Option<f64>,
+    waviness: Option<f64>,
+    speed: Option<f64>,
+    cutoff: Option<f64>,
+    band: Option<[f64; 2]>,
+    sections_per_decade: Option<f64>,
+    amplitude: Option<f64>,
+    frequency: Option<f64>,
+    mode: Option<String>,
+}
+
+/// One axis of the design grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridAxis {
+    /// Dotted parameter path, e.g. `actuator.load_resistance`.
+    pub key: String,
+    pub values: Vec<f64>,
+}
+
+/// A validated study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Study {
+    pub name: String,
+    pub description: Option<String>,
+    /// The design every grid point starts from.
+    pub base: Design,
+    /// Grid axes in file order (the last varies fastest).
+    pub axes: Vec<GridAxis>,
+    /// The study file's text, for hashing and provenance.
+    pub source: String,
+}
+
+impl Study {
+    /// Reads and validates a study file.
+    pub fn from_file(path: &Path) -> Result<Study, StudyError> {
+        let text = std::fs::read_to_string(path).map_err(|e| StudyError {
+            file: path.display().to_string(),
+            line: None,
+            key: None,
+            message: format!("cannot read study file: {e}"),
+        })?;
+        Study::from_toml(&text, &path.display().to_string())
+    }
+
+    /// Parses and validates study text; `file` names it in errors.
+    pub fn from_toml(text: &str, file: &str) -> Result<Study, StudyError> {
+        let cx = Context::new(text, file)?;
+        let de = toml::Deserializer::parse(text).map_err(|e| cx.from_toml(&e, None))?;
+        let raw: StudyFile = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            cx.from_toml(e.inner(), Some(path))
+        })?;
+        let base = Design {
+            vehicle: vehicle(&raw.vehicle, &cx)?,
+            actuator: actuator(&raw.actuator, &cx)?,
+            road: road(&raw.road, &cx)?,
+        };
+        if let Some(reason) = base.invalidity() {
+            // Field checks above name the key; this catches combinations.
+            return Err(cx.error("road", reason));
+        }
+        let axes = match &raw.grid {
+            Some(table) => grid(table, &base, &cx)?,
+            None => Vec::new(),
+        };
+        Ok(Study {
+            name: raw.name,
+            description: raw.description,
+            base,
+            axes,
+            source: text.to_string(),
+        })
+    }
+
+    /// Number of grid points (1 for a study without a grid).
+    pub fn point_count(&self) -> usize {
+        self.axes.iter().map(|a| a.values.len()).product()
+    }
+
+    /// Grid values of point `index` (one per axis, in axis order).
+    pub fn grid_values(&self, index: usize) -> Vec<f64> {
+        let mut rest = index;
+        let mut values = vec![0.0; self.axes.len()];
+        for (k, axis) in self.axes.iter().enumerate().rev() {
+            let len = axis.values.len();
+            values[k] = axis.values[rest % len];
+            rest /= len;
+        }
+        values
+    }
+
+    /// The design at grid point `index`.
+    pub fn design(&self, index: usize) -> Design {
+        let mut d = self.base;
+        for (axis, v) in self.axes.iter().zip(self.grid_values(index)) {
+            d.set(&axis.key, v);
+        }
+        d
+    }
+}
+
+/// Source text with a map from dotted key paths to lines.
+struct Context {
+    file: String,
+    lines: HashMap<String, usize>,
+    text_len: usize,
+    line_starts: Vec<usize>,
+}
+
+impl Context {
+    fn new(text: &str, file: &str) -> Result<Context, StudyError> {
+        let line_starts: Vec<usize> = std::iter::once(0)
+            .chain(text.match_indices('\n').map(|(i, _)| i + 1))
+            .collect();
+        let mut cx = Context {
+            file: file.to_string(),
+            lines: HashMap::new(),
+            text_len: text.len(),
+            line_starts,
+        };
+        let table = toml::de::DeTable::parse(text).map_err(|e| cx.from_toml(&e, None))?;
+        cx.index_table(table.get_ref(), "");
+        Ok(cx)
+    }
+
+    fn index_table(&mut self, table: &toml::de::DeTable<'_>, prefix: &str) {
+        for (key, value) in table {
+            let path = if prefix.is_empty() {
+                key.get_ref().to_string()
+            } else {
+                format!("{prefix}.{}", key.get_ref())
+            };
+            let line = self.line_of(key.span().start);
+            self.lines.entry(path.clone()).or_insert(line);
+            if let Some(inner) = value.get_ref().as_table() {
+                self.index_table(inner, &path);
+            }
+        }
+    }
+
+    fn line_of(&self, offset: usize) -> usize {
+        let offset = offset.min(self.text_len);
+        self.line_starts.partition_point(|&s| s <= offset)
+    }
+
+    /// Line of `path`, or of its nearest enclosing table.
+    fn line(&self, path: &str) -> Option<usize> {
+        let mut p = path;
+        loop {
+            if let Some(&l) = self.lines.get(p) {
+                return Some(l);
+            }
+            p = &p[..p.rfind('.')?];
+        }
+    }
+
+    fn error(&self, key: &str, message: impl Into<String>) -> StudyError {
+        StudyError {
+            file: self.file.clone(),
+            line: self.line(key),
+            key: Some(key.to_string()),
+            message: message.into(),
+        }
+    }
+
+    fn from_toml(&self, e: &toml::de::Error, path: Option<String>) -> StudyError {
+        let message = e.message().trim().to_string();
+        let path = path.filter(|p| !p.is_empty() && p != ".");
+        let mut line = e.span().map(|s| self.line_of(s.start));
+        let key = match (&path, missing_field(&message)) {
+            // toml reports a missing field at the document start: point at
+            // the section it is missing from instead.
+            (Some(p), Some(field)) => {
+                line = self.line(p).or(line);
+                Some(format!("{p}.{field}"))
+            }
+            (None, Some(field)) => {
+                line = None;
+                Some(field.to_string())
+            }
+            _ => path,
+        };
+        StudyError {
+            file: self.file.clone(),
+            line,
+            key,
+            message,
+        }
+    }
+}
+
+fn missing_field(message: &str) -> Option<&str> {
+    let rest = message.strip_prefix("missing field `")?;
+    Some(&rest[..rest.find('`')?])
+}
+
+fn require(cx: &Context, key: &str, v: f64, positive: bool, unit: &str) -> Result<f64, StudyError> {
+    let ok = v.is_finite() && if positive { v > 0.0 } else { v >= 0.0 };
+    if ok {
+        Ok(v)
+    } else {
+        let what = if positive { "> 0" } else { ">= 0" };
+        Err(cx.error(key, format!("expected a number {what} ({unit}), got {v}")))
+    }
+}
+
+fn vehicle(s: &VehicleSection, cx: &Context) -> Result<QuarterCar, StudyError> {
+    if s.model != "quarter" {
+        return Err(cx.error(
+            "vehicle.model",
+            format!("unknown model \"{}\": expected \"quarter\"", s.model),
+        ));
+    }
+    Ok(QuarterCar {
+        sprung_mass: require(cx, "vehicle.sprung_mass", s.sprung_mass, true, "kg")?,
+        unsprung_mass: require(cx, "vehicle.unsprung_mass", s.unsprung_mass, true, "kg")?,
+        suspension_stiffness: require(
+            cx,
+            "vehicle.suspension_stiffness",
+            s.suspension_stiffness,
+            true,
+            "N/m",
+        )?,
+        tire_stiffness: require(cx, "vehicle.tire_stiffness", s.tire_stiffness, true, "N/m")?,
+        tire_damping: require(cx, "vehicle.tire_damping", s.tire_damping, false, "N s/m")?,
+        passive_damping: require(cx, "vehicle.passive_damping", s.passive_damping, false, "N s/m")?,
+    })
+}
+
+fn actuator(s: &ActuatorSection, cx: &Context) -> Result<Actuator, StudyError> {
+    let a = Actuator {
+        motor_constant: require(cx, "actuator.motor_constant", s.motor_constant, true, "N/A")?,
+        coil_resistance: require(cx, "actuator.coil_resistance", s.coil_resistance, false, "ohm")?,
+        load_resistance: require(cx, "actuator.load_resistance", s.load_resistance, false, "ohm")?,
+        skyhook_gain: require(cx, "actuator.skyhook_gain", s.skyhook_gain, false, "N s/m")?,
+        damping_multiplier: require(cx, "actuator.damping_multiplier", s.damping_multiplier, false, "-")?,
+    };
+    if a.coil_resistance + a.load_resistance <= 0.0 {
+        return Err(cx.error(
+            "actuator.load_resistance",
+            "coil_resistance + load_resistance must be > 0 (the machine would be short-circuited with infinite damping)",
+        ));
+    }
+    Ok(a)
+}
+
+fn road(s: &RoadSection, cx: &Context) -> Result<RoadSpec, StudyError> {
+    let present: Vec<(&str, bool)> = vec![
+        ("class", s.class.is_some()),
+        ("gq_n0", s.gq_n0.is_some()),
+        ("roughness", s.roughness.is_some()),
+        ("waviness", s.waviness.is_some()),
+        ("speed", s.speed.is_some()),
+        ("cutoff", s.cutoff.is_some()),
+        ("band", s.band.is_some()),
+        ("sections_per_decade", s.sections_per_decade.is_some()),
+        ("amplitude", s.amplitude.is_some()),
+        ("frequency", s.frequency.is_some()),
+        ("mode", s.mode.is_some()),
+    ];
+    let allowed: &[&str] = match s.kind.as_str() {
+        "iso8608" => &["class", "gq_n0", "waviness", "speed", "cutoff", "band", "sections_per_decade"],
+        "power-law" => &["roughness", "waviness", "speed", "cutoff", "band", "sections_per_decade"],
+        "harmonic" => &["amplitude", "frequency", "mode"],
+        other => {
+            return Err(cx.error(
+                "road.kind",
+                format!("unknown road kind \"{other}\": expected \"iso8608\", \"power-law\" or \"harmonic\""),
+            ))
+        }
+    };
+    if let Some((k, _)) = present.iter().find(|(k, p)| *p && !allowed.contains(k)) {
+        return Err(cx.error(
+            &format!("road.{k}"),
+            format!("not used by road kind \"{}\" (its keys: {})", s.kind, allowed.join(", ")),
+        ));
+    }
+    let need = |key: &str, v: Option<f64>| {
+        v.ok_or_else(|| cx.error("road", format!("missing key `{key}` for road kind \"{}\"", s.kind)))
+    };
+    if s.kind == "harmonic" {
+        if let Some(mode) = &s.mode {
+            if mode != "bounce" {
+                return Err(cx.error(
+                    "road.mode",
+                    format!("mode \"{mode}\" needs a half-car model; the quarter car has only \"bounce\""),
+                ));
+            }
+        }
+        return Ok(RoadSpec::Harmonic(HarmonicRoad {
+            amplitude: require(cx, "road.amplitude", need("amplitude", s.amplitude)?, false, "m")?,
+            frequency: require(cx, "road.frequency", need("frequency", s.frequency)?, true, "Hz")?,
+        }));
+    }
+    let level = if s.kind == "iso8608" {
+        RoadLevel::GqN0(match (&s.class, s.gq_n0) {
+            (Some(_), Some(_)) => {
+                return Err(cx.error("road.gq_n0", "give either `class` or `gq_n0`, not both"))
+            }
+            (Some(c), None) => iso8608_gq_n0(c).ok_or_else(|| {
+                cx.error("road.class", format!("unknown ISO 8608 class \"{c}\": expected one of A, B, C, D, E, F, G, H"))
+            })?,
+            (None, Some(g)) => require(cx, "road.gq_n0", g, false, "m^3")?,
+            (None, None) => {
+                return Err(cx.error("road", "iso8608 road needs `class` (A-H) or `gq_n0` (m^3)"))
+            }
+        })
+    } else {
+        RoadLevel::PowerLaw(require(cx, "road.roughness", need("roughness", s.roughness)?, false, "m^3")?)
+    };
+    let waviness = s.waviness.unwrap_or(2.0);
+    if !(waviness > 1.0 && waviness < 3.0) {
+        return Err(cx.error("road.waviness", format!("expected a number in (1, 3), got {waviness}")));
+    }
+    let mut fit = FilterFit::default();
+    if let Some(band) = s.band {
+        if !(band[0] > 0.0 && band[1] > band[0] && band[1].is_finite()) {
+            return Err(cx.error("road.band", format!("expected [lo, hi] in cycles/m with 0 < lo < hi, got {band:?}")));
+        }
+        fit.band = band;
+    }
+    if let Some(d) = s.sections_per_decade {
+        fit.sections_per_decade = require(cx, "road.sections_per_decade", d, true, "1/decade")?;
+    }
+    Ok(RoadSpec::Random {
+        level,
+        waviness,
+        speed: require(cx, "road.speed", need("speed", s.speed)?, true, "m/s")?,
+        cutoff: require(cx, "road.cutoff", s.cutoff.unwrap_or(0.0), false, "cycles/m")?,
+        fit,
+    })
+}
+
+fn grid(table: &toml::Table, base: &Design, cx: &Context) -> Result<Vec<GridAxis>, StudyError> {
+    table
+        .iter()
+        .map(|(key, spec)| {
+            let path = format!("grid.{key}");
+            if !base.has_parameter(key) {
+                let known: Vec<&str> = PARAMETERS
+                    .iter()
+                    .map(|(p, _)| *p)
+                    .filter(|p| base.has_parameter(p))
+                    .collect();
+                return Err(cx.error(
+                    &path,
+                    format!("not a parameter of this study; expected one of: {}", known.join(", ")),
+                ));
+            }
+            let values = axis_values(spec, &path, cx)?;
+            Ok(GridAxis {
+                key: key.clone(),
+                values,
+            })
+        })
+        .collect()
+}
+
+fn number(v: &toml::Value) -> Option<f64> {
+    match v {
+        toml::Value::Float(f) => Some(*f),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    }
+}
+
+fn axis_values(spec: &toml::Value, path: &str, cx: &Context) -> Result<Vec<f64>, StudyError> {
+    match spec {
+        toml::Value::Array(items) => {
+            if items.is_empty() {
+                return Err(cx.error(path, "empty list: a grid axis needs at least one value"));
+            }
+            items
+                .iter()
+                .map(|v| {
+                    number(v)
+                        .filter(|x| x.is_finite())
+                        .ok_or_else(|| cx.error(path, format!("expected a list of numbers, found {v}")))
+                })
+                .collect()
+        }
+        toml::Value::Table(t) => range_values(t, path, cx),
+        other => Err(cx.error(
+            path,
+            format!(
+                "expected a list of numbers or {{ start, stop, count, scale = \"lin\"|\"log\" }}, found {}",
+                other.type_str()
+            ),
+        )),
+    }
+}
+
+fn range_values(t: &toml::Table, path: &str, cx: &Context) -> Result<Vec<f64>, StudyError> {
+    if let Some(k) = t.keys().find(|k| !["start", "stop", "count", "scale"].contains(&k.as_str())) {
+        return Err(cx.error(&format!("{path}.{k}"), "unknown range key: expected start, stop, count, scale"));
+    }
+    let num = |k: &str| {
+        t.get(k)
+            .and_then(number)
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| cx.error(&format!("{path}.{k}"), format!("range needs a finite number `{k}`")))
+    };
+    let (start, stop) = (num("start")?, num("stop")?);
+    let count = match t.get("count") {
+        Some(toml::Value::Integer(c)) if *c >= 1 => *c as usize,
+        Some(v) => {
+            return Err(cx.error(&format!("{path}.count"), format!("expected an integer >= 1, found {v}")))
+        }
+        None => return Err(cx.error(path, "range needs `count` (an integer >= 1)")),
+    };
+    let scale = match t.get("scale") {
+        None => "lin",
+        Some(toml::Value::String(s)) if s == "lin" || s == "log" => s.as_str(),
+        Some(v) => {
+            return Err(cx.error(&format!("{path}.scale"), format!("expected \"lin\" or \"log\", found {v}")))
+        }
+    };
+    if scale == "log" && !(start > 0.0 && stop > 0.0) {
+        return Err(cx.error(path, "a log range needs start > 0 and stop > 0"));
+    }
+    Ok(linspace(start, stop, count, scale == "log"))
+}
+
+/// `count` values from `start` to `stop` inclusive, evenly spaced (in log if `log`).
+pub fn linspace(start: f64, stop: f64, count: usize, log: bool) -> Vec<f64> {
+    if count == 1 {
+        return vec![start];
+    }
+    let (a, b) = if log { (start.ln(), stop.ln()) } else { (start, stop) };
+    (0..count)
+        .map(|i| {
+            let t = i as f64 / (count - 1) as f64;
+            let x = if i == count - 1 { b } else { a + (b - a) * t };
+            if log {
+                if i == 0 {
+                    start
+                } else if i == count - 1 {
+                    stop
+                } else {
+                    x.exp()
+                }
+            } else {
+                x
+            }
+        })
+        .collect()
+}
