@@ -42,13 +42,18 @@ pub struct FilterFit {
 }
 
 impl Default for FilterFit {
-    /// 1e-4 … 1e3 cycles/m at 1.5 sections per decade (11 sections): every
-    /// quarter-car output within 1e-4 of the exact power law from 5 to 60 m/s
-    /// (see tests/quadrature.rs).
+    /// 1e-3 … 1e4 cycles/m at 2.5 sections per decade (18 sections). The
+    /// fitted PSD is within ~1e-5 of the exact one from two decades above
+    /// the lower edge to two below the upper one (the ripple of a 2.5/decade
+    /// grid; the truncated product deviates like (f/f_edge)² near the edges).
+    /// The upper edge is high because the tire deflection keeps an f⁻² tail
+    /// (z2 → -y above wheel hop): at 5 m/s it still lies at 5·10⁴ Hz, so
+    /// every quarter-car output agrees with the exact power law to 1e-4
+    /// (tests/quadrature.rs).
     fn default() -> Self {
         FilterFit {
-            band: [1e-4, 1e3],
-            sections_per_decade: 1.5,
+            band: [1e-3, 1e4],
+            sections_per_decade: 2.5,
         }
     }
 }
@@ -104,7 +109,13 @@ impl RandomRoad {
         if !self.is_rational() {
             let alpha = (self.waviness - 2.0) / 2.0;
             let omega0 = 2.0 * PI * self.speed * N0;
-            let band = self.fit.band.map(|n| 2.0 * PI * self.speed * n);
+            let mut band = self.fit.band.map(|n| 2.0 * PI * self.speed * n);
+            if omega_c > 0.0 {
+                // Near s' = ω_c (real) the truncated product errs to first
+                // order in ω_lo/|s'|, not second as on the imaginary axis:
+                // start the grid three decades below the cut-off.
+                band[0] = band[0].min(1e-3 * omega_c);
+            }
             let (fractional, k) =
                 fractional_sections(alpha, omega_c, band, self.fit.sections_per_decade);
             sections.extend(fractional);
@@ -167,4 +178,66 @@ pub struct HarmonicRoad {
     pub amplitude: f64,
     /// Excitation frequency, Hz.
     pub frequency: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Worst relative error of the fitted velocity PSD against the exact one
+    /// over `[f_lo, f_hi]` Hz.
+    fn worst_psd_error(road: &RandomRoad, f_lo: f64, f_hi: f64) -> f64 {
+        let h = road.shaping_filter();
+        (0..=2000)
+            .map(|i| f_lo * (f_hi / f_lo).powf(i as f64 / 2000.0))
+            .map(|f| {
+                let fitted = 2.0 * h.frequency_response(2.0 * PI * f).norm_sqr();
+                (fitted / road.velocity_psd(f) - 1.0).abs()
+            })
+            .fold(0.0, f64::max)
+    }
+
+    fn road(waviness: f64, speed: f64, cutoff: f64) -> RandomRoad {
+        RandomRoad {
+            gq_n0: 256e-6,
+            waviness,
+            speed,
+            cutoff,
+            fit: FilterFit::default(),
+        }
+    }
+
+    #[test]
+    fn iso_classes_quadruple() {
+        assert_eq!(iso8608_gq_n0("A"), Some(16e-6));
+        assert_eq!(iso8608_gq_n0("c"), Some(256e-6));
+        assert_eq!(iso8608_gq_n0("H"), Some(262144e-6));
+        assert_eq!(iso8608_gq_n0("I"), None);
+    }
+
+    #[test]
+    fn white_road_is_exact() {
+        let r = road(2.0, 30.0, 0.0);
+        assert_eq!(r.shaping_filter().order(), 0);
+        assert!(worst_psd_error(&r, 1e-3, 1e3) < 1e-14);
+        let rc = road(2.0, 30.0, 0.01);
+        assert!(worst_psd_error(&rc, 1e-4, 1e4) < 1e-12);
+    }
+
+    #[test]
+    fn fractional_fit_tracks_the_power_law_inside_the_band() {
+        for &(w, v) in &[(2.1, 30.0), (2.1, 5.0), (2.5, 60.0), (1.8, 20.0)] {
+            let r = road(w, v, 0.0);
+            // The truncated product deviates like (f/f_edge)² near the band
+            // edges: the fit is claimed two decades inside them.
+            let (lo, hi) = (100.0 * r.fit.band[0] * v, 0.01 * r.fit.band[1] * v);
+            let err = worst_psd_error(&r, lo, hi);
+            println!("w = {w}, V = {v}: worst PSD error {err:.2e}, order {}", r.shaping_filter().order());
+            assert!(err < 1e-4, "w = {w}, V = {v}: {err:e}");
+        }
+        let rc = road(2.1, 30.0, 0.01);
+        let err = worst_psd_error(&rc, 1e-4, 0.01 * rc.fit.band[1] * 30.0);
+        println!("w = 2.1 with cut-off: worst PSD error {err:.2e}");
+        assert!(err < 1e-4);
+    }
 }

@@ -1,0 +1,380 @@
+//! `regenopt run` end to end (DESIGN.md §4, §6): the quickstart study, the
+//! CSV contract (header, one row per grid point in nested-loop order,
+//! round-tripping numbers), thread-count independence, refusal to overwrite,
+//! and per-point reporting of physically invalid grid values.
+
+use regenopt::design::{Design, RoadLevel, RoadSpec};
+use regenopt::road::FilterFit;
+use regenopt::{actuator::Actuator, model::quarter::QuarterCar, Evaluation};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const OUTPUT_COLUMNS: [&str; 10] = [
+    "stable",
+    "a_rms",
+    "a_w_rms",
+    "tire_defl_rms",
+    "tire_load_ratio",
+    "travel_rms",
+    "rel_vel_rms",
+    "force_rms",
+    "power_mean",
+    "power_rms",
+];
+
+fn quickstart() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/quickstart.toml")
+}
+
+fn run(study: &Path, out: &Path, extra: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_regenopt"))
+        .arg("run")
+        .arg(study)
+        .arg("--out")
+        .arg(out)
+        .args(extra)
+        .output()
+        .expect("cannot start regenopt")
+}
+
+fn assert_success(o: &Output, what: &str) {
+    assert!(
+        o.status.success(),
+        "{what}: exit {:?}\nstderr: {}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+/// Splits a CSV without quoting (none of our fields need it) into rows.
+fn parse_csv(text: &str) -> (Vec<String>, Vec<Vec<String>>) {
+    assert!(text.ends_with('\n'), "CSV does not end with a newline");
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .expect("empty CSV")
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect();
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(
+            r.len(),
+            header.len(),
+            "row {i} has {} fields, header {}",
+            r.len(),
+            header.len()
+        );
+    }
+    (header, rows)
+}
+
+/// A float field: must parse and reformat to the same text (shortest
+/// round-trip representation), and be finite.
+fn float_field(s: &str, context: &str) -> f64 {
+    let v: f64 = s
+        .parse()
+        .unwrap_or_else(|e| panic!("{context}: `{s}` is not a number: {e}"));
+    assert!(v.is_finite(), "{context}: `{s}` is not finite");
+    assert_eq!(
+        format!("{v}"),
+        s,
+        "{context}: `{s}` does not round-trip (reads back as {v:?})"
+    );
+    assert_eq!(v.to_bits(), s.parse::<f64>().unwrap().to_bits());
+    v
+}
+
+/// `count` values from `start` to `stop`, geometric (log) or arithmetic —
+/// computed independently of the library.
+fn expected_range(start: f64, stop: f64, count: usize, log: bool) -> Vec<f64> {
+    (0..count)
+        .map(|i| {
+            let t = i as f64 / (count - 1) as f64;
+            if log {
+                start * (stop / start).powf(t)
+            } else {
+                start + (stop - start) * t
+            }
+        })
+        .collect()
+}
+
+fn close(a: f64, b: f64, rel: f64) -> bool {
+    (a - b).abs() <= rel * a.abs().max(b.abs()).max(1e-300)
+}
+
+/// The quickstart's base design, written here from the study file's values.
+fn quickstart_base() -> Design {
+    Design {
+        vehicle: QuarterCar {
+            sprung_mass: 280.0,
+            unsprung_mass: 28.0,
+            suspension_stiffness: 16000.0,
+            tire_stiffness: 128000.0,
+            tire_damping: 0.0,
+            passive_damping: 0.0,
+        },
+        actuator: Actuator {
+            motor_constant: 209.6,
+            coil_resistance: 0.0,
+            load_resistance: 35.0,
+            skyhook_gain: 0.0,
+            damping_multiplier: 1.0,
+        },
+        road: RoadSpec::Random {
+            level: RoadLevel::GqN0(256e-6),
+            waviness: 2.0,
+            speed: 30.0,
+            cutoff: 0.0,
+            fit: FilterFit::default(),
+        },
+    }
+}
+
+#[test]
+fn quickstart_run_contract() {
+    let study_text = std::fs::read_to_string(quickstart()).unwrap();
+    // The lists this test expects; fail loudly if the study file changes.
+    let grid_lines = [
+        "\"actuator.motor_constant\" = [150.0, 209.6, 250.0]",
+        "\"actuator.load_resistance\" = { start = 5.0, stop = 200.0, count = 40, scale = \"log\" }",
+        "\"actuator.skyhook_gain\" = { start = 0.0, stop = 3000.0, count = 7 }",
+    ];
+    for l in grid_lines {
+        assert!(
+            study_text.lines().any(|s| s.trim() == l),
+            "studies/quickstart.toml no longer has the grid line {l}"
+        );
+    }
+    let motor = vec![150.0, 209.6, 250.0];
+    let load = expected_range(5.0, 200.0, 40, true);
+    let sky = expected_range(0.0, 3000.0, 7, false);
+
+    let dir = tempfile::tempdir().unwrap();
+    let out1 = dir.path().join("t1");
+    let out2 = dir.path().join("t2");
+    let o1 = run(&quickstart(), &out1, &["--threads", "1", "--quiet"]);
+    assert_success(&o1, "quickstart --threads 1");
+    let o2 = run(&quickstart(), &out2, &["--threads", "2", "--quiet"]);
+    assert_success(&o2, "quickstart --threads 2");
+
+    let bytes1 = std::fs::read(out1.join("points.csv")).unwrap();
+    let bytes2 = std::fs::read(out2.join("points.csv")).unwrap();
+    assert!(
+        bytes1 == bytes2,
+        "--threads 1 and --threads 2 give different points.csv"
+    );
+    for out in [&out1, &out2] {
+        assert!(
+            !out.join("points.csv.partial").exists(),
+            "points.csv.partial left behind after a successful run"
+        );
+    }
+
+    let text = String::from_utf8(bytes1).expect("points.csv is not UTF-8");
+    let (header, rows) = parse_csv(&text);
+    let mut want_header = vec![
+        "actuator.motor_constant",
+        "actuator.load_resistance",
+        "actuator.skyhook_gain",
+    ];
+    want_header.extend(OUTPUT_COLUMNS);
+    assert_eq!(header, want_header);
+    assert_eq!(rows.len(), 3 * 40 * 7, "one row per grid point");
+
+    let base = quickstart_base();
+    let mut index = 0;
+    for (i, &ka) in motor.iter().enumerate() {
+        for (j, &r) in load.iter().enumerate() {
+            for (k, &c) in sky.iter().enumerate() {
+                let row = &rows[index];
+                let cx = format!("row {index} (motor {i}, load {j}, skyhook {k})");
+                let g: Vec<f64> = (0..3)
+                    .map(|col| float_field(&row[col], &format!("{cx}, {}", header[col])))
+                    .collect();
+                assert!(
+                    close(g[0], ka, 1e-12) && close(g[1], r, 1e-12) && close(g[2], c, 1e-12),
+                    "{cx}: grid values {g:?}, expected [{ka}, {r}, {c}] (nested-loop order, last key fastest)"
+                );
+                assert_eq!(row[3], "true", "{cx}: quickstart point not stable");
+                let outputs: Vec<f64> = (4..row.len())
+                    .map(|col| float_field(&row[col], &format!("{cx}, {}", header[col])))
+                    .collect();
+                // The row's outputs belong to the row's grid values: compare a
+                // sample of rows with the library evaluated at those values.
+                if (i + j + k) % 11 == 0 {
+                    let mut d = base;
+                    d.actuator.motor_constant = g[0];
+                    d.actuator.load_resistance = g[1];
+                    d.actuator.skyhook_gain = g[2];
+                    let Evaluation::Stable(o) = d.evaluate() else {
+                        panic!("{cx}: library says not stable")
+                    };
+                    for (n, (&got, want)) in outputs.iter().zip(o.values()).enumerate() {
+                        assert!(
+                            close(got, want, 1e-12),
+                            "{cx}: {} = {got} in CSV, library gives {want}",
+                            OUTPUT_COLUMNS[n + 1]
+                        );
+                    }
+                }
+                index += 1;
+            }
+        }
+    }
+    // The log range includes its end points.
+    assert_eq!(rows[0][1], "5");
+    assert_eq!(rows[39 * 7][1], "200");
+}
+
+#[test]
+fn second_run_into_same_dir_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = dir.path().join("small.toml");
+    std::fs::write(&study, SMALL).unwrap();
+    let out = dir.path().join("out");
+    let first = run(&study, &out, &["--quiet"]);
+    assert_success(&first, "first run");
+    let before = std::fs::read(out.join("points.csv")).unwrap();
+
+    let second = run(&study, &out, &["--quiet"]);
+    assert!(
+        !second.status.success(),
+        "second run into the same --out succeeded; it must be refused"
+    );
+    let stderr = String::from_utf8_lossy(&second.stderr);
+    let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(
+        lines.len(),
+        1,
+        "expected one line on stderr, got:\n{stderr}"
+    );
+    assert!(
+        lines[0].contains("points.csv") && lines[0].contains("exists"),
+        "message does not say that points.csv exists: {}",
+        lines[0]
+    );
+    let after = std::fs::read(out.join("points.csv")).unwrap();
+    assert!(before == after, "the first points.csv was modified");
+    assert!(!out.join("points.csv.partial").exists());
+}
+
+const SMALL: &str = r#"name = "small"
+[vehicle]
+sprung_mass = 280.0
+unsprung_mass = 28.0
+suspension_stiffness = 16000.0
+tire_stiffness = 128000.0
+[actuator]
+motor_constant = 209.6
+load_resistance = 35.0
+[road]
+kind = "iso8608"
+class = "C"
+speed = 30.0
+[grid]
+"actuator.load_resistance" = [10.0, 35.0]
+"#;
+
+/// A study whose grid holds physically invalid values.
+fn invalid_grid_study() -> String {
+    SMALL.replace(
+        "\"actuator.load_resistance\" = [10.0, 35.0]",
+        "\"vehicle.sprung_mass\" = [280.0, -5.0, 0.0]\n\"actuator.load_resistance\" = [35.0, -1.0]",
+    )
+}
+
+#[test]
+fn invalid_grid_points_are_reported_per_point() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = dir.path().join("invalid.toml");
+    std::fs::write(&study, invalid_grid_study()).unwrap();
+    let mut files = Vec::new();
+    for threads in ["1", "2"] {
+        let out = dir.path().join(format!("out{threads}"));
+        let o = run(&study, &out, &["--threads", threads, "--quiet"]);
+        assert_success(&o, "study with invalid grid values");
+        files.push(std::fs::read(out.join("points.csv")).unwrap());
+    }
+    assert!(files[0] == files[1], "thread count changed the result");
+
+    let text = String::from_utf8(files.remove(0)).unwrap();
+    let (header, rows) = parse_csv(&text);
+    let mut want_header = vec!["vehicle.sprung_mass", "actuator.load_resistance"];
+    want_header.extend(OUTPUT_COLUMNS);
+    assert_eq!(header, want_header);
+    let masses = [280.0, -5.0, 0.0];
+    let loads = [35.0, -1.0];
+    assert_eq!(rows.len(), masses.len() * loads.len());
+    let mut index = 0;
+    for &m in &masses {
+        for &r in &loads {
+            let row = &rows[index];
+            let cx = format!("row {index} (sprung_mass {m}, load_resistance {r})");
+            assert_eq!(float_field(&row[0], &cx), m, "{cx}: grid order");
+            assert_eq!(float_field(&row[1], &cx), r, "{cx}: grid order");
+            let valid = m > 0.0 && r >= 0.0;
+            if valid {
+                assert_eq!(row[2], "true", "{cx}");
+                for (col, f) in row.iter().enumerate().skip(3) {
+                    float_field(f, &format!("{cx}, {}", header[col]));
+                }
+            } else {
+                assert_eq!(
+                    row[2], "false",
+                    "{cx}: invalid point not marked stable=false"
+                );
+                for (col, f) in row.iter().enumerate().skip(3) {
+                    assert!(
+                        f.is_empty(),
+                        "{cx}: {} = `{f}`; an invalid point must have empty outputs",
+                        header[col]
+                    );
+                }
+            }
+            index += 1;
+        }
+    }
+}
+
+#[test]
+fn invalid_values_in_every_swept_parameter_do_not_crash_the_run() {
+    // Non-physical values for each kind of parameter, one axis each, in one
+    // study: the run completes and every row is reported.
+    let study_text = SMALL.replace(
+        "\"actuator.load_resistance\" = [10.0, 35.0]",
+        concat!(
+            "\"vehicle.unsprung_mass\" = [28.0, 0.0]\n",
+            "\"vehicle.tire_stiffness\" = [128000.0, -1.0]\n",
+            "\"actuator.coil_resistance\" = [0.0, -2.0]\n",
+            "\"actuator.skyhook_gain\" = [0.0, -100.0]\n",
+            "\"road.speed\" = [30.0, 0.0]",
+        ),
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let study = dir.path().join("invalid2.toml");
+    std::fs::write(&study, study_text).unwrap();
+    let out = dir.path().join("out");
+    let o = run(&study, &out, &["--quiet"]);
+    assert_success(&o, "study with invalid grid values");
+    let text = std::fs::read_to_string(out.join("points.csv")).unwrap();
+    let (header, rows) = parse_csv(&text);
+    assert_eq!(rows.len(), 32);
+    let stable_col = header.iter().position(|h| h == "stable").unwrap();
+    assert_eq!(stable_col, 5);
+    for (index, row) in rows.iter().enumerate() {
+        // Axis values alternate valid/invalid with the last axis fastest:
+        // only index 0 has every parameter valid.
+        let want_valid = index == 0;
+        let cx = format!("row {index}: {row:?}");
+        if want_valid {
+            assert_eq!(row[stable_col], "true", "{cx}");
+        } else {
+            assert_eq!(row[stable_col], "false", "{cx}");
+            assert!(row[stable_col + 1..].iter().all(|f| f.is_empty()), "{cx}");
+        }
+    }
+}

@@ -1,0 +1,521 @@
+//! Bad study files (DESIGN.md §4, §6): `regenopt run` must exit non-zero
+//! with ONE clear line on stderr naming the key, the line and what is
+//! expected (`FILE:LINE: key `...`: ...`), and must write no output file
+//! (neither `points.csv` nor `points.csv.partial`).
+//!
+//! Each case edits a valid base study; the expected line is found
+//! independently by searching the edited text for a marker.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const BASE: &str = r#"# A valid quarter-car study; each test breaks one thing.
+name = "errors"
+description = "base study for error tests"
+
+[vehicle]
+model = "quarter"
+sprung_mass = 280.0            # kg
+unsprung_mass = 28.0           # kg
+suspension_stiffness = 16000.0 # N/m
+tire_stiffness = 128000.0      # N/m
+tire_damping = 0.0             # N s/m
+passive_damping = 0.0          # N s/m
+
+[actuator]
+motor_constant = 209.6         # N/A
+coil_resistance = 0.0          # ohm
+load_resistance = 35.0         # ohm
+skyhook_gain = 0.0             # N s/m
+
+[road]
+kind = "iso8608"
+class = "C"
+waviness = 2.0
+speed = 30.0                   # m/s
+
+[grid]
+"actuator.motor_constant" = [150.0, 209.6, 250.0]
+"actuator.load_resistance" = { start = 5.0, stop = 200.0, count = 4, scale = "log" }
+"actuator.skyhook_gain" = { start = 0.0, stop = 3000.0, count = 3 }
+"#;
+
+/// Replaces the unique line of `text` starting with `prefix` by `new`
+/// (several lines allowed; empty deletes the line).
+fn replace_line(text: &str, prefix: &str, new: &str) -> String {
+    let hits = text.lines().filter(|l| l.starts_with(prefix)).count();
+    assert_eq!(hits, 1, "test bug: {hits} lines start with {prefix:?}");
+    let mut out = String::new();
+    for l in text.lines() {
+        if l.starts_with(prefix) {
+            if !new.is_empty() {
+                out.push_str(new);
+                out.push('\n');
+            }
+        } else {
+            out.push_str(l);
+            out.push('\n');
+        }
+    }
+    out
+}
+
+/// Inserts `new` before the unique line starting with `prefix`.
+fn insert_before(text: &str, prefix: &str, new: &str) -> String {
+    let hits = text.lines().filter(|l| l.starts_with(prefix)).count();
+    assert_eq!(hits, 1, "test bug: {hits} lines start with {prefix:?}");
+    let mut out = String::new();
+    for l in text.lines() {
+        if l.starts_with(prefix) {
+            out.push_str(new);
+            out.push('\n');
+        }
+        out.push_str(l);
+        out.push('\n');
+    }
+    out
+}
+
+/// 1-based number of the unique line starting with `prefix`.
+fn line_of(text: &str, prefix: &str) -> usize {
+    let hits: Vec<usize> = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| l.starts_with(prefix))
+        .map(|(i, _)| i + 1)
+        .collect();
+    assert_eq!(
+        hits.len(),
+        1,
+        "test bug: lines {hits:?} start with {prefix:?}"
+    );
+    hits[0]
+}
+
+struct Outcome {
+    success: bool,
+    code: Option<i32>,
+    stderr: String,
+    study: PathBuf,
+    out: PathBuf,
+    _dir: tempfile::TempDir,
+}
+
+fn run_study(text: &str) -> Outcome {
+    let dir = tempfile::tempdir().unwrap();
+    let study = dir.path().join("study.toml");
+    std::fs::write(&study, text).unwrap();
+    let out = dir.path().join("out");
+    let output = Command::new(env!("CARGO_BIN_EXE_regenopt"))
+        .arg("run")
+        .arg(&study)
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .output()
+        .expect("cannot start regenopt");
+    Outcome {
+        success: output.status.success(),
+        code: output.status.code(),
+        stderr: String::from_utf8_lossy(&output.stderr).into_owned(),
+        study,
+        out,
+        _dir: dir,
+    }
+}
+
+fn assert_no_output(out: &Path, context: &str) {
+    for name in ["points.csv", "points.csv.partial"] {
+        assert!(
+            !out.join(name).exists(),
+            "{context}: {name} was created although the study is invalid"
+        );
+    }
+}
+
+/// Runs `text` and checks the error contract: non-zero exit, one stderr
+/// line `...FILE:LINE: ...` naming `key`, mentioning `hint` (what is
+/// expected), and no output written.
+fn expect_error(case: &str, text: &str, line: usize, key: &str, hint: &str) {
+    let o = run_study(text);
+    let context = format!("case `{case}`");
+    assert!(
+        !o.success,
+        "{context}: exit status {:?}, expected failure; stderr: {}",
+        o.code, o.stderr
+    );
+    let lines: Vec<&str> = o.stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(
+        lines.len(),
+        1,
+        "{context}: expected exactly one line on stderr, got:\n{}",
+        o.stderr
+    );
+    let msg = lines[0];
+    let location = format!("{}:{line}:", o.study.display());
+    assert!(
+        msg.contains(&location),
+        "{context}: message does not give the location `{location}`:\n  {msg}"
+    );
+    assert!(
+        msg.contains(key),
+        "{context}: message does not name the key `{key}`:\n  {msg}"
+    );
+    assert!(
+        msg.contains(hint),
+        "{context}: message does not say what is expected (looked for {hint:?}):\n  {msg}"
+    );
+    assert_no_output(&o.out, &context);
+}
+
+#[test]
+fn base_study_is_valid() {
+    let o = run_study(BASE);
+    assert!(o.success, "base study failed: {}", o.stderr);
+    assert!(o.out.join("points.csv").exists());
+}
+
+#[test]
+fn unknown_key_in_section() {
+    let text = replace_line(BASE, "sprung_mass", "sprung_mas = 280.0");
+    let line = line_of(&text, "sprung_mas =");
+    expect_error(
+        "vehicle.sprung_mas",
+        &text,
+        line,
+        "vehicle.sprung_mas",
+        "sprung_mass",
+    );
+
+    let text = replace_line(BASE, "speed", "sped = 30.0");
+    let line = line_of(&text, "sped");
+    expect_error("road.sped", &text, line, "road.sped", "speed");
+}
+
+#[test]
+fn unknown_top_level_section() {
+    let text = insert_before(BASE, "[road]", "[extra]\nfoo = 1\n");
+    let line = line_of(&text, "[extra]");
+    expect_error("[extra]", &text, line, "extra", "vehicle");
+}
+
+#[test]
+fn wrong_type_string_for_number() {
+    let text = replace_line(BASE, "sprung_mass", "sprung_mass = \"heavy\"");
+    let line = line_of(&text, "sprung_mass");
+    expect_error(
+        "sprung_mass string",
+        &text,
+        line,
+        "vehicle.sprung_mass",
+        "expected",
+    );
+
+    let text = replace_line(BASE, "load_resistance", "load_resistance = \"35 ohm\"");
+    let line = line_of(&text, "load_resistance");
+    expect_error(
+        "load_resistance string",
+        &text,
+        line,
+        "actuator.load_resistance",
+        "expected",
+    );
+}
+
+#[test]
+fn non_positive_mass() {
+    let text = replace_line(BASE, "sprung_mass", "sprung_mass = -280.0");
+    let line = line_of(&text, "sprung_mass");
+    expect_error("sprung_mass < 0", &text, line, "vehicle.sprung_mass", "> 0");
+
+    let text = replace_line(BASE, "unsprung_mass", "unsprung_mass = 0.0");
+    let line = line_of(&text, "unsprung_mass");
+    expect_error(
+        "unsprung_mass = 0",
+        &text,
+        line,
+        "vehicle.unsprung_mass",
+        "> 0",
+    );
+}
+
+#[test]
+fn non_positive_stiffness() {
+    let text = replace_line(BASE, "suspension_stiffness", "suspension_stiffness = 0.0");
+    let line = line_of(&text, "suspension_stiffness");
+    expect_error(
+        "suspension_stiffness = 0",
+        &text,
+        line,
+        "vehicle.suspension_stiffness",
+        "> 0",
+    );
+
+    let text = replace_line(BASE, "tire_stiffness", "tire_stiffness = -128000.0");
+    let line = line_of(&text, "tire_stiffness");
+    expect_error(
+        "tire_stiffness < 0",
+        &text,
+        line,
+        "vehicle.tire_stiffness",
+        "> 0",
+    );
+}
+
+#[test]
+fn negative_resistance() {
+    let text = replace_line(BASE, "coil_resistance", "coil_resistance = -1.0");
+    let line = line_of(&text, "coil_resistance");
+    expect_error(
+        "coil_resistance < 0",
+        &text,
+        line,
+        "actuator.coil_resistance",
+        ">= 0",
+    );
+
+    let text = replace_line(BASE, "load_resistance", "load_resistance = -35.0");
+    let line = line_of(&text, "load_resistance");
+    expect_error(
+        "load_resistance < 0",
+        &text,
+        line,
+        "actuator.load_resistance",
+        ">= 0",
+    );
+}
+
+#[test]
+fn empty_grid_list() {
+    let text = replace_line(
+        BASE,
+        "\"actuator.motor_constant\"",
+        "\"actuator.motor_constant\" = []",
+    );
+    let line = line_of(&text, "\"actuator.motor_constant\"");
+    expect_error(
+        "empty list",
+        &text,
+        line,
+        "actuator.motor_constant",
+        "at least one",
+    );
+}
+
+#[test]
+fn grid_count_zero() {
+    let text = replace_line(
+        BASE,
+        "\"actuator.skyhook_gain\"",
+        "\"actuator.skyhook_gain\" = { start = 0.0, stop = 3000.0, count = 0 }",
+    );
+    let line = line_of(&text, "\"actuator.skyhook_gain\"");
+    expect_error("count = 0", &text, line, "actuator.skyhook_gain", ">= 1");
+}
+
+#[test]
+fn unknown_grid_key() {
+    let text = replace_line(
+        BASE,
+        "\"actuator.skyhook_gain\"",
+        "\"actuator.skyhok_gain\" = [0.0, 1000.0]",
+    );
+    let line = line_of(&text, "\"actuator.skyhok_gain\"");
+    // The message should list what is accepted.
+    expect_error(
+        "grid actuator.skyhok_gain",
+        &text,
+        line,
+        "actuator.skyhok_gain",
+        "actuator.skyhook_gain",
+    );
+
+    let text = insert_before(
+        BASE,
+        "\"actuator.motor_constant\"",
+        "\"vehicle.mass\" = [280.0, 300.0]",
+    );
+    let line = line_of(&text, "\"vehicle.mass\"");
+    expect_error(
+        "grid vehicle.mass",
+        &text,
+        line,
+        "vehicle.mass",
+        "vehicle.sprung_mass",
+    );
+}
+
+#[test]
+fn unknown_road_class() {
+    let text = replace_line(BASE, "class", "class = \"Z\"");
+    let line = line_of(&text, "class");
+    expect_error("class Z", &text, line, "road.class", "A");
+}
+
+#[test]
+fn log_range_start_not_positive() {
+    for start in ["0.0", "-5.0"] {
+        let text = replace_line(
+            BASE,
+            "\"actuator.load_resistance\"",
+            &format!(
+                "\"actuator.load_resistance\" = {{ start = {start}, stop = 200.0, count = 4, scale = \"log\" }}"
+            ),
+        );
+        let line = line_of(&text, "\"actuator.load_resistance\"");
+        expect_error(
+            &format!("log range start = {start}"),
+            &text,
+            line,
+            "actuator.load_resistance",
+            "> 0",
+        );
+    }
+}
+
+#[test]
+fn missing_required_key() {
+    // A missing key has no line of its own: the section header is the place.
+    let text = replace_line(BASE, "motor_constant", "");
+    let line = line_of(&text, "[actuator]");
+    expect_error(
+        "missing actuator.motor_constant",
+        &text,
+        line,
+        "actuator.motor_constant",
+        "missing",
+    );
+
+    let text = replace_line(BASE, "tire_stiffness", "");
+    let line = line_of(&text, "[vehicle]");
+    expect_error(
+        "missing vehicle.tire_stiffness",
+        &text,
+        line,
+        "vehicle.tire_stiffness",
+        "missing",
+    );
+
+    let text = replace_line(BASE, "speed", "");
+    let line = line_of(&text, "[road]");
+    expect_error("missing road.speed", &text, line, "speed", "missing");
+}
+
+// -- further malformed inputs -------------------------------------------
+
+#[test]
+fn grid_list_with_a_string() {
+    let text = replace_line(
+        BASE,
+        "\"actuator.motor_constant\"",
+        "\"actuator.motor_constant\" = [150.0, \"big\"]",
+    );
+    let line = line_of(&text, "\"actuator.motor_constant\"");
+    expect_error(
+        "string in grid list",
+        &text,
+        line,
+        "actuator.motor_constant",
+        "number",
+    );
+}
+
+#[test]
+fn unknown_key_in_range() {
+    let text = replace_line(
+        BASE,
+        "\"actuator.skyhook_gain\"",
+        "\"actuator.skyhook_gain\" = { start = 0.0, stop = 3000.0, steps = 3 }",
+    );
+    let line = line_of(&text, "\"actuator.skyhook_gain\"");
+    expect_error("range key steps", &text, line, "steps", "count");
+}
+
+#[test]
+fn non_integer_count() {
+    let text = replace_line(
+        BASE,
+        "\"actuator.skyhook_gain\"",
+        "\"actuator.skyhook_gain\" = { start = 0.0, stop = 3000.0, count = 2.5 }",
+    );
+    let line = line_of(&text, "\"actuator.skyhook_gain\"");
+    expect_error(
+        "count = 2.5",
+        &text,
+        line,
+        "actuator.skyhook_gain",
+        "integer",
+    );
+}
+
+#[test]
+fn non_positive_speed() {
+    let text = replace_line(BASE, "speed", "speed = 0.0");
+    let line = line_of(&text, "speed");
+    expect_error("speed = 0", &text, line, "road.speed", "> 0");
+}
+
+#[test]
+fn unknown_road_kind() {
+    let text = replace_line(BASE, "kind", "kind = \"gravel\"");
+    let line = line_of(&text, "kind");
+    expect_error("kind gravel", &text, line, "road.kind", "iso8608");
+}
+
+#[test]
+fn multi_line_values_and_crlf_do_not_shift_lines() {
+    // A multi-line array and a multi-line string before the error, and
+    // Windows line endings.
+    let text = replace_line(
+        BASE,
+        "description",
+        "description = \"\"\"\nline one\nline two\n\"\"\"",
+    );
+    let text = replace_line(
+        &text,
+        "\"actuator.motor_constant\"",
+        "\"actuator.motor_constant\" = [\n  150.0,\n  209.6,\n]",
+    );
+    let text = replace_line(
+        &text,
+        "\"actuator.skyhook_gain\"",
+        "\"actuator.skyhok\" = [0.0]",
+    );
+    let line = line_of(&text, "\"actuator.skyhok\"");
+    expect_error(
+        "multi-line",
+        &text,
+        line,
+        "actuator.skyhok",
+        "actuator.skyhook_gain",
+    );
+    let crlf = text.replace('\n', "\r\n");
+    expect_error(
+        "crlf",
+        &crlf,
+        line,
+        "actuator.skyhok",
+        "actuator.skyhook_gain",
+    );
+}
+
+#[test]
+fn missing_study_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = dir.path().join("nope.toml");
+    let out = dir.path().join("out");
+    let output = Command::new(env!("CARGO_BIN_EXE_regenopt"))
+        .arg("run")
+        .arg(&study)
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "stderr: {stderr}");
+    assert!(lines[0].contains("nope.toml"), "stderr: {stderr}");
+    assert_no_output(&out, "missing study file");
+}
