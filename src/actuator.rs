@@ -8,8 +8,6 @@
 //! negative (the bus supplies the actuator). `n` is the paper's damping
 //! multiplier (its Section VI uses `c = n c_eq`).
 
-use faer::Mat;
-
 /// Electrical and control parameters of one actuator.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Actuator {
@@ -69,11 +67,15 @@ impl Actuator {
 
     /// Quadratic form `Q` (symmetric) of the instantaneous electrical power
     /// `p = xᵀ Q x`, given the force row `f` (F = f·x) and the relative
-    /// velocity row `g` (v1 - v2 = g·x) over the same state vector.
-    pub fn power_form(&self, f: &[f64], g: &[f64]) -> Mat<f64> {
+    /// velocity row `g` (v1 - v2 = g·x) over the same state vector, written
+    /// row-major into `q` (n×n).
+    pub fn power_form(&self, f: &[f64], g: &[f64], q: &mut [f64]) {
+        let n = f.len();
         let loss = self.coil_resistance / self.motor_constant.powi(2);
-        Mat::from_fn(f.len(), f.len(), |i, j| {
-            -0.5 * (f[i] * g[j] + g[i] * f[j]) - loss * f[i] * f[j]
-        })
+        for i in 0..n {
+            for j in 0..n {
+                q[i * n + j] = -0.5 * (f[i] * g[j] + g[i] * f[j]) - loss * f[i] * f[j];
+            }
+        }
     }
 }

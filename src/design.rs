@@ -3,7 +3,7 @@
 
 use crate::actuator::Actuator;
 use crate::model::quarter::QuarterCar;
-use crate::response::{harmonic_response, random_response, Evaluation};
+use crate::response::{harmonic_response, random_response, Evaluation, Evaluator};
 use crate::road::{gq_n0_from_power_law, FilterFit, HarmonicRoad, RandomRoad};
 use crate::weighting::wk_filter;
 
@@ -140,6 +140,29 @@ impl Design {
     /// Evaluates the point: stationary random-road statistics or the
     /// harmonic steady state. Never panics on unphysical parameters.
     pub fn evaluate(&self) -> Evaluation {
+        self.evaluate_with(&mut Evaluator::new())
+    }
+
+    /// [`Design::evaluate`] with a reusable per-thread [`Evaluator`]: the
+    /// structured covariance kernel, allocation-free once warm.
+    pub fn evaluate_with(&self, ev: &mut Evaluator) -> Evaluation {
+        if let Some(reason) = self.invalidity() {
+            return Evaluation::Invalid(reason);
+        }
+        self.vehicle
+            .state_space_into(&self.actuator, ev.system_mut());
+        match self.road {
+            RoadSpec::Harmonic(h) => harmonic_response(ev.system(), &h, Some(&wk_filter())),
+            RoadSpec::Random { .. } => {
+                let road = self.road.random_road().expect("random road");
+                ev.random_response(&road, true)
+            }
+        }
+    }
+
+    /// The same outputs by the general route (one dense faer Lyapunov solve
+    /// of the whole augmented system): the reference for the fast kernel.
+    pub fn evaluate_reference(&self) -> Evaluation {
         if let Some(reason) = self.invalidity() {
             return Evaluation::Invalid(reason);
         }

@@ -1,7 +1,7 @@
 //! The sweep engine: evaluates the grid points of a study in parallel and
 //! hands completed chunks, in grid order, to a sink. It knows no file format.
 
-use crate::response::Evaluation;
+use crate::response::{Evaluation, Evaluator};
 use crate::study::Study;
 use rayon::prelude::*;
 use std::ops::Range;
@@ -39,12 +39,12 @@ impl SweepSummary {
     }
 }
 
-/// Evaluates one grid point.
-pub fn evaluate_point(study: &Study, index: usize) -> PointResult {
+/// Evaluates one grid point with a per-thread evaluator.
+pub fn evaluate_point(study: &Study, index: usize, ev: &mut Evaluator) -> PointResult {
     PointResult {
         index,
         grid: study.grid_values(index),
-        evaluation: study.design(index).evaluate(),
+        evaluation: study.design(index).evaluate_with(ev),
     }
 }
 
@@ -65,7 +65,7 @@ pub fn sweep<E>(
         let end = (start + chunk_size).min(range.end);
         let chunk: Vec<PointResult> = (start..end)
             .into_par_iter()
-            .map(|i| evaluate_point(study, i))
+            .map_init(Evaluator::new, |ev, i| evaluate_point(study, i, ev))
             .collect();
         summary.add(&chunk);
         sink(&chunk)?;

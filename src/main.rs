@@ -11,7 +11,11 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 #[derive(Parser)]
-#[command(name = "regenopt", version, about = "Design optimiser for regenerative vehicle suspensions")]
+#[command(
+    name = "regenopt",
+    version,
+    about = "Design optimiser for regenerative vehicle suspensions"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -57,7 +61,12 @@ fn main() -> ExitCode {
 /// Points per committed chunk.
 const CHUNK: usize = 8192;
 
-fn run(study_path: &PathBuf, out: &PathBuf, threads: Option<usize>, quiet: bool) -> Result<(), String> {
+fn run(
+    study_path: &PathBuf,
+    out: &PathBuf,
+    threads: Option<usize>,
+    quiet: bool,
+) -> Result<(), String> {
     let study = Study::from_file(study_path).map_err(|e| e.to_string())?;
     let points_path = out.join("points.csv");
     if points_path.exists() {

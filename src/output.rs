@@ -68,7 +68,9 @@ impl AtomicCsv {
     /// Appends sweep results as rows.
     pub fn write_points(&mut self, chunk: &[PointResult]) -> io::Result<()> {
         for r in chunk {
-            self.writer.write_record(record(r)).map_err(io::Error::other)?;
+            self.writer
+                .write_record(record(r))
+                .map_err(io::Error::other)?;
         }
         Ok(())
     }

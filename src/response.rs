@@ -2,9 +2,11 @@
 //! of a random-road response or from the steady state of a harmonic one.
 
 use crate::covariance::lyapunov::{solve_lyapunov, spectral_abscissa, LyapunovError};
+use crate::covariance::structured::{solve_blocks, BlockCovariance, Environment, Workspace};
 use crate::model::VehicleSystem;
-use crate::road::HarmonicRoad;
+use crate::road::{HarmonicRoad, RandomRoad};
 use crate::statespace::Siso;
+use crate::weighting::wk_filter;
 use faer::Mat;
 use num_complex::Complex64;
 use std::f64::consts::{PI, SQRT_2};
@@ -89,27 +91,38 @@ impl Evaluation {
     }
 }
 
-fn quad(row: &[f64], p: &Mat<f64>, offset: usize) -> f64 {
+/// Largest vehicle model the allocation-free output kernels accept.
+pub const MAX_VEHICLE_STATES: usize = 16;
+
+/// `r P rᵀ` for a row-major n×n `p`.
+fn quad(row: &[f64], p: &[f64]) -> f64 {
+    let n = row.len();
     let mut acc = 0.0;
-    for (i, ri) in row.iter().enumerate() {
-        for (j, rj) in row.iter().enumerate() {
-            acc += ri * rj * p[(offset + i, offset + j)];
-        }
+    for i in 0..n {
+        let pi = &p[i * n..(i + 1) * n];
+        let s: f64 = row.iter().zip(pi).map(|(r, v)| r * v).sum();
+        acc += row[i] * s;
     }
     acc
 }
 
 /// Mean and mean square of `p = xᵀ Q x` for zero-mean Gaussian `x` with
-/// covariance `P` (the leading block of `p_full`): `E[p] = tr(QP)`,
+/// covariance `P` (both row-major n×n): `E[p] = tr(QP)`,
 /// `E[p²] = 2 tr((QP)²) + tr(QP)²`.
-fn quadratic_moments(q: &Mat<f64>, p_full: &Mat<f64>) -> (f64, f64) {
-    let n = q.nrows();
-    let m = Mat::from_fn(n, n, |i, j| (0..n).map(|k| q[(i, k)] * p_full[(k, j)]).sum::<f64>());
-    let trace: f64 = (0..n).map(|i| m[(i, i)]).sum();
-    let trace_sq: f64 = (0..n)
-        .flat_map(|i| (0..n).map(move |j| (i, j)))
-        .map(|(i, j)| m[(i, j)] * m[(j, i)])
-        .sum();
+fn quadratic_moments(q: &[f64], p: &[f64], n: usize) -> (f64, f64) {
+    let mut m = [0.0; MAX_VEHICLE_STATES * MAX_VEHICLE_STATES];
+    for i in 0..n {
+        for j in 0..n {
+            m[i * n + j] = (0..n).map(|k| q[i * n + k] * p[k * n + j]).sum();
+        }
+    }
+    let trace: f64 = (0..n).map(|i| m[i * n + i]).sum();
+    let mut trace_sq = 0.0;
+    for i in 0..n {
+        for j in 0..n {
+            trace_sq += m[i * n + j] * m[j * n + i];
+        }
+    }
     (trace, 2.0 * trace_sq + trace * trace)
 }
 
@@ -127,9 +140,9 @@ pub fn augmented_system(
     let mut a = Mat::zeros(n, n);
     let mut noise = vec![0.0; n];
     for i in 0..nv {
-        let bi = vehicle.b[(i, 0)];
+        let bi = vehicle.b[i];
         for j in 0..nv {
-            a[(i, j)] = vehicle.a[(i, j)];
+            a[(i, j)] = vehicle.a(i, j);
         }
         for j in 0..nf {
             a[(i, nv + j)] = bi * road.c[j];
@@ -156,13 +169,17 @@ pub fn augmented_system(
     (a, noise)
 }
 
-/// Stationary random-road outputs from the covariance `P` of the augmented
-/// system, `A P + P Aᵀ + b bᵀ = 0`.
+/// Stationary random-road outputs by the general route: one dense Lyapunov
+/// solve `A P + P Aᵀ + b bᵀ = 0` of the whole augmented system (faer).
+/// This is the reference the structured kernel is validated against.
 pub fn random_response(
     vehicle: &VehicleSystem,
     road: &Siso,
     weighting: Option<&Siso>,
 ) -> Evaluation {
+    if vehicle.order() > MAX_VEHICLE_STATES {
+        return Evaluation::Invalid("vehicle model too large".into());
+    }
     let (a, noise) = augmented_system(vehicle, road, weighting);
     let n = a.nrows();
     let q = Mat::from_fn(n, n, |i, j| noise[i] * noise[j]);
@@ -171,13 +188,84 @@ pub fn random_response(
         Err(LyapunovError::NotStable { .. }) => return Evaluation::Unstable,
         Err(e) => return Evaluation::Invalid(e.to_string()),
     };
-    let rms = |row: &[f64]| quad(row, &p, 0).max(0.0).sqrt();
-    let a_w_rms = match weighting {
-        Some(w) => quad(&w.c, &p, vehicle.order() + road.order()).max(0.0).sqrt(),
+    let nv = vehicle.order();
+    let p_vv: Vec<f64> = (0..nv * nv).map(|k| p[(k / nv, k % nv)]).collect();
+    let a_w_var = match weighting {
+        Some(w) => {
+            let o = nv + road.order();
+            let nw = w.order();
+            let p_ww: Vec<f64> = (0..nw * nw).map(|k| p[(o + k / nw, o + k % nw)]).collect();
+            quad(&w.c, &p_ww)
+        }
         None => f64::NAN,
     };
-    let (mean, mean_sq) = quadratic_moments(&vehicle.power, &p);
-    finish(vehicle, rms, a_w_rms, mean, mean_sq)
+    outputs_from_covariance(vehicle, &p_vv, a_w_var)
+}
+
+/// Outputs from the vehicle-block covariance `p_vv` (row-major) and the
+/// weighted-acceleration variance (NaN when not computed).
+pub fn outputs_from_covariance(vehicle: &VehicleSystem, p_vv: &[f64], a_w_var: f64) -> Evaluation {
+    let rms = |row: &[f64]| quad(row, p_vv).max(0.0).sqrt();
+    let (mean, mean_sq) = quadratic_moments(&vehicle.power, p_vv, vehicle.order());
+    finish(vehicle, rms, a_w_var.max(0.0).sqrt(), mean, mean_sq)
+}
+
+/// The structured fast path with its per-thread state: the fixed filters'
+/// precomputation for the last road seen, and all work arrays.
+#[derive(Debug, Default)]
+pub struct Evaluator {
+    env: Option<(RandomRoad, bool, Environment)>,
+    ws: Workspace,
+    cov: BlockCovariance,
+    system: VehicleSystem,
+}
+
+impl Evaluator {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Random-road outputs of `vehicle` (built with the model's
+    /// `state_space_into` on [`Evaluator::system`]) on `road`.
+    pub fn random_response(&mut self, road: &RandomRoad, weighted: bool) -> Evaluation {
+        let fresh = match &self.env {
+            Some((r, w, _)) => r != road || *w != weighted,
+            None => true,
+        };
+        if fresh {
+            let wk = weighted.then(wk_filter);
+            match Environment::new(&road.shaping_filter(), wk.as_ref()) {
+                Ok(env) => self.env = Some((*road, weighted, env)),
+                Err(e) => return Evaluation::Invalid(e.to_string()),
+            }
+        }
+        let env = &self.env.as_ref().expect("environment").2;
+        let sys = &self.system;
+        if sys.order() > MAX_VEHICLE_STATES {
+            return Evaluation::Invalid("vehicle model too large".into());
+        }
+        if !solve_blocks(
+            env,
+            &sys.a,
+            &sys.b,
+            &sys.body_accel,
+            &mut self.ws,
+            &mut self.cov,
+        ) {
+            return Evaluation::Unstable;
+        }
+        outputs_from_covariance(sys, &self.cov.p_vv, self.cov.a_w_var)
+    }
+
+    /// The vehicle system buffer that the next evaluation uses.
+    pub fn system_mut(&mut self) -> &mut VehicleSystem {
+        &mut self.system
+    }
+
+    /// The vehicle system buffer.
+    pub fn system(&self) -> &VehicleSystem {
+        &self.system
+    }
 }
 
 fn finish(
@@ -212,18 +300,18 @@ fn finish(
 }
 
 /// Complex state amplitudes `X` of the steady state under `u = Re(U e^{jωt})`:
-/// `(jωI - A) X = B U`.
+/// `(jωI - A) X = b U`.
 pub fn state_amplitudes(vehicle: &VehicleSystem, omega: f64, u: Complex64) -> Vec<Complex64> {
     let n = vehicle.order();
     let s = Complex64::new(0.0, omega);
     let mut m: Vec<Vec<Complex64>> = (0..n)
         .map(|i| {
             (0..n)
-                .map(|j| if i == j { s } else { Complex64::new(0.0, 0.0) } - vehicle.a[(i, j)])
+                .map(|j| if i == j { s } else { Complex64::new(0.0, 0.0) } - vehicle.a(i, j))
                 .collect()
         })
         .collect();
-    let mut x: Vec<Complex64> = (0..n).map(|i| u * vehicle.b[(i, 0)]).collect();
+    let mut x: Vec<Complex64> = vehicle.b.iter().map(|&b| u * b).collect();
     crate::linalg::complex_solve_in_place(&mut m, &mut x);
     x
 }
@@ -234,13 +322,14 @@ pub fn harmonic_response(
     road: &HarmonicRoad,
     weighting: Option<&Siso>,
 ) -> Evaluation {
-    match spectral_abscissa(vehicle.a.as_ref()) {
+    match spectral_abscissa(vehicle.a_mat().as_ref()) {
         Ok(max_re) if max_re < 0.0 => {}
-        Ok(_) => return Evaluation::Unstable,
+        Ok(_) | Err(LyapunovError::NotStable { .. }) => return Evaluation::Unstable,
         Err(e) => return Evaluation::Invalid(e.to_string()),
     }
     let omega = 2.0 * PI * road.frequency;
-    // y = Y sin ωt = Re(-jY e^{jωt}), so u = ẏ has amplitude ωY.
+    // y = Y sin ωt = Re(-jY e^{jωt}); magnitudes and powers do not depend
+    // on the phase reference, so take u = ẏ with amplitude ωY.
     let x = state_amplitudes(vehicle, omega, Complex64::new(omega * road.amplitude, 0.0));
     let amp = |row: &[f64]| -> Complex64 { row.iter().zip(&x).map(|(r, xi)| xi * *r).sum() };
     let rms = |row: &[f64]| amp(row).norm() / SQRT_2;
@@ -249,13 +338,12 @@ pub fn harmonic_response(
         None => f64::NAN,
     };
     // p(t) = p0 + Re(p2 e^{2jωt}) with p0 = ½ Re(Xᴴ Q X), p2 = ½ Xᵀ Q X.
-    let q = &vehicle.power;
     let n = vehicle.order();
     let (mut xhqx, mut xtqx) = (Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0));
     for i in 0..n {
         for j in 0..n {
-            xhqx += x[i].conj() * x[j] * q[(i, j)];
-            xtqx += x[i] * x[j] * q[(i, j)];
+            xhqx += x[i].conj() * x[j] * vehicle.q(i, j);
+            xtqx += x[i] * x[j] * vehicle.q(i, j);
         }
     }
     let p0 = 0.5 * xhqx.re;

@@ -232,7 +232,10 @@ mod tests {
             // edges: the fit is claimed two decades inside them.
             let (lo, hi) = (100.0 * r.fit.band[0] * v, 0.01 * r.fit.band[1] * v);
             let err = worst_psd_error(&r, lo, hi);
-            println!("w = {w}, V = {v}: worst PSD error {err:.2e}, order {}", r.shaping_filter().order());
+            println!(
+                "w = {w}, V = {v}: worst PSD error {err:.2e}, order {}",
+                r.shaping_filter().order()
+            );
             assert!(err < 1e-4, "w = {w}, V = {v}: {err:e}");
         }
         let rc = road(2.1, 30.0, 0.01);

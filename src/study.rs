@@ -323,17 +323,41 @@ fn vehicle(s: &VehicleSection, cx: &Context) -> Result<QuarterCar, StudyError> {
         )?,
         tire_stiffness: require(cx, "vehicle.tire_stiffness", s.tire_stiffness, true, "N/m")?,
         tire_damping: require(cx, "vehicle.tire_damping", s.tire_damping, false, "N s/m")?,
-        passive_damping: require(cx, "vehicle.passive_damping", s.passive_damping, false, "N s/m")?,
+        passive_damping: require(
+            cx,
+            "vehicle.passive_damping",
+            s.passive_damping,
+            false,
+            "N s/m",
+        )?,
     })
 }
 
 fn actuator(s: &ActuatorSection, cx: &Context) -> Result<Actuator, StudyError> {
     let a = Actuator {
         motor_constant: require(cx, "actuator.motor_constant", s.motor_constant, true, "N/A")?,
-        coil_resistance: require(cx, "actuator.coil_resistance", s.coil_resistance, false, "ohm")?,
-        load_resistance: require(cx, "actuator.load_resistance", s.load_resistance, false, "ohm")?,
+        coil_resistance: require(
+            cx,
+            "actuator.coil_resistance",
+            s.coil_resistance,
+            false,
+            "ohm",
+        )?,
+        load_resistance: require(
+            cx,
+            "actuator.load_resistance",
+            s.load_resistance,
+            false,
+            "ohm",
+        )?,
         skyhook_gain: require(cx, "actuator.skyhook_gain", s.skyhook_gain, false, "N s/m")?,
-        damping_multiplier: require(cx, "actuator.damping_multiplier", s.damping_multiplier, false, "-")?,
+        damping_multiplier: require(
+            cx,
+            "actuator.damping_multiplier",
+            s.damping_multiplier,
+            false,
+            "-",
+        )?,
     };
     if a.coil_resistance + a.load_resistance <= 0.0 {
         return Err(cx.error(
@@ -372,11 +396,20 @@ fn road(s: &RoadSection, cx: &Context) -> Result<RoadSpec, StudyError> {
     if let Some((k, _)) = present.iter().find(|(k, p)| *p && !allowed.contains(k)) {
         return Err(cx.error(
             &format!("road.{k}"),
-            format!("not used by road kind \"{}\" (its keys: {})", s.kind, allowed.join(", ")),
+            format!(
+                "not used by road kind \"{}\" (its keys: {})",
+                s.kind,
+                allowed.join(", ")
+            ),
         ));
     }
     let need = |key: &str, v: Option<f64>| {
-        v.ok_or_else(|| cx.error("road", format!("missing key `{key}` for road kind \"{}\"", s.kind)))
+        v.ok_or_else(|| {
+            cx.error(
+                "road",
+                format!("missing key `{key}` for road kind \"{}\"", s.kind),
+            )
+        })
     };
     if s.kind == "harmonic" {
         if let Some(mode) = &s.mode {
@@ -388,8 +421,20 @@ fn road(s: &RoadSection, cx: &Context) -> Result<RoadSpec, StudyError> {
             }
         }
         return Ok(RoadSpec::Harmonic(HarmonicRoad {
-            amplitude: require(cx, "road.amplitude", need("amplitude", s.amplitude)?, false, "m")?,
-            frequency: require(cx, "road.frequency", need("frequency", s.frequency)?, true, "Hz")?,
+            amplitude: require(
+                cx,
+                "road.amplitude",
+                need("amplitude", s.amplitude)?,
+                false,
+                "m",
+            )?,
+            frequency: require(
+                cx,
+                "road.frequency",
+                need("frequency", s.frequency)?,
+                true,
+                "Hz",
+            )?,
         }));
     }
     let level = if s.kind == "iso8608" {
@@ -398,7 +443,12 @@ fn road(s: &RoadSection, cx: &Context) -> Result<RoadSpec, StudyError> {
                 return Err(cx.error("road.gq_n0", "give either `class` or `gq_n0`, not both"))
             }
             (Some(c), None) => iso8608_gq_n0(c).ok_or_else(|| {
-                cx.error("road.class", format!("unknown ISO 8608 class \"{c}\": expected one of A, B, C, D, E, F, G, H"))
+                cx.error(
+                    "road.class",
+                    format!(
+                        "unknown ISO 8608 class \"{c}\": expected one of A, B, C, D, E, F, G, H"
+                    ),
+                )
             })?,
             (None, Some(g)) => require(cx, "road.gq_n0", g, false, "m^3")?,
             (None, None) => {
@@ -406,16 +456,28 @@ fn road(s: &RoadSection, cx: &Context) -> Result<RoadSpec, StudyError> {
             }
         })
     } else {
-        RoadLevel::PowerLaw(require(cx, "road.roughness", need("roughness", s.roughness)?, false, "m^3")?)
+        RoadLevel::PowerLaw(require(
+            cx,
+            "road.roughness",
+            need("roughness", s.roughness)?,
+            false,
+            "m^3",
+        )?)
     };
     let waviness = s.waviness.unwrap_or(2.0);
     if !(waviness > 1.0 && waviness < 3.0) {
-        return Err(cx.error("road.waviness", format!("expected a number in (1, 3), got {waviness}")));
+        return Err(cx.error(
+            "road.waviness",
+            format!("expected a number in (1, 3), got {waviness}"),
+        ));
     }
     let mut fit = FilterFit::default();
     if let Some(band) = s.band {
         if !(band[0] > 0.0 && band[1] > band[0] && band[1].is_finite()) {
-            return Err(cx.error("road.band", format!("expected [lo, hi] in cycles/m with 0 < lo < hi, got {band:?}")));
+            return Err(cx.error(
+                "road.band",
+                format!("expected [lo, hi] in cycles/m with 0 < lo < hi, got {band:?}"),
+            ));
         }
         fit.band = band;
     }
@@ -426,7 +488,13 @@ fn road(s: &RoadSection, cx: &Context) -> Result<RoadSpec, StudyError> {
         level,
         waviness,
         speed: require(cx, "road.speed", need("speed", s.speed)?, true, "m/s")?,
-        cutoff: require(cx, "road.cutoff", s.cutoff.unwrap_or(0.0), false, "cycles/m")?,
+        cutoff: require(
+            cx,
+            "road.cutoff",
+            s.cutoff.unwrap_or(0.0),
+            false,
+            "cycles/m",
+        )?,
         fit,
     })
 }
@@ -444,7 +512,10 @@ fn grid(table: &toml::Table, base: &Design, cx: &Context) -> Result<Vec<GridAxis
                     .collect();
                 return Err(cx.error(
                     &path,
-                    format!("not a parameter of this study; expected one of: {}", known.join(", ")),
+                    format!(
+                        "not a parameter of this study; expected one of: {}",
+                        known.join(", ")
+                    ),
                 ));
             }
             let values = axis_values(spec, &path, cx)?;
@@ -491,20 +562,34 @@ fn axis_values(spec: &toml::Value, path: &str, cx: &Context) -> Result<Vec<f64>,
 }
 
 fn range_values(t: &toml::Table, path: &str, cx: &Context) -> Result<Vec<f64>, StudyError> {
-    if let Some(k) = t.keys().find(|k| !["start", "stop", "count", "scale"].contains(&k.as_str())) {
-        return Err(cx.error(&format!("{path}.{k}"), "unknown range key: expected start, stop, count, scale"));
+    if let Some(k) = t
+        .keys()
+        .find(|k| !["start", "stop", "count", "scale"].contains(&k.as_str()))
+    {
+        return Err(cx.error(
+            &format!("{path}.{k}"),
+            "unknown range key: expected start, stop, count, scale",
+        ));
     }
     let num = |k: &str| {
         t.get(k)
             .and_then(number)
             .filter(|x| x.is_finite())
-            .ok_or_else(|| cx.error(&format!("{path}.{k}"), format!("range needs a finite number `{k}`")))
+            .ok_or_else(|| {
+                cx.error(
+                    &format!("{path}.{k}"),
+                    format!("range needs a finite number `{k}`"),
+                )
+            })
     };
     let (start, stop) = (num("start")?, num("stop")?);
     let count = match t.get("count") {
         Some(toml::Value::Integer(c)) if *c >= 1 => *c as usize,
         Some(v) => {
-            return Err(cx.error(&format!("{path}.count"), format!("expected an integer >= 1, found {v}")))
+            return Err(cx.error(
+                &format!("{path}.count"),
+                format!("expected an integer >= 1, found {v}"),
+            ))
         }
         None => return Err(cx.error(path, "range needs `count` (an integer >= 1)")),
     };
@@ -512,7 +597,10 @@ fn range_values(t: &toml::Table, path: &str, cx: &Context) -> Result<Vec<f64>, S
         None => "lin",
         Some(toml::Value::String(s)) if s == "lin" || s == "log" => s.as_str(),
         Some(v) => {
-            return Err(cx.error(&format!("{path}.scale"), format!("expected \"lin\" or \"log\", found {v}")))
+            return Err(cx.error(
+                &format!("{path}.scale"),
+                format!("expected \"lin\" or \"log\", found {v}"),
+            ))
         }
     };
     if scale == "log" && !(start > 0.0 && stop > 0.0) {
@@ -526,7 +614,11 @@ pub fn linspace(start: f64, stop: f64, count: usize, log: bool) -> Vec<f64> {
     if count == 1 {
         return vec![start];
     }
-    let (a, b) = if log { (start.ln(), stop.ln()) } else { (start, stop) };
+    let (a, b) = if log {
+        (start.ln(), stop.ln())
+    } else {
+        (start, stop)
+    };
     (0..count)
         .map(|i| {
             let t = i as f64 / (count - 1) as f64;

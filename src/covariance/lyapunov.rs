@@ -126,7 +126,9 @@ impl Clone for LyapunovSolver {
 
 impl std::fmt::Debug for LyapunovSolver {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("LyapunovSolver").field("n", &self.n).finish_non_exhaustive()
+        f.debug_struct("LyapunovSolver")
+            .field("n", &self.n)
+            .finish_non_exhaustive()
     }
 }
 
@@ -313,7 +315,11 @@ impl LyapunovSolver {
                 let mean = 0.5 * (p + d);
                 let half_diff = 0.5 * (p - d);
                 let disc = half_diff * half_diff + b * c;
-                let re = if disc >= 0.0 { mean + disc.sqrt() } else { mean };
+                let re = if disc >= 0.0 {
+                    mean + disc.sqrt()
+                } else {
+                    mean
+                };
                 max_real_part = max_real_part.max(re);
                 i += 2;
             } else {
@@ -337,8 +343,7 @@ impl LyapunovSolver {
         // y = Q_b = D⁻¹ sym(Q) D⁻¹
         for j in 0..n {
             for i in 0..n {
-                self.y[(i, j)] =
-                    0.5 * (q[(i, j)] + q[(j, i)]) / (self.scale[i] * self.scale[j]);
+                self.y[(i, j)] = 0.5 * (q[(i, j)] + q[(j, i)]) / (self.scale[i] * self.scale[j]);
             }
         }
         // y = Uᵀ Q_b U

@@ -1,3 +1,4 @@
 //! Stationary covariances: Lyapunov solvers.
 
 pub mod lyapunov;
+pub mod structured;

@@ -9,7 +9,6 @@
 
 use super::{VehicleSystem, G};
 use crate::actuator::Actuator;
-use faer::Mat;
 
 /// Quarter-car parameters (SI units).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -68,6 +67,13 @@ impl QuarterCar {
 
     /// State-space form with the actuator closed in.
     pub fn state_space(&self, actuator: &Actuator) -> VehicleSystem {
+        let mut sys = VehicleSystem::default();
+        self.state_space_into(actuator, &mut sys);
+        sys
+    }
+
+    /// Writes the state-space form into `sys`, reusing its storage.
+    pub fn state_space_into(&self, actuator: &Actuator, sys: &mut VehicleSystem) {
         let (m1, m2) = (self.sprung_mass, self.unsprung_mass);
         let (k1, k2, c2, cp) = (
             self.suspension_stiffness,
@@ -76,31 +82,27 @@ impl QuarterCar {
             self.passive_damping,
         );
         let (f_body, f_wheel) = actuator.force_coefficients();
-        let force = vec![0.0, 0.0, f_body, f_wheel];
+        let force = [0.0, 0.0, f_body, f_wheel];
         // Net force on the body from spring, parallel damper and actuator.
-        let body = [-k1, 0.0, -cp + f_body, cp + f_wheel];
-        let wheel = [k1, -k2, cp - f_body, -cp - f_wheel - c2];
-        let rows = [
-            [0.0, 0.0, 1.0, -1.0],
-            [0.0, 0.0, 0.0, 1.0],
-            body.map(|v| v / m1),
-            wheel.map(|v| v / m2),
-        ];
-        let a = Mat::from_fn(4, 4, |i, j| rows[i][j]);
-        let b_col = [0.0, -1.0, 0.0, c2 / m2];
-        let b = Mat::from_fn(4, 1, |i, _| b_col[i]);
-        let relative_velocity = vec![0.0, 0.0, 1.0, -1.0];
-        let power = actuator.power_form(&force, &relative_velocity);
-        VehicleSystem {
-            a,
-            b,
-            body_accel: rows[2].to_vec(),
-            tire_deflection: vec![0.0, 1.0, 0.0, 0.0],
-            travel: vec![1.0, 0.0, 0.0, 0.0],
-            relative_velocity,
-            force,
-            power,
-            tire_load_per_deflection: k2 / ((m1 + m2) * G),
-        }
+        let body = [-k1, 0.0, -cp + f_body, cp + f_wheel].map(|v| v / m1);
+        let wheel = [k1, -k2, cp - f_body, -cp - f_wheel - c2].map(|v| v / m2);
+        let rows = [[0.0, 0.0, 1.0, -1.0], [0.0, 0.0, 0.0, 1.0], body, wheel];
+        let relative_velocity = [0.0, 0.0, 1.0, -1.0];
+        fill(&mut sys.a, rows.iter().flatten().copied());
+        fill(&mut sys.b, [0.0, -1.0, 0.0, c2 / m2]);
+        fill(&mut sys.body_accel, body);
+        fill(&mut sys.tire_deflection, [0.0, 1.0, 0.0, 0.0]);
+        fill(&mut sys.travel, [1.0, 0.0, 0.0, 0.0]);
+        fill(&mut sys.relative_velocity, relative_velocity);
+        fill(&mut sys.force, force);
+        sys.power.resize(16, 0.0);
+        actuator.power_form(&force, &relative_velocity, &mut sys.power);
+        sys.tire_load_per_deflection = k2 / ((m1 + m2) * G);
     }
+}
+
+/// Replaces the contents of `v` (allocation-free once `v` has the capacity).
+fn fill(v: &mut Vec<f64>, values: impl IntoIterator<Item = f64>) {
+    v.clear();
+    v.extend(values);
 }

@@ -1,0 +1,531 @@
+//! Structured covariance kernel: a small vehicle block coupled to fixed,
+//! design-independent road and weighting filters.
+//!
+//! The augmented state is `x = [x_v, x_f, x_w]` (vehicle, road shaping
+//! filter, Wk weighting), with
+//!
+//! ```text
+//! x_v' = A_v x_v + b_v (c_f x_f + d ξ)      (road velocity u = c_f x_f + d ξ)
+//! x_f' = A_f x_f + b_f ξ                      (A_f lower triangular: a cascade)
+//! x_w' = A_w x_w + b_w (c_a x_v)             (A_w block lower triangular, 2×2 blocks)
+//! ```
+//!
+//! The road block `P_ff` and the Wk observability Gramian are solved once
+//! per road (general solver). Per design point only the coupled blocks are
+//! solved, in this order, each exploiting the triangular structure of the
+//! fixed filters:
+//!
+//! 1. `P_vf`: `A_v X + X A_fᵀ + b_v gᵀ = 0`, `g = P_ff c_fᵀ + d b_f`,
+//!    column by column (one n×n solve per filter state);
+//! 2. `P_vv`: `A_v P + P A_vᵀ + b_v hᵀ + h b_vᵀ + d² b_v b_vᵀ = 0`,
+//!    `h = P_vf c_fᵀ` (a dense n(n+1)/2 system);
+//! 3. `P_wf`, then `P_wv` (block rows of A_w), and
+//!    `var(a_w) = c_w P_ww c_wᵀ = 2 (P_wv c_aᵀ)·(L b_w)` with `L` the
+//!    Gramian `A_wᵀ L + L A_w + c_wᵀ c_w = 0` — `P_ww` itself is never formed.
+//!
+//! All work arrays live in a [`Workspace`]: the per-point path allocates
+//! nothing. Stability of `A_v` is decided by the Routh–Hurwitz test on its
+//! characteristic polynomial; the fixed filters are stable by construction
+//! (checked once).
+
+use super::lyapunov::{solve_lyapunov, LyapunovError};
+use crate::statespace::Siso;
+use faer::Mat;
+
+/// Relative margin of the Routh–Hurwitz test (first column of the Routh
+/// array of the frequency-normalised polynomial must exceed it).
+pub const ROUTH_TOLERANCE: f64 = 1e-12;
+
+/// The Wk filter with its precomputed Gramian product.
+#[derive(Debug, Clone)]
+struct WeightingBlock {
+    n: usize,
+    /// A_w row-major.
+    a: Vec<f64>,
+    b: Vec<f64>,
+    /// `L b_w`.
+    lb: Vec<f64>,
+    /// Start of each diagonal block and its size (1 or 2).
+    blocks: Vec<(usize, usize)>,
+}
+
+/// Design-independent part of the augmented system, precomputed once.
+#[derive(Debug, Clone)]
+pub struct Environment {
+    nf: usize,
+    /// A_f row-major, lower triangular.
+    af: Vec<f64>,
+    cf: Vec<f64>,
+    d: f64,
+    /// `g = P_ff c_fᵀ + d b_f`.
+    g: Vec<f64>,
+    wk: Option<WeightingBlock>,
+}
+
+/// Why an environment cannot use the structured kernel.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum EnvironmentError {
+    #[error("road filter is not lower triangular (not a cascade of first-order sections)")]
+    RoadNotTriangular,
+    #[error("weighting filter is not block lower triangular with blocks of size <= 2")]
+    WeightingNotBlockTriangular,
+    #[error("fixed filter covariance: {0}")]
+    Lyapunov(#[from] LyapunovError),
+}
+
+fn row_major(a: &Mat<f64>) -> Vec<f64> {
+    let n = a.nrows();
+    (0..n * n).map(|k| a[(k / n, k % n)]).collect()
+}
+
+/// Diagonal blocks of a block lower-triangular matrix (None if blocks > 2).
+fn diagonal_blocks(a: &Mat<f64>) -> Option<Vec<(usize, usize)>> {
+    let n = a.nrows();
+    let mut blocks = Vec::new();
+    let mut i = 0;
+    while i < n {
+        let size = if i + 1 < n && a[(i, i + 1)] != 0.0 {
+            2
+        } else {
+            1
+        };
+        for r in i..i + size {
+            if (i + size..n).any(|c| a[(r, c)] != 0.0) {
+                return None;
+            }
+        }
+        blocks.push((i, size));
+        i += size;
+    }
+    Some(blocks)
+}
+
+impl Environment {
+    /// Precomputes the fixed blocks for a road shaping filter (driven by unit
+    /// white noise) and an optional weighting filter on body acceleration.
+    pub fn new(road: &Siso, weighting: Option<&Siso>) -> Result<Environment, EnvironmentError> {
+        let nf = road.order();
+        if (0..nf).any(|i| (i + 1..nf).any(|j| road.a[(i, j)] != 0.0)) {
+            return Err(EnvironmentError::RoadNotTriangular);
+        }
+        let bbt = Mat::from_fn(nf, nf, |i, j| road.b[i] * road.b[j]);
+        let p_ff = if nf > 0 {
+            solve_lyapunov(road.a.as_ref(), bbt.as_ref())?
+        } else {
+            Mat::zeros(0, 0)
+        };
+        let g = (0..nf)
+            .map(|i| (0..nf).map(|j| p_ff[(i, j)] * road.c[j]).sum::<f64>() + road.d * road.b[i])
+            .collect();
+        let wk = weighting.map(weighting_block).transpose()?;
+        Ok(Environment {
+            nf,
+            af: row_major(&road.a),
+            cf: road.c.clone(),
+            d: road.d,
+            g,
+            wk,
+        })
+    }
+
+    /// Number of road-filter states.
+    pub fn road_order(&self) -> usize {
+        self.nf
+    }
+
+    /// Whether the weighted acceleration is computed.
+    pub fn has_weighting(&self) -> bool {
+        self.wk.is_some()
+    }
+}
+
+fn weighting_block(w: &Siso) -> Result<WeightingBlock, EnvironmentError> {
+    let n = w.order();
+    let blocks = diagonal_blocks(&w.a).ok_or(EnvironmentError::WeightingNotBlockTriangular)?;
+    let at = w.a.transpose().to_owned();
+    let ctc = Mat::from_fn(n, n, |i, j| w.c[i] * w.c[j]);
+    let l = solve_lyapunov(at.as_ref(), ctc.as_ref())?;
+    let lb = (0..n)
+        .map(|i| (0..n).map(|j| l[(i, j)] * w.b[j]).sum())
+        .collect();
+    Ok(WeightingBlock {
+        n,
+        a: row_major(&w.a),
+        b: w.b.clone(),
+        lb,
+        blocks,
+    })
+}
+
+/// Work arrays for one thread; sized on first use, reused afterwards.
+#[derive(Debug, Clone, Default)]
+pub struct Workspace {
+    /// P_vf, column-major: column k at `k*n..(k+1)*n`.
+    p_vf: Vec<f64>,
+    /// P_wf, column-major (nw per column).
+    p_wf: Vec<f64>,
+    /// P_wv, row-major nw×n.
+    p_wv: Vec<f64>,
+    /// Dense elimination matrix and right-hand side.
+    m: Vec<f64>,
+    rhs: Vec<f64>,
+    /// Symmetric-unknown index map.
+    idx: Vec<usize>,
+    poly: Vec<f64>,
+    tmp: Vec<f64>,
+}
+
+impl Workspace {
+    fn reserve(&mut self, n: usize, env: &Environment) {
+        let nw = env.wk.as_ref().map_or(0, |w| w.n);
+        let nsym = n * (n + 1) / 2;
+        let big = nsym.max(2 * n).max(n);
+        resize(&mut self.p_vf, n * env.nf);
+        resize(&mut self.p_wf, nw * env.nf);
+        resize(&mut self.p_wv, nw * n);
+        resize(&mut self.m, big * big);
+        resize(&mut self.rhs, big);
+        resize(&mut self.poly, 2 * (n + 1) * (n + 1));
+        resize(&mut self.tmp, n * n.max(nw));
+        if self.idx.len() != n * n {
+            self.idx = vec![0; n * n];
+        }
+    }
+}
+
+fn resize(v: &mut Vec<f64>, len: usize) {
+    if v.len() < len {
+        v.resize(len, 0.0);
+    }
+}
+
+/// Vehicle-block covariance and the weighted-acceleration variance.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct BlockCovariance {
+    /// P_vv, row-major n×n.
+    pub p_vv: Vec<f64>,
+    /// `var(a_w)`, (m/s²)²; NaN without a weighting filter.
+    pub a_w_var: f64,
+}
+
+/// Solves the coupled covariance blocks for one vehicle.
+///
+/// `a_v` is the n×n vehicle matrix (row-major), `b_v` its road-velocity
+/// column, `c_a` the body-acceleration row. Returns `false` (and leaves
+/// `out` unspecified) when `A_v` is not Hurwitz.
+pub fn solve_blocks(
+    env: &Environment,
+    a_v: &[f64],
+    b_v: &[f64],
+    c_a: &[f64],
+    ws: &mut Workspace,
+    out: &mut BlockCovariance,
+) -> bool {
+    let n = b_v.len();
+    ws.reserve(n, env);
+    if !is_hurwitz(a_v, n, &mut ws.poly, &mut ws.tmp) {
+        return false;
+    }
+    solve_p_vf(env, a_v, b_v, ws);
+    // h = P_vf c_fᵀ; S = b hᵀ + h bᵀ + d² b bᵀ, into tmp (row-major n×n).
+    let mut h = [0.0; MAX_N];
+    let h = &mut h[..n];
+    for k in 0..env.nf {
+        for i in 0..n {
+            h[i] += ws.p_vf[k * n + i] * env.cf[k];
+        }
+    }
+    let d2 = env.d * env.d;
+    for i in 0..n {
+        for j in 0..n {
+            ws.tmp[i * n + j] = b_v[i] * h[j] + h[i] * b_v[j] + d2 * b_v[i] * b_v[j];
+        }
+    }
+    if out.p_vv.len() != n * n {
+        out.p_vv = vec![0.0; n * n];
+    }
+    symmetric_lyapunov(a_v, n, ws, &mut out.p_vv);
+    out.a_w_var = match &env.wk {
+        Some(w) => weighted_variance(env, w, a_v, b_v, c_a, &out.p_vv, ws),
+        None => f64::NAN,
+    };
+    true
+}
+
+/// `A_v X + X A_fᵀ + b_v gᵀ = 0`, column k: `(A_v + a_kk I) x_k = -b_v g_k - Σ_{j<k} a_kj x_j`.
+fn solve_p_vf(env: &Environment, a_v: &[f64], b_v: &[f64], ws: &mut Workspace) {
+    let (n, nf) = (b_v.len(), env.nf);
+    for k in 0..nf {
+        let akk = env.af[k * nf + k];
+        for i in 0..n {
+            let mut r = -b_v[i] * env.g[k];
+            for j in 0..k {
+                r -= env.af[k * nf + j] * ws.p_vf[j * n + i];
+            }
+            ws.rhs[i] = r;
+            for c in 0..n {
+                ws.m[i * n + c] = a_v[i * n + c] + if i == c { akk } else { 0.0 };
+            }
+        }
+        gauss_solve(&mut ws.m, &mut ws.rhs, n);
+        ws.p_vf[k * n..(k + 1) * n].copy_from_slice(&ws.rhs[..n]);
+    }
+}
+
+/// Solves `A P + P Aᵀ + S = 0` for symmetric P, S given row-major in `ws.tmp`.
+///
+/// The n(n+1)/2 symmetric unknowns form one dense system. A is first
+/// balanced, `A_b = D⁻¹ A D` with D a diagonal of powers of two (exact), so
+/// that positions and velocities in physical units do not cost digits:
+/// `A_b P_b + P_b A_bᵀ + D⁻¹ S D⁻¹ = 0`, `P = D P_b D`.
+fn symmetric_lyapunov(a: &[f64], n: usize, ws: &mut Workspace, p: &mut [f64]) {
+    let mut d = [1.0; MAX_N];
+    balance(a, n, &mut d[..n]);
+    let mut count = 0;
+    for i in 0..n {
+        for j in i..n {
+            ws.idx[i * n + j] = count;
+            ws.idx[j * n + i] = count;
+            count += 1;
+        }
+    }
+    let m = &mut ws.m[..count * count];
+    m.fill(0.0);
+    let ab = |i: usize, j: usize| a[i * n + j] * d[j] / d[i];
+    let mut row = 0;
+    for i in 0..n {
+        for j in i..n {
+            // Σ_k A_ik P_kj + Σ_k A_jk P_ik = -S_ij
+            for k in 0..n {
+                m[row * count + ws.idx[k * n + j]] += ab(i, k);
+                m[row * count + ws.idx[i * n + k]] += ab(j, k);
+            }
+            ws.rhs[row] = -ws.tmp[i * n + j] / (d[i] * d[j]);
+            row += 1;
+        }
+    }
+    gauss_solve(m, &mut ws.rhs, count);
+    for i in 0..n {
+        for j in 0..n {
+            p[i * n + j] = ws.rhs[ws.idx[i * n + j]] * d[i] * d[j];
+        }
+    }
+}
+
+/// Largest vehicle block the kernel's stack arrays hold.
+pub const MAX_N: usize = 16;
+
+/// Diagonal balancing (LAPACK gebal-style, powers of two, no permutation):
+/// `d` such that rows and columns of `D⁻¹ A D` have comparable norms.
+fn balance(a: &[f64], n: usize, d: &mut [f64]) {
+    d.fill(1.0);
+    for _sweep in 0..8 {
+        let mut changed = false;
+        for i in 0..n {
+            let (mut c, mut r) = (0.0, 0.0);
+            for j in (0..n).filter(|&j| j != i) {
+                c += (a[j * n + i] * d[i] / d[j]).abs();
+                r += (a[i * n + j] * d[j] / d[i]).abs();
+            }
+            if c == 0.0 || r == 0.0 {
+                continue;
+            }
+            let f = 2f64.powi(((r / c).log2() / 2.0).round() as i32);
+            if f != 1.0 {
+                d[i] *= f;
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+}
+
+fn weighted_variance(
+    env: &Environment,
+    w: &WeightingBlock,
+    a_v: &[f64],
+    b_v: &[f64],
+    c_a: &[f64],
+    p_vv: &[f64],
+    ws: &mut Workspace,
+) -> f64 {
+    let (n, nf, nw) = (b_v.len(), env.nf, w.n);
+    // P_wf, column k: (A_w + a_kk I) y_k = -(b_w (c_a x_k) + Σ_{j<k} a_kj y_j).
+    for k in 0..nf {
+        let akk = env.af[k * nf + k];
+        let ca_x: f64 = (0..n).map(|i| c_a[i] * ws.p_vf[k * n + i]).sum();
+        for r in 0..nw {
+            let mut v = -w.b[r] * ca_x;
+            for j in 0..k {
+                v -= env.af[k * nf + j] * ws.p_wf[j * nw + r];
+            }
+            ws.rhs[r] = v;
+        }
+        block_forward_solve(w, akk, &mut ws.rhs[..nw]);
+        ws.p_wf[k * nw..(k + 1) * nw].copy_from_slice(&ws.rhs[..nw]);
+    }
+    // R = b_w (c_a P_vv) + (P_wf c_fᵀ) b_vᵀ, row-major nw×n, in tmp.
+    for r in 0..nw {
+        let pwf_cf: f64 = (0..nf).map(|k| ws.p_wf[k * nw + r] * env.cf[k]).sum();
+        for c in 0..n {
+            let ca_p: f64 = (0..n).map(|i| c_a[i] * p_vv[i * n + c]).sum();
+            ws.tmp[r * n + c] = w.b[r] * ca_p + pwf_cf * b_v[c];
+        }
+    }
+    // P_wv by block rows: A_ii Z_i + Z_i A_vᵀ = -(R_i + Σ_{j<i} A_ij Z_j).
+    for &(start, size) in &w.blocks {
+        let unknowns = size * n;
+        let m = &mut ws.m[..unknowns * unknowns];
+        m.fill(0.0);
+        for a in 0..size {
+            let r = start + a;
+            for c in 0..n {
+                let eq = a * n + c;
+                let mut v = -ws.tmp[r * n + c];
+                for col in 0..start {
+                    v -= w.a[r * nw + col] * ws.p_wv[col * n + c];
+                }
+                ws.rhs[eq] = v;
+                for b in 0..size {
+                    m[eq * unknowns + b * n + c] += w.a[r * nw + start + b];
+                }
+                for k in 0..n {
+                    m[eq * unknowns + a * n + k] += a_v[c * n + k];
+                }
+            }
+        }
+        gauss_solve(m, &mut ws.rhs, unknowns);
+        for a in 0..size {
+            for c in 0..n {
+                ws.p_wv[(start + a) * n + c] = ws.rhs[a * n + c];
+            }
+        }
+    }
+    // var(a_w) = 2 (P_wv c_aᵀ)·(L b_w)
+    2.0 * (0..nw)
+        .map(|r| (0..n).map(|c| ws.p_wv[r * n + c] * c_a[c]).sum::<f64>() * w.lb[r])
+        .sum::<f64>()
+}
+
+/// Solves `(A_w + λ I) y = rhs` in place by forward substitution over the
+/// diagonal blocks of the block lower-triangular A_w.
+fn block_forward_solve(w: &WeightingBlock, lambda: f64, y: &mut [f64]) {
+    let nw = w.n;
+    for &(s, size) in &w.blocks {
+        for r in s..s + size {
+            for c in 0..s {
+                y[r] -= w.a[r * nw + c] * y[c];
+            }
+        }
+        if size == 1 {
+            y[s] /= w.a[s * nw + s] + lambda;
+        } else {
+            let (a11, a12) = (w.a[s * nw + s] + lambda, w.a[s * nw + s + 1]);
+            let (a21, a22) = (w.a[(s + 1) * nw + s], w.a[(s + 1) * nw + s + 1] + lambda);
+            let det = a11 * a22 - a12 * a21;
+            let (r1, r2) = (y[s], y[s + 1]);
+            y[s] = (a22 * r1 - a12 * r2) / det;
+            y[s + 1] = (a11 * r2 - a21 * r1) / det;
+        }
+    }
+}
+
+/// Gaussian elimination with partial pivoting on the leading n×n of `m`
+/// (row-major, stride n); `rhs` becomes the solution.
+fn gauss_solve(m: &mut [f64], rhs: &mut [f64], n: usize) {
+    for k in 0..n {
+        let mut p = k;
+        for i in k + 1..n {
+            if m[i * n + k].abs() > m[p * n + k].abs() {
+                p = i;
+            }
+        }
+        if p != k {
+            for c in 0..n {
+                m.swap(k * n + c, p * n + c);
+            }
+            rhs.swap(k, p);
+        }
+        let inv = 1.0 / m[k * n + k];
+        for i in k + 1..n {
+            let f = m[i * n + k] * inv;
+            if f != 0.0 {
+                for c in k + 1..n {
+                    m[i * n + c] -= f * m[k * n + c];
+                }
+                rhs[i] -= f * rhs[k];
+            }
+        }
+    }
+    for k in (0..n).rev() {
+        let mut v = rhs[k];
+        for c in k + 1..n {
+            v -= m[k * n + c] * rhs[c];
+        }
+        rhs[k] = v / m[k * n + k];
+    }
+}
+
+/// Routh–Hurwitz test: every eigenvalue of the n×n row-major `a` has a
+/// negative real part (with margin [`ROUTH_TOLERANCE`] after normalising
+/// the polynomial's frequency scale).
+pub fn is_hurwitz(a: &[f64], n: usize, poly: &mut Vec<f64>, tmp: &mut Vec<f64>) -> bool {
+    if a.iter().take(n * n).any(|v| !v.is_finite()) {
+        return false;
+    }
+    resize(poly, 2 * (n + 1) * (n + 1));
+    resize(tmp, 2 * n * n);
+    // Faddeev–LeVerrier: coefficients c[0..=n] of det(sI - A), c[0] = 1.
+    let (coef, table) = poly.split_at_mut(n + 1);
+    let (mk, amk) = tmp.split_at_mut(n * n);
+    coef[0] = 1.0;
+    mk[..n * n].fill(0.0);
+    for k in 1..=n {
+        // M_k = A M_{k-1} + c_{k-1} I ; c_k = -tr(A M_k)/k
+        for i in 0..n {
+            for j in 0..n {
+                let s: f64 = (0..n).map(|l| a[i * n + l] * mk[l * n + j]).sum();
+                amk[i * n + j] = s + if i == j { coef[k - 1] } else { 0.0 };
+            }
+        }
+        mk[..n * n].copy_from_slice(&amk[..n * n]);
+        let tr: f64 = (0..n)
+            .map(|i| (0..n).map(|l| a[i * n + l] * mk[l * n + i]).sum::<f64>())
+            .sum();
+        coef[k] = -tr / k as f64;
+    }
+    if coef[n] <= 0.0 {
+        return false;
+    }
+    // Normalise s = ω t with ω = c_n^(1/n) so all coefficients are O(1).
+    let omega = coef[n].powf(1.0 / n as f64);
+    for (k, c) in coef.iter_mut().enumerate() {
+        *c /= omega.powi(k as i32);
+    }
+    routh_first_column_positive(coef, table, n)
+}
+
+fn routh_first_column_positive(coef: &[f64], table: &mut [f64], n: usize) -> bool {
+    // Rows of the Routh array, each of width w = n/2 + 1.
+    let w = n / 2 + 1;
+    let rows = n + 1;
+    let t = &mut table[..rows * w];
+    t.fill(0.0);
+    for (k, &c) in coef.iter().enumerate() {
+        t[(k % 2) * w + k / 2] = c;
+    }
+    let scale = coef.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+    for r in 2..rows {
+        let pivot = t[(r - 1) * w];
+        if pivot <= ROUTH_TOLERANCE * scale {
+            return false;
+        }
+        for c in 0..w - 1 {
+            t[r * w + c] =
+                (pivot * t[(r - 2) * w + c + 1] - t[(r - 2) * w] * t[(r - 1) * w + c + 1]) / pivot;
+        }
+    }
+    (0..rows).all(|r| t[r * w] > ROUTH_TOLERANCE * scale)
+}

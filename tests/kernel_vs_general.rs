@@ -1,0 +1,141 @@
+//! The structured per-point kernel (what `regenopt run` uses) against the
+//! general route: one dense faer Bartels–Stewart solve of the whole
+//! augmented system, over the whole domain a study grid can reach.
+
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use regenopt::actuator::Actuator;
+use regenopt::design::{Design, RoadLevel, RoadSpec};
+use regenopt::model::quarter::QuarterCar;
+use regenopt::road::FilterFit;
+use regenopt::{Evaluation, OUTPUT_NAMES};
+
+fn log_uniform(rng: &mut StdRng, lo: f64, hi: f64) -> f64 {
+    (rng.random::<f64>() * (hi / lo).ln()).exp() * lo
+}
+
+/// A random design in the domain studies sweep: electrical damping
+/// 100–40 000 N s/m (R derived from it), passive up to 5 000, skyhook up to 5 000.
+fn random_design(rng: &mut StdRng, waviness: f64, cutoff: f64) -> Design {
+    let motor_constant = log_uniform(rng, 20.0, 400.0);
+    let damping_multiplier = log_uniform(rng, 0.2, 5.0);
+    let coil_resistance = if rng.random::<bool>() {
+        0.0
+    } else {
+        log_uniform(rng, 0.01, 2.0)
+    };
+    let c_e = log_uniform(rng, 100.0, 40_000.0);
+    let load_resistance =
+        (damping_multiplier * motor_constant * motor_constant / c_e - coil_resistance).max(0.01);
+    Design {
+        vehicle: QuarterCar {
+            sprung_mass: log_uniform(rng, 150.0, 600.0),
+            unsprung_mass: log_uniform(rng, 15.0, 80.0),
+            suspension_stiffness: log_uniform(rng, 5e3, 5e4),
+            tire_stiffness: log_uniform(rng, 8e4, 4e5),
+            tire_damping: if rng.random::<bool>() {
+                0.0
+            } else {
+                log_uniform(rng, 10.0, 500.0)
+            },
+            passive_damping: if rng.random::<bool>() {
+                0.0
+            } else {
+                log_uniform(rng, 100.0, 5000.0)
+            },
+        },
+        actuator: Actuator {
+            motor_constant,
+            coil_resistance,
+            load_resistance,
+            skyhook_gain: if rng.random::<bool>() {
+                0.0
+            } else {
+                log_uniform(rng, 10.0, 5000.0)
+            },
+            damping_multiplier,
+        },
+        road: RoadSpec::Random {
+            level: RoadLevel::GqN0(log_uniform(rng, 16e-6, 4096e-6)),
+            waviness,
+            speed: log_uniform(rng, 5.0, 60.0),
+            cutoff,
+            fit: FilterFit::default(),
+        },
+    }
+}
+
+fn compare(d: &Design, tol: f64) -> f64 {
+    let fast = d.evaluate();
+    let reference = d.evaluate_reference();
+    match (&fast, &reference) {
+        (Evaluation::Stable(f), Evaluation::Stable(r)) => {
+            let mut worst: f64 = 0.0;
+            for (k, (a, b)) in f.values().iter().zip(r.values()).enumerate() {
+                let err = (a - b).abs() / b.abs().max(1e-300);
+                assert!(
+                    err <= tol,
+                    "{}: kernel {a:e} vs general {b:e} (rel {err:e}) for {d:?}",
+                    OUTPUT_NAMES[k]
+                );
+                worst = worst.max(err);
+            }
+            worst
+        }
+        _ => panic!("kernel {fast:?} vs general {reference:?} for {d:?}"),
+    }
+}
+
+#[test]
+fn white_road_kernel_matches_general_solver() {
+    let mut rng = StdRng::seed_from_u64(11);
+    let worst = (0..400)
+        .map(|_| compare(&random_design(&mut rng, 2.0, 0.0), 1e-9))
+        .fold(0.0, f64::max);
+    println!("white road: worst relative difference {worst:.2e}");
+}
+
+#[test]
+fn fitted_and_cutoff_roads_kernel_matches_general_solver() {
+    let mut rng = StdRng::seed_from_u64(12);
+    let mut worst: f64 = 0.0;
+    for (w, nc) in [(2.1, 0.0), (2.5, 0.0), (1.8, 0.0), (2.0, 0.01), (2.1, 0.02)] {
+        for _ in 0..40 {
+            worst = worst.max(compare(&random_design(&mut rng, w, nc), 1e-8));
+        }
+    }
+    println!("fitted roads: worst relative difference {worst:.2e}");
+}
+
+#[test]
+fn extreme_damping_sweep_kernel_matches_general_solver() {
+    // Passive damping 200–40 000 N s/m: the range where an unbalanced solve lost digits.
+    let mut rng = StdRng::seed_from_u64(13);
+    let mut d = random_design(&mut rng, 2.0, 0.0);
+    d.vehicle = QuarterCar::paper();
+    d.actuator.skyhook_gain = 0.0;
+    for i in 0..=40 {
+        d.vehicle.passive_damping = 200.0 * 200f64.powf(i as f64 / 40.0);
+        compare(&d, 1e-9);
+    }
+}
+
+#[test]
+fn stability_verdicts_agree() {
+    // No damping at all: marginally stable (undamped modes) -> unstable verdict from both.
+    let mut rng = StdRng::seed_from_u64(14);
+    let mut d = random_design(&mut rng, 2.0, 0.0);
+    d.vehicle.passive_damping = 0.0;
+    d.vehicle.tire_damping = 0.0;
+    d.actuator.skyhook_gain = 0.0;
+    d.actuator.damping_multiplier = 0.0;
+    assert_eq!(d.evaluate(), Evaluation::Unstable);
+    assert_eq!(d.evaluate_reference(), Evaluation::Unstable);
+    for w in [2.0, 2.1] {
+        if let RoadSpec::Random { waviness, .. } = &mut d.road {
+            *waviness = w;
+        }
+        assert_eq!(d.evaluate(), Evaluation::Unstable);
+        assert_eq!(d.evaluate_reference(), Evaluation::Unstable);
+    }
+}
