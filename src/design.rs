@@ -152,10 +152,13 @@ impl Design {
         self.vehicle
             .state_space_into(&self.actuator, ev.system_mut());
         match self.road {
-            RoadSpec::Harmonic(h) => harmonic_response(ev.system(), &h, Some(&wk_filter())),
+            RoadSpec::Harmonic(h) => {
+                let wk = ev.options().weighted_acceleration.then(wk_filter);
+                harmonic_response(ev.system(), &h, wk.as_ref())
+            }
             RoadSpec::Random { .. } => {
                 let road = self.road.random_road().expect("random road");
-                ev.random_response(&road, true)
+                ev.random_response(&road)
             }
         }
     }
@@ -172,7 +175,7 @@ impl Design {
             RoadSpec::Harmonic(h) => harmonic_response(&system, &h, Some(&wk)),
             RoadSpec::Random { .. } => {
                 let road = self.road.random_road().expect("random road");
-                random_response(&system, &road.shaping_filter(), Some(&wk))
+                random_response(&system, &road, Some(&wk))
             }
         }
     }

@@ -9,10 +9,8 @@ use std::ops::Range;
 /// One evaluated grid point.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PointResult {
-    /// Position in grid order.
+    /// Position in grid order (its grid values are `Study::grid_values(index)`).
     pub index: usize,
-    /// Grid values, one per axis.
-    pub grid: Vec<f64>,
     pub evaluation: Evaluation,
 }
 
@@ -27,7 +25,8 @@ pub struct SweepSummary {
 }
 
 impl SweepSummary {
-    fn add(&mut self, chunk: &[PointResult]) {
+    /// Adds the counts of a chunk of results.
+    pub fn add(&mut self, chunk: &[PointResult]) {
         self.points += chunk.len();
         for r in chunk {
             match r.evaluation {
@@ -39,19 +38,10 @@ impl SweepSummary {
     }
 }
 
-/// Evaluates one grid point with a per-thread evaluator.
-pub fn evaluate_point(study: &Study, index: usize, ev: &mut Evaluator) -> PointResult {
-    PointResult {
-        index,
-        grid: study.grid_values(index),
-        evaluation: study.design(index).evaluate_with(ev),
-    }
-}
-
 /// Evaluates `range` of the grid in chunks of `chunk_size` points, each
 /// chunk in parallel on the current rayon pool, and passes every chunk to
 /// `sink` in grid order. Results do not depend on the thread count: each
-/// point is computed independently and chunks are delivered in order.
+/// point is computed independently of the others and of the order of work.
 pub fn sweep<E>(
     study: &Study,
     range: Range<usize>,
@@ -60,16 +50,30 @@ pub fn sweep<E>(
 ) -> Result<SweepSummary, E> {
     let mut summary = SweepSummary::default();
     let chunk_size = chunk_size.max(1);
+    let options = study.options;
     let mut start = range.start;
     while start < range.end {
         let end = (start + chunk_size).min(range.end);
         let chunk: Vec<PointResult> = (start..end)
             .into_par_iter()
-            .map_init(Evaluator::new, |ev, i| evaluate_point(study, i, ev))
+            .map_init(
+                || Evaluator::with_options(options),
+                |ev, index| PointResult {
+                    index,
+                    evaluation: study.design(index).evaluate_with(ev),
+                },
+            )
             .collect();
         summary.add(&chunk);
         sink(&chunk)?;
         start = end;
     }
     Ok(summary)
+}
+
+/// The grid indices of shard `k` (1-based) of `n`: contiguous, in grid order,
+/// sizes differing by at most one.
+pub fn shard_range(total: usize, k: usize, n: usize) -> Range<usize> {
+    let bound = |i: usize| ((total as u128 * i as u128) / n as u128) as usize;
+    bound(k - 1)..bound(k)
 }

@@ -8,6 +8,7 @@
 //! sweep engine ([`engine`]) → CSV ([`output`]).
 
 pub mod actuator;
+pub mod bench;
 pub mod covariance;
 pub mod design;
 pub mod engine;
@@ -15,6 +16,7 @@ pub mod linalg;
 pub mod model;
 pub mod output;
 pub mod response;
+pub mod run;
 pub mod road;
 pub mod statespace;
 pub mod study;

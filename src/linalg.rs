@@ -1,4 +1,4 @@
-//! Small dense helpers shared by the frequency-domain code.
+//! Small dense helpers for the per-point kernels and frequency responses.
 
 use num_complex::Complex64;
 
@@ -35,3 +35,40 @@ pub fn complex_solve_in_place(m: &mut [Vec<Complex64>], rhs: &mut [Complex64]) {
         rhs[k] = acc / m[k][k];
     }
 }
+
+/// Gaussian elimination with partial pivoting on the leading n×n of `m`
+/// (row-major, stride n); `rhs` becomes the solution.
+pub fn solve_dense_in_place(m: &mut [f64], rhs: &mut [f64], n: usize) {
+    for k in 0..n {
+        let mut p = k;
+        for i in k + 1..n {
+            if m[i * n + k].abs() > m[p * n + k].abs() {
+                p = i;
+            }
+        }
+        if p != k {
+            for c in 0..n {
+                m.swap(k * n + c, p * n + c);
+            }
+            rhs.swap(k, p);
+        }
+        let inv = 1.0 / m[k * n + k];
+        for i in k + 1..n {
+            let f = m[i * n + k] * inv;
+            if f != 0.0 {
+                for c in k + 1..n {
+                    m[i * n + c] -= f * m[k * n + c];
+                }
+                rhs[i] -= f * rhs[k];
+            }
+        }
+    }
+    for k in (0..n).rev() {
+        let mut v = rhs[k];
+        for c in k + 1..n {
+            v -= m[k * n + c] * rhs[c];
+        }
+        rhs[k] = v / m[k * n + k];
+    }
+}
+

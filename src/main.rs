@@ -1,9 +1,9 @@
-//! `regenopt` command line: parses arguments, calls the library, reports errors.
+//! `regenopt` command line: parses arguments, calls the library, reports
+//! errors as one line on stderr with a non-zero exit code.
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use regenopt::engine::sweep;
-use regenopt::output::{points_header, AtomicCsv};
+use regenopt::run::{merge, parse_shard, run_study, RunSettings};
 use regenopt::Study;
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
@@ -11,11 +11,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 #[derive(Parser)]
-#[command(
-    name = "regenopt",
-    version,
-    about = "Design optimiser for regenerative vehicle suspensions"
-)]
+#[command(name = "regenopt", version, about = "Design optimiser for regenerative vehicle suspensions")]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -27,15 +23,30 @@ enum Command {
     Run {
         /// Study file (TOML).
         study: PathBuf,
-        /// Output directory (created if missing).
+        /// Output directory (created if missing; must not already hold a run unless --resume).
         #[arg(long)]
         out: PathBuf,
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// Evaluate only shard K of N (1 <= K <= N): a contiguous 1/N slice of the grid.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        /// Finish an interrupted run in DIR.
+        #[arg(long)]
+        resume: bool,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+    },
+    /// Combine the complete shard directories of one study into one result.
+    Merge {
+        /// Shard run directories (any order).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
     },
 }
 
@@ -46,8 +57,13 @@ fn main() -> ExitCode {
             study,
             out,
             threads,
+            shard,
+            resume,
             quiet,
-        } => run(&study, &out, threads, quiet),
+        } => run(&study, &out, threads, shard.as_deref(), resume, quiet),
+        Command::Merge { dirs, out } => merge(&dirs, &out)
+            .map(|rows| eprintln!("merged {} shard(s): {rows} rows -> {}", dirs.len(), out.join("points.csv").display()))
+            .map_err(|e| e.to_string()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -58,61 +74,52 @@ fn main() -> ExitCode {
     }
 }
 
-/// Points per committed chunk.
-const CHUNK: usize = 8192;
-
 fn run(
     study_path: &PathBuf,
     out: &PathBuf,
     threads: Option<usize>,
+    shard: Option<&str>,
+    resume: bool,
     quiet: bool,
 ) -> Result<(), String> {
     let study = Study::from_file(study_path).map_err(|e| e.to_string())?;
-    let points_path = out.join("points.csv");
-    if points_path.exists() {
-        return Err(format!(
-            "{} already exists: remove it or choose another --out",
-            points_path.display()
-        ));
-    }
-    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    let shard = shard.map(parse_shard).transpose()?.unwrap_or((1, 1));
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .build()
         .map_err(|e| format!("cannot start {threads:?} threads: {e}"))?;
+    // Parallelism is across design points; faer must not nest its own threads.
     faer::set_global_parallelism(faer::Par::Seq);
 
-    let total = study.point_count();
+    let total = regenopt::engine::shard_range(study.point_count(), shard.0, shard.1).len();
     let bar = progress_bar(total as u64, quiet);
     let started = Instant::now();
-    let mut csv = AtomicCsv::create(&points_path, &points_header(&study))
-        .map_err(|e| format!("cannot write {}: {e}", points_path.display()))?;
-    let swept = pool.install(|| {
-        sweep(&study, 0..total, CHUNK, |chunk| {
-            bar.inc(chunk.len() as u64);
-            csv.write_points(chunk)
-        })
-    });
-    let summary = match swept {
-        Ok(s) => s,
-        Err(e) => {
-            csv.abandon();
-            return Err(format!("writing {}: {e}", points_path.display()));
-        }
-    };
-    csv.finish()
-        .map_err(|e| format!("writing {}: {e}", points_path.display()))?;
+    let settings = RunSettings { shard, resume };
+    let report = pool
+        .install(|| run_study(&study, out, settings, |rows| bar.inc(rows as u64)))
+        .map_err(|e| e.to_string())?;
     bar.finish_and_clear();
     let secs = started.elapsed().as_secs_f64();
+    let s = report.summary;
+    let resumed = if report.resumed_rows > 0 {
+        format!(", {} resumed", report.resumed_rows)
+    } else {
+        String::new()
+    };
+    let shard_note = if shard.1 > 1 {
+        format!(" shard {}/{}", shard.0, shard.1)
+    } else {
+        String::new()
+    };
     eprintln!(
-        "{}: {} points ({} unstable, {} invalid) in {:.3} s ({:.0} points/s) -> {}",
+        "{}{shard_note}: {} points evaluated{resumed} ({} unstable, {} invalid) in {:.3} s ({:.0} points/s) -> {}",
         study.name,
-        summary.points,
-        summary.unstable,
-        summary.invalid,
+        s.points,
+        s.unstable,
+        s.invalid,
         secs,
-        summary.points as f64 / secs.max(1e-9),
-        points_path.display()
+        s.points as f64 / secs.max(1e-9),
+        out.join("points.csv").display()
     );
     Ok(())
 }
@@ -123,7 +130,7 @@ fn progress_bar(total: u64, quiet: bool) -> ProgressBar {
     }
     let bar = ProgressBar::new(total);
     bar.set_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} points  {per_sec}  ETA {eta}")
+        ProgressStyle::with_template("{bar:40} {human_pos}/{human_len} points  {per_sec}  ETA {eta}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     bar

@@ -1,14 +1,20 @@
-//! CSV output of sweep results. Files are written under a temporary name and
-//! renamed when complete, so a result file is never seen half-written.
+//! CSV output of sweep results and the files of a run directory.
+//!
+//! Rows are formatted in parallel into byte buffers (floats as the shortest
+//! text that parses back to the same f64, via `ryu`; non-finite and absent
+//! values empty) and appended to `points.csv.partial`; the file is renamed to
+//! `points.csv` only when complete, so a result file is never seen
+//! half-written.
 
 use crate::engine::PointResult;
 use crate::response::{Evaluation, OUTPUT_NAMES};
 use crate::study::Study;
-use std::fs::File;
-use std::io::{self, BufWriter, Write};
+use rayon::prelude::*;
+use std::fs::{File, OpenOptions};
+use std::io::{self, BufRead, BufReader, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
-/// Header of `points.csv`: the grid keys, `stable`, then the outputs.
+/// Column names of `points.csv`: the grid keys, `stable`, then the outputs.
 pub fn points_header(study: &Study) -> Vec<String> {
     study
         .axes
@@ -19,94 +25,141 @@ pub fn points_header(study: &Study) -> Vec<String> {
         .collect()
 }
 
-/// Shortest decimal text that parses back to the same f64 (Rust's `Display`
-/// guarantees the round trip); non-finite values are written empty.
-pub fn format_f64(v: f64) -> String {
+/// The header line of `points.csv`, with its newline.
+pub fn header_line(study: &Study) -> Vec<u8> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(points_header(study)).expect("in-memory write");
+    w.into_inner().expect("in-memory write")
+}
+
+/// Appends the shortest round-trip text of `v` (nothing if non-finite).
+pub fn push_f64(out: &mut Vec<u8>, v: f64) {
     if v.is_finite() {
-        format!("{v}")
-    } else {
-        String::new()
+        out.extend_from_slice(ryu::Buffer::new().format_finite(v).as_bytes());
     }
 }
 
-fn record(r: &PointResult) -> Vec<String> {
-    let mut row: Vec<String> = r.grid.iter().map(|&v| format_f64(v)).collect();
+/// Appends one CSV row for `r`. Grid keys and numbers never need quoting.
+fn push_row(out: &mut Vec<u8>, study: &Study, r: &PointResult) {
+    for axis_value in study.grid_values(r.index) {
+        push_f64(out, axis_value);
+        out.push(b',');
+    }
     match &r.evaluation {
         Evaluation::Stable(o) => {
-            row.push("true".into());
-            row.extend(o.values().iter().map(|&v| format_f64(v)));
+            out.extend_from_slice(b"true");
+            for v in o.values() {
+                out.push(b',');
+                push_f64(out, v);
+            }
         }
         Evaluation::Unstable | Evaluation::Invalid(_) => {
-            row.push("false".into());
-            row.extend(OUTPUT_NAMES.iter().map(|_| String::new()));
+            out.extend_from_slice(b"false");
+            out.extend(std::iter::repeat_n(b',', OUTPUT_NAMES.len()));
         }
     }
-    row
+    out.push(b'\n');
 }
 
-/// A CSV file being written under `<path>.partial`, renamed on `finish`.
-pub struct AtomicCsv {
-    writer: csv::Writer<BufWriter<File>>,
-    partial: PathBuf,
-    path: PathBuf,
-}
-
-impl AtomicCsv {
-    /// Starts `path` (as `<path>.partial`) with the given header.
-    pub fn create(path: &Path, header: &[String]) -> io::Result<AtomicCsv> {
-        let partial = partial_path(path);
-        let file = File::create(&partial)?;
-        let mut writer = csv::Writer::from_writer(BufWriter::new(file));
-        writer.write_record(header).map_err(io::Error::other)?;
-        Ok(AtomicCsv {
-            writer,
-            partial,
-            path: path.to_path_buf(),
+/// Formats a chunk of results as CSV rows, in parallel, in order.
+pub fn format_rows(study: &Study, chunk: &[PointResult]) -> Vec<u8> {
+    let parts: Vec<Vec<u8>> = chunk
+        .par_chunks(512)
+        .map(|part| {
+            let mut buf = Vec::with_capacity(part.len() * 200);
+            for r in part {
+                push_row(&mut buf, study, r);
+            }
+            buf
         })
-    }
-
-    /// Appends sweep results as rows.
-    pub fn write_points(&mut self, chunk: &[PointResult]) -> io::Result<()> {
-        for r in chunk {
-            self.writer
-                .write_record(record(r))
-                .map_err(io::Error::other)?;
-        }
-        Ok(())
-    }
-
-    /// Flushes, syncs and renames the file to its final name.
-    pub fn finish(self) -> io::Result<()> {
-        let file = self
-            .writer
-            .into_inner()
-            .map_err(|e| io::Error::other(e.to_string()))?
-            .into_inner()
-            .map_err(|e| e.into_error())?;
-        file.sync_all()?;
-        drop(file);
-        std::fs::rename(&self.partial, &self.path)
-    }
-
-    /// Removes the partial file (on error).
-    pub fn abandon(self) {
-        let partial = self.partial.clone();
-        drop(self);
-        let _ = std::fs::remove_file(partial);
-    }
+        .collect();
+    parts.concat()
 }
 
-fn partial_path(path: &Path) -> PathBuf {
+/// `<path>.partial`.
+pub fn partial_path(path: &Path) -> PathBuf {
     let mut name = path.as_os_str().to_owned();
     name.push(".partial");
     PathBuf::from(name)
 }
 
-/// Writes `text` to `path` atomically (temporary file, then rename).
-pub fn write_atomic(path: &Path, text: &str) -> io::Result<()> {
+/// Writes `bytes` to `path` atomically: a synced temporary file, then rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     let partial = partial_path(path);
     let mut f = File::create(&partial)?;
-    f.write_all(text.as_bytes())?;
+    f.write_all(bytes)?;
     f.sync_all()?;
-    std::fs::rename(partial, path)
+    drop(f);
+    std::fs::rename(partial, path)?;
+    sync_parent(path)
+}
+
+/// Makes a rename in `path`'s directory durable.
+pub fn sync_parent(path: &Path) -> io::Result<()> {
+    match path.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() => File::open(dir)?.sync_all(),
+        _ => File::open(".")?.sync_all(),
+    }
+}
+
+/// An append-only data file whose committed length is known.
+pub struct AppendFile {
+    file: File,
+    /// Bytes written so far (committed or not).
+    pub len: u64,
+}
+
+impl AppendFile {
+    /// Creates (truncating) `path`.
+    pub fn create(path: &Path) -> io::Result<AppendFile> {
+        Ok(AppendFile {
+            file: File::create(path)?,
+            len: 0,
+        })
+    }
+
+    /// Opens `path` and cuts it back to `len` bytes (the last commit).
+    pub fn resume(path: &Path, len: u64) -> io::Result<AppendFile> {
+        let mut file = OpenOptions::new().read(true).write(true).open(path)?;
+        let actual = file.metadata()?.len();
+        if actual < len {
+            return Err(io::Error::new(
+                io::ErrorKind::UnexpectedEof,
+                format!(
+                    "{} has {actual} bytes but {len} were committed",
+                    path.display()
+                ),
+            ));
+        }
+        file.set_len(len)?;
+        file.seek(SeekFrom::End(0))?;
+        Ok(AppendFile { file, len })
+    }
+
+    pub fn append(&mut self, bytes: &[u8]) -> io::Result<()> {
+        self.file.write_all(bytes)?;
+        self.len += bytes.len() as u64;
+        Ok(())
+    }
+
+    /// Makes everything appended so far durable.
+    pub fn sync(&mut self) -> io::Result<()> {
+        self.file.sync_data()
+    }
+}
+
+/// Copies the rows of CSV file `src` (without its header line) to `out`,
+/// after checking that the header equals `header`.
+pub fn copy_rows(src: &Path, header: &[u8], out: &mut impl Write) -> io::Result<u64> {
+    let mut reader = BufReader::new(File::open(src)?);
+    let mut first = Vec::new();
+    reader.read_until(b'\n', &mut first)?;
+    if first != header {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidData,
+            format!("{} has a different header", src.display()),
+        ));
+    }
+    let mut rest = reader.take(u64::MAX);
+    io::copy(&mut rest, out)
 }

@@ -2,6 +2,7 @@
 //! of a random-road response or from the steady state of a harmonic one.
 
 use crate::covariance::lyapunov::{solve_lyapunov, spectral_abscissa, LyapunovError};
+use crate::linalg::solve_dense_in_place;
 use crate::covariance::structured::{solve_blocks, BlockCovariance, Environment, Workspace};
 use crate::model::VehicleSystem;
 use crate::road::{HarmonicRoad, RandomRoad};
@@ -174,12 +175,15 @@ pub fn augmented_system(
 /// This is the reference the structured kernel is validated against.
 pub fn random_response(
     vehicle: &VehicleSystem,
-    road: &Siso,
+    road: &RandomRoad,
     weighting: Option<&Siso>,
 ) -> Evaluation {
     if vehicle.order() > MAX_VEHICLE_STATES {
         return Evaluation::Invalid("vehicle model too large".into());
     }
+    let deficit = road.low_frequency_deficit();
+    let road = road.shaping_filter();
+    let road = &road;
     let (a, noise) = augmented_system(vehicle, road, weighting);
     let n = a.nrows();
     let q = Mat::from_fn(n, n, |i, j| noise[i] * noise[j]);
@@ -199,47 +203,108 @@ pub fn random_response(
         }
         None => f64::NAN,
     };
-    outputs_from_covariance(vehicle, &p_vv, a_w_var)
+    outputs_from_covariance(vehicle, &p_vv, a_w_var, deficit)
 }
 
-/// Outputs from the vehicle-block covariance `p_vv` (row-major) and the
-/// weighted-acceleration variance (NaN when not computed).
-pub fn outputs_from_covariance(vehicle: &VehicleSystem, p_vv: &[f64], a_w_var: f64) -> Evaluation {
-    let rms = |row: &[f64]| quad(row, p_vv).max(0.0).sqrt();
-    let (mean, mean_sq) = quadratic_moments(&vehicle.power, p_vv, vehicle.order());
+/// Outputs from the vehicle-block covariance `p_vv` of the fitted road
+/// (row-major), the weighted-acceleration variance (NaN when not computed)
+/// and the road-velocity variance the fit misses at very low frequency
+/// ([`RandomRoad::low_frequency_deficit`]), which enters as the quasi-static
+/// response `x_dc x_dcᵀ`, `x_dc = −A⁻¹ b`. (Wk's DC gain is zero, so
+/// `a_w_rms` needs no such term.)
+pub fn outputs_from_covariance(
+    vehicle: &VehicleSystem,
+    p_vv: &[f64],
+    a_w_var: f64,
+    low_frequency_deficit: f64,
+) -> Evaluation {
+    let n = vehicle.order();
+    let mut p = [0.0; MAX_VEHICLE_STATES * MAX_VEHICLE_STATES];
+    let p = &mut p[..n * n];
+    p.copy_from_slice(&p_vv[..n * n]);
+    if low_frequency_deficit != 0.0 {
+        let mut m = [0.0; MAX_VEHICLE_STATES * MAX_VEHICLE_STATES];
+        m[..n * n].copy_from_slice(&vehicle.a);
+        let mut x_dc = [0.0; MAX_VEHICLE_STATES];
+        for (x, b) in x_dc.iter_mut().zip(&vehicle.b) {
+            *x = -b;
+        }
+        solve_dense_in_place(&mut m[..n * n], &mut x_dc[..n], n);
+        for i in 0..n {
+            for j in 0..n {
+                p[i * n + j] += x_dc[i] * x_dc[j] * low_frequency_deficit;
+            }
+        }
+    }
+    let rms = |row: &[f64]| quad(row, p).max(0.0).sqrt();
+    let (mean, mean_sq) = quadratic_moments(&vehicle.power, p, n);
     finish(vehicle, rms, a_w_var.max(0.0).sqrt(), mean, mean_sq)
+}
+
+/// What to compute for each design point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EvalOptions {
+    /// Compute `a_w_rms` (ISO 2631-1 Wk: 8 more states per point). Without
+    /// it the column is left empty.
+    pub weighted_acceleration: bool,
+}
+
+impl Default for EvalOptions {
+    fn default() -> Self {
+        EvalOptions {
+            weighted_acceleration: true,
+        }
+    }
 }
 
 /// The structured fast path with its per-thread state: the fixed filters'
 /// precomputation for the last road seen, and all work arrays.
 #[derive(Debug, Default)]
 pub struct Evaluator {
-    env: Option<(RandomRoad, bool, Environment)>,
+    options: EvalOptions,
+    /// Road and weighting flag the environment was built for, the
+    /// environment, and the road's low-frequency deficit.
+    env: Option<(RandomRoad, bool, Environment, f64)>,
     ws: Workspace,
     cov: BlockCovariance,
     system: VehicleSystem,
 }
 
 impl Evaluator {
+    /// An evaluator computing every output.
     pub fn new() -> Self {
         Self::default()
     }
 
-    /// Random-road outputs of `vehicle` (built with the model's
-    /// `state_space_into` on [`Evaluator::system`]) on `road`.
-    pub fn random_response(&mut self, road: &RandomRoad, weighted: bool) -> Evaluation {
+    /// An evaluator with the given options.
+    pub fn with_options(options: EvalOptions) -> Self {
+        Evaluator {
+            options,
+            ..Self::default()
+        }
+    }
+
+    /// The options this evaluator applies.
+    pub fn options(&self) -> EvalOptions {
+        self.options
+    }
+
+    /// Random-road outputs of the vehicle in [`Evaluator::system`] (filled by
+    /// the model's `state_space_into`) on `road`.
+    pub fn random_response(&mut self, road: &RandomRoad) -> Evaluation {
+        let weighted = self.options.weighted_acceleration;
         let fresh = match &self.env {
-            Some((r, w, _)) => r != road || *w != weighted,
+            Some((r, w, _, _)) => r != road || *w != weighted,
             None => true,
         };
         if fresh {
             let wk = weighted.then(wk_filter);
             match Environment::new(&road.shaping_filter(), wk.as_ref()) {
-                Ok(env) => self.env = Some((*road, weighted, env)),
+                Ok(env) => self.env = Some((*road, weighted, env, road.low_frequency_deficit())),
                 Err(e) => return Evaluation::Invalid(e.to_string()),
             }
         }
-        let env = &self.env.as_ref().expect("environment").2;
+        let (_, _, env, deficit) = self.env.as_ref().expect("environment");
         let sys = &self.system;
         if sys.order() > MAX_VEHICLE_STATES {
             return Evaluation::Invalid("vehicle model too large".into());
@@ -254,7 +319,7 @@ impl Evaluator {
         ) {
             return Evaluation::Unstable;
         }
-        outputs_from_covariance(sys, &self.cov.p_vv, self.cov.a_w_var)
+        outputs_from_covariance(sys, &self.cov.p_vv, self.cov.a_w_var, *deficit)
     }
 
     /// The vehicle system buffer that the next evaluation uses.

@@ -42,17 +42,20 @@ pub struct FilterFit {
 }
 
 impl Default for FilterFit {
-    /// 1e-3 … 1e4 cycles/m at 2.5 sections per decade (18 sections). The
-    /// fitted PSD is within ~1e-5 of the exact one from two decades above
-    /// the lower edge to two below the upper one (the ripple of a 2.5/decade
-    /// grid; the truncated product deviates like (f/f_edge)² near the edges).
-    /// The upper edge is high because the tire deflection keeps an f⁻² tail
-    /// (z2 → -y above wheel hop): at 5 m/s it still lies at 5·10⁴ Hz, so
-    /// every quarter-car output agrees with the exact power law to 1e-4
+    /// 1e-4 … 1e4 cycles/m at 2.5 sections per decade (20 sections). The
+    /// fitted PSD is within ~1e-5 (w = 2.1) to ~5e-5 (w = 2.5) of the exact
+    /// one from two decades above the lower edge to two below the upper one
+    /// (the ripple of a 2.5/decade grid; the truncated product deviates like
+    /// (f/f_edge)² near the edges). The upper edge is high because the tire
+    /// deflection keeps an f^-w tail (z2 → -y above wheel hop): at 5 m/s it
+    /// still lies at 5·10⁴ Hz. Below the lower edge the missing variance is
+    /// added as a quasi-static term ([`RandomRoad::low_frequency_deficit`]).
+    /// With these defaults every quarter-car output agrees with quadrature of
+    /// the exact spectrum to ≤ 6e-5 for 1.8 ≤ w ≤ 2.5 and 5–60 m/s
     /// (tests/quadrature.rs).
     fn default() -> Self {
         FilterFit {
-            band: [1e-3, 1e4],
+            band: [1e-4, 1e4],
             sections_per_decade: 2.5,
         }
     }
@@ -95,17 +98,15 @@ impl RandomRoad {
         self.waviness == 2.0
     }
 
-    /// Shaping filter from unit white noise `ξ` (E[ξ(t)ξ(t+τ)] = δ(τ)) to the
-    /// road velocity `u`, so that `2 |H(j2πf)|² ≈ G_u(f)`. Exact for w = 2;
-    /// otherwise a cascade of first-order sections (see [`fractional_sections`]).
-    pub fn shaping_filter(&self) -> Siso {
+    /// The rational approximation of the velocity spectrum (exact for w = 2).
+    pub fn rational_fit(&self) -> RationalFit {
         let omega_c = 2.0 * PI * self.speed * self.cutoff;
-        let mut sections = Vec::new();
-        if self.cutoff > 0.0 {
-            // s / (s + ω_c): the derivative of the first-order displacement filter.
-            sections.push(Siso::first_order(0.0, omega_c));
-        }
-        let mut gain = self.white_intensity().sqrt();
+        let mut fit = RationalFit {
+            omega_c,
+            pairs: Vec::new(),
+            gain: self.white_intensity().sqrt(),
+            low_edge: 0.0,
+        };
         if !self.is_rational() {
             let alpha = (self.waviness - 2.0) / 2.0;
             let omega0 = 2.0 * PI * self.speed * N0;
@@ -116,30 +117,131 @@ impl RandomRoad {
                 // start the grid three decades below the cut-off.
                 band[0] = band[0].min(1e-3 * omega_c);
             }
-            let (fractional, k) =
-                fractional_sections(alpha, omega_c, band, self.fit.sections_per_decade);
-            sections.extend(fractional);
-            gain *= k * omega0.powf(alpha);
+            let (pairs, k) = fractional_pairs(alpha, band, self.fit.sections_per_decade);
+            fit.pairs = pairs;
+            fit.gain *= k * omega0.powf(alpha);
+            fit.low_edge = band[0] / (2.0 * PI);
         }
-        Siso::cascade(sections.iter()).scaled(gain)
+        fit
+    }
+
+    /// Shaping filter from unit white noise `ξ` (E[ξ(t)ξ(t+τ)] = δ(τ)) to the
+    /// road velocity `u`, so that `2 |H(j2πf)|² ≈ G_u(f)`. Exact for w = 2;
+    /// otherwise a cascade of first-order sections (see [`fractional_pairs`]).
+    pub fn shaping_filter(&self) -> Siso {
+        self.rational_fit().filter()
+    }
+
+    /// Road-velocity variance (m²/s²) that the fitted spectrum misses below
+    /// the frequency where its fit is claimed: `∫_0^{f_m} (G_u − G_fit) df`
+    /// with `f_m` = 30 × the lowest fitted frequency.
+    ///
+    /// Below the fitted band the filter is flat while a w > 2 spectrum keeps
+    /// rising towards 0 Hz, and outputs with a quasi-static response to the
+    /// road *velocity* (suspension travel under skyhook: k1 z1 ≈ −c_sky u)
+    /// integrate it all the way down. At such low frequencies every state
+    /// responds with its DC gain `x_dc = −A⁻¹ b`, so the missing covariance
+    /// is `x_dc x_dcᵀ` times this variance (see `response`). It is zero for
+    /// rational (w = 2) roads.
+    pub fn low_frequency_deficit(&self) -> f64 {
+        if self.is_rational() {
+            return 0.0;
+        }
+        let fit = self.rational_fit();
+        let f_m = 30.0 * fit.low_edge;
+        // Gauss–Legendre in ln f over 16 decades below f_m, then the rest
+        // in closed form (the fit is flat there; the exact spectrum is a
+        // power law, or vanishes like f² with a cut-off).
+        let f_min = f_m * 1e-16;
+        let deficit = gauss_legendre_log(f_min, f_m, |f| self.velocity_psd(f) - fit.psd(f));
+        let below_exact = if self.cutoff > 0.0 {
+            0.0
+        } else {
+            self.velocity_psd(f_min) * f_min / (3.0 - self.waviness)
+        };
+        deficit + below_exact - fit.psd(f_min) * f_min
     }
 }
 
-/// First-order sections whose product approximates `(s + ω_c)^-α` for
-/// `|s + ω_c|` in `band` (rad/s), and the gain `k` that fixes the level:
-/// `k ∏ (s + ω_c + z_i)/(s + ω_c + p_i) ≈ (s + ω_c)^-α`.
+/// ∫ g(f) df over [a, b] by 8-point Gauss–Legendre panels of a quarter
+/// decade in ln f.
+fn gauss_legendre_log(a: f64, b: f64, g: impl Fn(f64) -> f64) -> f64 {
+    const X: [f64; 4] = [0.183_434_642_495_649_8, 0.525_532_409_916_329, 0.796_666_477_413_626_7, 0.960_289_856_497_536_3];
+    const W: [f64; 4] = [0.362_683_783_378_362, 0.313_706_645_877_887_3, 0.222_381_034_453_374_5, 0.101_228_536_290_376_3];
+    let panels = ((b / a).log10() * 4.0).ceil().max(1.0) as usize;
+    let h = (b / a).ln() / panels as f64;
+    (0..panels)
+        .map(|k| {
+            let mid = a.ln() + (k as f64 + 0.5) * h;
+            X.iter()
+                .zip(W)
+                .flat_map(|(&x, w)| [mid - 0.5 * h * x, mid + 0.5 * h * x].map(move |t| (t, w)))
+                .map(|(t, w)| {
+                    let f = t.exp();
+                    w * g(f) * f
+                })
+                .sum::<f64>()
+                * 0.5
+                * h
+        })
+        .sum()
+}
+
+/// A rational road-velocity spectrum: `u = H ξ` with
+/// `H(s) = gain · [s/(s + ω_c)] · ∏ (s + ω_c + z_i)/(s + ω_c + p_i)`
+/// (the cut-off factor only when ω_c > 0).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RationalFit {
+    /// Cut-off, rad/s (0 = none).
+    pub omega_c: f64,
+    /// Zero–pole pairs (z_i, p_i), rad/s, before the shift by ω_c.
+    pub pairs: Vec<(f64, f64)>,
+    pub gain: f64,
+    /// Lowest fitted frequency, Hz (0 for an exact realisation).
+    pub low_edge: f64,
+}
+
+impl RationalFit {
+    /// The filter as a cascade of first-order sections.
+    pub fn filter(&self) -> Siso {
+        let mut sections = Vec::new();
+        if self.omega_c > 0.0 {
+            // s / (s + ω_c): the derivative of the first-order displacement filter.
+            sections.push(Siso::first_order(0.0, self.omega_c));
+        }
+        sections.extend(
+            self.pairs
+                .iter()
+                .map(|&(z, p)| Siso::first_order(self.omega_c + z, self.omega_c + p)),
+        );
+        Siso::cascade(sections.iter()).scaled(self.gain)
+    }
+
+    /// One-sided PSD of `u` for unit white `ξ`, `2 |H(j2πf)|²`, (m/s)²/Hz.
+    pub fn psd(&self, f: f64) -> f64 {
+        let w2 = (2.0 * PI * f).powi(2);
+        let c = self.omega_c;
+        let cut = if c > 0.0 { w2 / (w2 + c * c) } else { 1.0 };
+        let product: f64 = self
+            .pairs
+            .iter()
+            .map(|&(z, p)| (w2 + (c + z).powi(2)) / (w2 + (c + p).powi(2)))
+            .product();
+        2.0 * self.gain * self.gain * cut * product
+    }
+}
+
+/// Zero–pole pairs whose product approximates `s^-α` for `|s|` in `band`
+/// (rad/s), and the gain `k` that fixes the level:
+/// `k ∏ (s + z_i)/(s + p_i) ≈ s^-α`.
 ///
 /// Poles `p_i` are spaced geometrically with ratio `r`, each zero sits at
 /// `z_i = p_i r^α` (an Oustaloup-type recursive distribution): each section
 /// contributes a step of `-α log r` in log-gain spread over its own ratio, so
-/// the mean slope is `-α` and the ripple falls like `exp(-π²/ln r)`. Shifting
-/// by `ω_c` realises the cut-off road exactly in the variable `s + ω_c`.
-pub fn fractional_sections(
-    alpha: f64,
-    omega_c: f64,
-    band: [f64; 2],
-    per_decade: f64,
-) -> (Vec<Siso>, f64) {
+/// the mean slope is `-α` and the ripple falls like `exp(-π²/ln r)`. With a
+/// cut-off the same pairs are used in the variable `s + ω_c`, which realises
+/// `(s + ω_c)^-α` and hence the cut-off spectrum.
+pub fn fractional_pairs(alpha: f64, band: [f64; 2], per_decade: f64) -> (Vec<(f64, f64)>, f64) {
     let decades = (band[1] / band[0]).log10();
     let count = (decades * per_decade).ceil().max(1.0) as usize;
     let ratio = (band[1] / band[0]).powf(1.0 / count as f64);
@@ -149,8 +251,8 @@ pub fn fractional_sections(
             (pole * ratio.powf(alpha), pole)
         })
         .collect();
-    // Level: geometric mean of |∏(jσ)| σ^α over one ratio period at mid band
-    // (σ = |s + ω_c|), where the ripple averages out.
+    // Level: geometric mean of |∏(jσ)| σ^α over one ratio period at mid band,
+    // where the ripple averages out.
     let mid = (band[0] * band[1]).sqrt();
     let samples = 64;
     let mean_log = (0..samples)
@@ -164,11 +266,7 @@ pub fn fractional_sections(
         })
         .sum::<f64>()
         / samples as f64;
-    let sections = pairs
-        .iter()
-        .map(|&(z, p)| Siso::first_order(omega_c + z, omega_c + p))
-        .collect();
-    (sections, (-mean_log).exp())
+    (pairs, (-mean_log).exp())
 }
 
 /// Harmonic road input `y = Y sin(2π f t)` at each wheel.

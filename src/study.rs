@@ -10,6 +10,7 @@
 use crate::actuator::Actuator;
 use crate::design::{Design, RoadLevel, RoadSpec, PARAMETERS};
 use crate::model::quarter::QuarterCar;
+use crate::response::EvalOptions;
 use crate::road::{iso8608_gq_n0, FilterFit, HarmonicRoad};
 use serde::Deserialize;
 use std::collections::HashMap;
@@ -53,7 +54,28 @@ struct StudyFile {
     actuator: ActuatorSection,
     road: RoadSection,
     #[serde(default)]
+    outputs: OutputsSection,
+    #[serde(default)]
     grid: Option<toml::Table>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct OutputsSection {
+    #[serde(default = "yes")]
+    weighted_acceleration: bool,
+}
+
+impl Default for OutputsSection {
+    fn default() -> Self {
+        OutputsSection {
+            weighted_acceleration: true,
+        }
+    }
+}
+
+fn yes() -> bool {
+    true
 }
 
 #[derive(Deserialize)]
@@ -126,6 +148,8 @@ pub struct Study {
     pub base: Design,
     /// Grid axes in file order (the last varies fastest).
     pub axes: Vec<GridAxis>,
+    /// What to compute per point (`[outputs]`).
+    pub options: EvalOptions,
     /// The study file's text, for hashing and provenance.
     pub source: String,
 }
@@ -168,8 +192,26 @@ impl Study {
             description: raw.description,
             base,
             axes,
+            options: EvalOptions {
+                weighted_acceleration: raw.outputs.weighted_acceleration,
+            },
             source: text.to_string(),
         })
+    }
+
+    /// Identity of what this study computes: a 64-bit FNV-1a hash of its
+    /// validated content (base design, options, grid axes and values), so
+    /// comments and formatting do not matter. Shards and resumed runs are
+    /// checked against it.
+    pub fn fingerprint(&self) -> String {
+        let canonical = format!(
+            "regenopt-study-v1|{:?}|{:?}|{:?}",
+            self.base, self.options, self.axes
+        );
+        let hash = canonical.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+            (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
+        });
+        format!("{hash:016x}")
     }
 
     /// Number of grid points (1 for a study without a grid).
@@ -202,6 +244,7 @@ impl Study {
 /// Source text with a map from dotted key paths to lines.
 struct Context {
     file: String,
+    text: String,
     lines: HashMap<String, usize>,
     text_len: usize,
     line_starts: Vec<usize>,
@@ -214,6 +257,7 @@ impl Context {
             .collect();
         let mut cx = Context {
             file: file.to_string(),
+            text: text.to_string(),
             lines: HashMap::new(),
             text_len: text.len(),
             line_starts,
@@ -264,21 +308,25 @@ impl Context {
     }
 
     fn from_toml(&self, e: &toml::de::Error, path: Option<String>) -> StudyError {
-        let message = e.message().trim().to_string();
+        let message = plain_words(e.message().trim());
         let path = path.filter(|p| !p.is_empty() && p != ".");
         let mut line = e.span().map(|s| self.line_of(s.start));
-        let key = match (&path, missing_field(&message)) {
+        let (key, message) = match (&path, missing_field(&message)) {
             // toml reports a missing field at the document start: point at
             // the section it is missing from instead.
             (Some(p), Some(field)) => {
                 line = self.line(p).or(line);
-                Some(format!("{p}.{field}"))
+                let key = format!("{p}.{field}");
+                let message = format!("missing required key `{field}`: expected {}", expected_value(&key));
+                (Some(key), message)
             }
             (None, Some(field)) => {
                 line = None;
-                Some(field.to_string())
+                let message = format!("missing required {} `{field}`", if field == "name" { "key" } else { "section" });
+                (Some(field.to_string()), message)
             }
-            _ => path,
+            _ if message.starts_with("duplicate key") => (e.span().map(|s| self.key_path_at(s.start, s.end)), message),
+            _ => (path, message),
         };
         StudyError {
             file: self.file.clone(),
@@ -286,6 +334,39 @@ impl Context {
             key,
             message,
         }
+    }
+
+    /// Dotted path of the key written at `start..end`: its table header
+    /// (the nearest `[...]` line above) and the key text.
+    fn key_path_at(&self, start: usize, end: usize) -> String {
+        let key = self.text[start..end.min(self.text.len())].trim().trim_matches('"').to_string();
+        let header = self.text[..start]
+            .lines()
+            .rev()
+            .map(str::trim)
+            .find(|l| l.starts_with('['))
+            .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+        match header {
+            Some(h) if !h.is_empty() => format!("{h}.{key}"),
+            _ => key,
+        }
+    }
+}
+
+/// serde's type names in words an engineer reads.
+fn plain_words(message: &str) -> String {
+    message
+        .replace("expected f64", "expected a number")
+        .replace("expected usize", "expected an integer")
+        .replace("expected a sequence", "expected a list")
+        .replace("expected a borrowed string", "expected a string")
+}
+
+/// What a key expects, for messages about missing keys.
+fn expected_value(key: &str) -> String {
+    match PARAMETERS.iter().find(|(p, _)| *p == key) {
+        Some((_, unit)) => format!("a number ({unit})"),
+        None => "a value (see the README's study-file reference)".into(),
     }
 }
 
@@ -405,10 +486,16 @@ fn road(s: &RoadSection, cx: &Context) -> Result<RoadSpec, StudyError> {
     }
     let need = |key: &str, v: Option<f64>| {
         v.ok_or_else(|| {
-            cx.error(
-                "road",
-                format!("missing key `{key}` for road kind \"{}\"", s.kind),
-            )
+            let path = format!("road.{key}");
+            let message = format!(
+                "missing required key `{key}` for road kind \"{}\": expected {}",
+                s.kind,
+                expected_value(&path)
+            );
+            StudyError {
+                key: Some(path),
+                ..cx.error("road", message)
+            }
         })
     };
     if s.kind == "harmonic" {

@@ -71,19 +71,27 @@ fn parse_csv(text: &str) -> (Vec<String>, Vec<Vec<String>>) {
     (header, rows)
 }
 
-/// A float field: must parse and reformat to the same text (shortest
-/// round-trip representation), and be finite.
+/// Significant digits of a decimal number's text (no sign, point, exponent,
+/// leading or trailing zeros).
+fn significant_digits(s: &str) -> String {
+    let mantissa = s.split(['e', 'E']).next().unwrap();
+    let digits: String = mantissa.chars().filter(|c| c.is_ascii_digit()).collect();
+    digits.trim_start_matches('0').trim_end_matches('0').to_string()
+}
+
+/// A float field: must be finite and written with the fewest significant
+/// digits that parse back to the same f64 (Rust's `{:e}` is the shortest
+/// round-trip representation: compare digit strings).
 fn float_field(s: &str, context: &str) -> f64 {
     let v: f64 = s
         .parse()
         .unwrap_or_else(|e| panic!("{context}: `{s}` is not a number: {e}"));
     assert!(v.is_finite(), "{context}: `{s}` is not finite");
     assert_eq!(
-        format!("{v}"),
-        s,
-        "{context}: `{s}` does not round-trip (reads back as {v:?})"
+        significant_digits(s),
+        significant_digits(&format!("{v:e}")),
+        "{context}: `{s}` is not the shortest round-trip text of {v:e}"
     );
-    assert_eq!(v.to_bits(), s.parse::<f64>().unwrap().to_bits());
     v
 }
 
@@ -226,8 +234,8 @@ fn quickstart_run_contract() {
         }
     }
     // The log range includes its end points.
-    assert_eq!(rows[0][1], "5");
-    assert_eq!(rows[39 * 7][1], "200");
+    assert_eq!(rows[0][1].parse::<f64>().unwrap(), 5.0);
+    assert_eq!(rows[39 * 7][1].parse::<f64>().unwrap(), 200.0);
 }
 
 #[test]
@@ -253,8 +261,8 @@ fn second_run_into_same_dir_is_refused() {
         "expected one line on stderr, got:\n{stderr}"
     );
     assert!(
-        lines[0].contains("points.csv") && lines[0].contains("exists"),
-        "message does not say that points.csv exists: {}",
+        lines[0].contains("already holds a run") && lines[0].contains("--resume"),
+        "message does not say that the directory holds a run and how to resume: {}",
         lines[0]
     );
     let after = std::fs::read(out.join("points.csv")).unwrap();
@@ -375,6 +383,76 @@ fn invalid_values_in_every_swept_parameter_do_not_crash_the_run() {
         } else {
             assert_eq!(row[stable_col], "false", "{cx}");
             assert!(row[stable_col + 1..].iter().all(|f| f.is_empty()), "{cx}");
+        }
+    }
+}
+
+#[test]
+fn multi_chunk_grid_is_in_grid_order() {
+    // More points than one output chunk (8192 in src/main.rs), evaluated in
+    // parallel: rows from several chunks must still come out in grid order,
+    // each with its own outputs. (Thread-count independence is checked on
+    // the quickstart; one 2-thread run keeps this test short.)
+    let (n1, n2, n3) = (21, 20, 20);
+    let study_text = SMALL.replace(
+        "\"actuator.load_resistance\" = [10.0, 35.0]",
+        &format!(
+            concat!(
+                "\"vehicle.sprung_mass\" = {{ start = 200.0, stop = 400.0, count = {} }}\n",
+                "\"actuator.load_resistance\" = {{ start = 2.0, stop = 400.0, count = {}, scale = \"log\" }}\n",
+                "\"actuator.skyhook_gain\" = {{ start = 0.0, stop = 1900.0, count = {} }}",
+            ),
+            n1, n2, n3
+        ),
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let study = dir.path().join("big.toml");
+    std::fs::write(&study, study_text).unwrap();
+    let out = dir.path().join("out");
+    let o = run(&study, &out, &["--threads", "2", "--quiet"]);
+    assert_success(&o, "multi-chunk study");
+    let text = std::fs::read_to_string(out.join("points.csv")).unwrap();
+    let (header, rows) = parse_csv(&text);
+    assert_eq!(rows.len(), n1 * n2 * n3);
+    assert!(rows.len() > 8192);
+    let a = expected_range(200.0, 400.0, n1, false);
+    let b = expected_range(2.0, 400.0, n2, true);
+    let c = expected_range(0.0, 1900.0, n3, false);
+    let mut base = quickstart_base();
+    base.actuator.load_resistance = 35.0;
+    let mut index = 0;
+    for &x in &a {
+        for &y in &b {
+            for &z in &c {
+                let row = &rows[index];
+                let cx = format!("row {index}");
+                let g: Vec<f64> = (0..3).map(|k| float_field(&row[k], &cx)).collect();
+                assert!(
+                    close(g[0], x, 1e-12) && close(g[1], y, 1e-12) && close(g[2], z, 1e-12),
+                    "{cx}: grid values {g:?}, expected [{x}, {y}, {z}]"
+                );
+                assert_eq!(row[3], "true", "{cx}");
+                // Rows around the chunk boundary and a sparse sample elsewhere
+                // carry the outputs of their own grid point.
+                if (8180..8200).contains(&index) || index % 397 == 0 {
+                    let mut d = base;
+                    d.vehicle.sprung_mass = g[0];
+                    d.actuator.load_resistance = g[1];
+                    d.actuator.skyhook_gain = g[2];
+                    let Evaluation::Stable(o) = d.evaluate() else {
+                        panic!("{cx}: library says not stable")
+                    };
+                    for (n, want) in o.values().iter().enumerate() {
+                        let got = float_field(&row[4 + n], &format!("{cx}, {}", header[4 + n]));
+                        assert!(
+                            close(got, *want, 1e-12),
+                            "{cx}: {} = {got} in CSV, library gives {want}",
+                            header[4 + n]
+                        );
+                    }
+                }
+                index += 1;
+            }
         }
     }
 }

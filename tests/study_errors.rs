@@ -152,6 +152,7 @@ fn expect_error(case: &str, text: &str, line: usize, key: &str, hint: &str) {
         o.stderr
     );
     let msg = lines[0];
+    println!("{case}: {msg}");
     let location = format!("{}:{line}:", o.study.display());
     assert!(
         msg.contains(&location),
@@ -518,4 +519,54 @@ fn missing_study_file() {
     assert_eq!(lines.len(), 1, "stderr: {stderr}");
     assert!(lines[0].contains("nope.toml"), "stderr: {stderr}");
     assert_no_output(&out, "missing study file");
+}
+
+#[test]
+fn duplicate_key() {
+    // DESIGN.md §6: the error must name the key (and its line).
+    let text = insert_before(BASE, "unsprung_mass", "sprung_mass = 290.0");
+    let lines: Vec<usize> = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| l.starts_with("sprung_mass"))
+        .map(|(i, _)| i + 1)
+        .collect();
+    assert_eq!(lines.len(), 2);
+    expect_error(
+        "duplicate sprung_mass",
+        &text,
+        lines[1],
+        "sprung_mass",
+        "duplicate",
+    );
+}
+
+#[test]
+fn missing_section() {
+    // A missing section has no line; the message must still be one line
+    // naming it, and nothing is written.
+    let mut text = String::new();
+    let mut skipping = false;
+    for l in BASE.lines() {
+        if l.starts_with('[') {
+            skipping = l == "[actuator]";
+        }
+        if !skipping {
+            text.push_str(l);
+            text.push('\n');
+        }
+    }
+    assert!(!text.contains("motor_constant ="));
+    let o = run_study(&text);
+    assert!(!o.success, "study without [actuator] accepted");
+    let lines: Vec<&str> = o.stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "stderr:\n{}", o.stderr);
+    assert!(lines[0].contains("actuator"), "{}", lines[0]);
+    assert!(lines[0].contains("missing"), "{}", lines[0]);
+    assert!(
+        lines[0].contains(&o.study.display().to_string()),
+        "{}",
+        lines[0]
+    );
+    assert_no_output(&o.out, "missing section");
 }

@@ -19,15 +19,18 @@
 //!    `Q_b = D⁻¹ Q D⁻¹` and `X = D X_b D`. This matters for physical units
 //!    (stiffnesses ~1e5 next to unit kinematic entries).
 //! 2. **Real Schur form** `A_b = U R Uᵀ` (`U` orthogonal, `R` upper
-//!    quasi-triangular with 1×1 and 2×2 diagonal blocks). faer 0.24 keeps its
-//!    real Schur routine crate-private, so the public route is used:
-//!    Householder reduction to Hessenberg form `A_b = Q_h H Q_hᵀ`
-//!    ([`hessenberg_in_place`]), then the real QZ iteration
-//!    ([`hessenberg_to_qz`]) on the pencil `(H, I)`. QZ returns
-//!    `S = Z₁ᵀ H Z₂` quasi-triangular and `T = Z₁ᵀ I Z₂` upper triangular;
-//!    `T` is then orthogonal *and* triangular, i.e. `T = Σ = diag(±1)`, hence
-//!    `Z₁ = Z₂ Σ` and `Z₂ᵀ H Z₂ = Σ S`. So `R = Σ S` (row sign flips, which
-//!    preserve the quasi-triangular structure) and `U = Q_h Z₂`.
+//!    quasi-triangular; its 2×2 diagonal blocks are in standard form, i.e.
+//!    have equal diagonal entries and a complex-conjugate eigenvalue pair).
+//!    Householder reduction to Hessenberg form (LAPACK `dgehd2`) followed by
+//!    the implicit double-shift Francis QR iteration with Ahues–Tisseur
+//!    deflation and exceptional shifts (LAPACK `dlahqr`), with 2×2 blocks
+//!    standardised as in LAPACK `dlanv2`. These are plain loops over
+//!    column-major slices: for the small matrices of this crate faer's
+//!    general-purpose routines are dominated by per-call overhead (and faer
+//!    0.24 keeps its real Schur routine crate-private; its public QZ route on
+//!    the pencil `(H, I)` was measured 3–4× slower here). faer's own
+//!    eigenvalue routine is used as an independent cross-check in the unit
+//!    tests.
 //! 3. **Stability check** from the diagonal blocks of `R` (see
 //!    [`STABILITY_TOLERANCE`]).
 //! 4. **Triangular solve** of `R Y + Y Rᵀ + Uᵀ Q_b U = 0` by block
@@ -40,19 +43,10 @@
 //! No eigendecomposition is used at any point, so (near-)defective `A`
 //! (critically damped modes) is handled with full backward stability.
 //!
-//! Everything runs sequentially (`Par::Seq`); [`LyapunovSolver::solve`] works
-//! entirely in workspace allocated by [`LyapunovSolver::new`].
+//! Nothing here spawns threads, and [`LyapunovSolver::solve`] works entirely
+//! in workspace allocated by [`LyapunovSolver::new`].
 
-use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::linalg::evd::hessenberg::{hessenberg_in_place, hessenberg_in_place_scratch};
-use faer::linalg::evd::ComputeEigenvectors;
-use faer::linalg::gevd::qz_real::{hessenberg_to_qz, hessenberg_to_qz_scratch};
-use faer::linalg::gevd::GeneralizedSchurParams;
-use faer::linalg::householder::{
-    apply_block_householder_sequence_on_the_right_in_place_scratch,
-    apply_block_householder_sequence_on_the_right_in_place_with_conj,
-};
-use faer::{Col, Conj, Mat, MatMut, MatRef, Par};
+use faer::{Mat, MatMut, MatRef};
 
 /// Relative stability margin used by [`LyapunovSolver::solve`].
 ///
@@ -80,48 +74,38 @@ pub enum LyapunovError {
     /// `A` or `Q` contains a NaN or an infinity.
     #[error("non-finite entry in input")]
     NonFinite,
-    /// The QZ iteration did not reduce the Hessenberg matrix to
-    /// quasi-triangular form.
+    /// The QR iteration did not converge within `30·max(10, n)` iterations.
     #[error("Schur decomposition failed to converge")]
     NoConvergence,
 }
 
 /// Reusable Lyapunov solver with all workspace preallocated for dimension `n`.
 ///
-/// [`solve`](Self::solve) performs no heap allocation on success (error
-/// values carrying a message do allocate their `String`).
+/// [`solve`](Self::solve) performs no heap allocation (except for the
+/// message `String` of a [`LyapunovError::Dimension`] error).
+#[derive(Clone)]
 pub struct LyapunovSolver {
     n: usize,
-    /// Balanced `A`, then its Hessenberg form, then the QZ factor `S`;
-    /// finally reused as a product buffer.
-    h: Mat<f64>,
-    /// `I`, then the QZ factor `T = diag(±1)`.
-    t: Mat<f64>,
+    /// Balanced `A`, then its Hessenberg form, then the Schur form `R`;
+    /// finally reused as a product buffer. Column-major, leading dimension n
+    /// (as are all matrices below).
+    h: Vec<f64>,
     /// Orthogonal Schur vectors `U` of the balanced matrix.
-    u: Mat<f64>,
-    /// Transposed Schur form: `rt[(j, i)] = R[i][j]`, so row `i` of `R` is a
+    u: Vec<f64>,
+    /// Transposed Schur form: `rt[j + n i] = R[i][j]`, so row `i` of `R` is a
     /// contiguous column.
-    rt: Mat<f64>,
+    rt: Vec<f64>,
     /// Right-hand side / solution in the Schur basis.
-    y: Mat<f64>,
+    y: Vec<f64>,
     /// Product buffer.
-    w: Mat<f64>,
-    /// Householder factor of the Hessenberg reduction.
-    householder: Mat<f64>,
+    w: Vec<f64>,
+    /// Length-n work vectors (Householder vector and product).
+    v: Vec<f64>,
+    wv: Vec<f64>,
     /// Balancing scale factors `D`.
     scale: Vec<f64>,
     /// Start index of every diagonal block of `R` (plus `n` as sentinel).
     blocks: Vec<usize>,
-    alphar: Col<f64>,
-    alphai: Col<f64>,
-    beta: Col<f64>,
-    mem: MemBuffer,
-}
-
-impl Clone for LyapunovSolver {
-    fn clone(&self) -> Self {
-        Self::new(self.n)
-    }
 }
 
 impl std::fmt::Debug for LyapunovSolver {
@@ -129,20 +113,6 @@ impl std::fmt::Debug for LyapunovSolver {
         f.debug_struct("LyapunovSolver")
             .field("n", &self.n)
             .finish_non_exhaustive()
-    }
-}
-
-fn qz_params() -> GeneralizedSchurParams {
-    faer::auto!(f64)
-}
-
-/// Block size used for the Householder factor of the Hessenberg reduction
-/// (same choice as faer's own `evd`).
-fn householder_block_size(n: usize) -> usize {
-    if n <= 1 {
-        1
-    } else {
-        faer::linalg::qr::no_pivoting::factor::recommended_block_size::<f64>(n - 1, n - 1)
     }
 }
 
@@ -156,36 +126,17 @@ struct SchurInfo {
 impl LyapunovSolver {
     /// Allocates a solver for `n × n` systems.
     pub fn new(n: usize) -> Self {
-        let bs = householder_block_size(n);
-        let par = Par::Seq;
-        let req = if n <= 1 {
-            StackReq::EMPTY
-        } else {
-            StackReq::any_of(&[
-                hessenberg_in_place_scratch::<f64>(n, bs, par, Default::default()),
-                apply_block_householder_sequence_on_the_right_in_place_scratch::<f64>(
-                    n - 1,
-                    bs,
-                    n - 1,
-                ),
-                hessenberg_to_qz_scratch::<f64>(n, par, qz_params()),
-            ])
-        };
         Self {
             n,
-            h: Mat::zeros(n, n),
-            t: Mat::zeros(n, n),
-            u: Mat::zeros(n, n),
-            rt: Mat::zeros(n, n),
-            y: Mat::zeros(n, n),
-            w: Mat::zeros(n, n),
-            householder: Mat::zeros(bs, n.saturating_sub(1)),
+            h: vec![0.0; n * n],
+            u: vec![0.0; n * n],
+            rt: vec![0.0; n * n],
+            y: vec![0.0; n * n],
+            w: vec![0.0; n * n],
+            v: vec![0.0; n],
+            wv: vec![0.0; n],
             scale: vec![1.0; n],
             blocks: Vec::with_capacity(n + 1),
-            alphar: Col::zeros(n),
-            alphai: Col::zeros(n),
-            beta: Col::zeros(n),
-            mem: MemBuffer::new(req),
         }
     }
 
@@ -223,6 +174,7 @@ impl LyapunovSolver {
             return Ok(());
         }
         let info = self.schur(a)?;
+        // Written so that a NaN abscissa is rejected too.
         if !(info.max_real_part < -STABILITY_TOLERANCE * info.norm_balanced) {
             return Err(LyapunovError::NotStable {
                 max_real_part: info.max_real_part,
@@ -232,81 +184,40 @@ impl LyapunovSolver {
         Ok(())
     }
 
-    /// Balances `a` and computes the real Schur form of the balanced matrix
-    /// into `self.u` / `self.rt`, the block partition into `self.blocks`.
+    /// Balances `a` and computes the real Schur form of the balanced matrix:
+    /// `self.u`, `self.rt` (= Rᵀ) and the block partition `self.blocks`.
     /// `a` must be square of size `self.n >= 1` and finite.
     fn schur(&mut self, a: MatRef<'_, f64>) -> Result<SchurInfo, LyapunovError> {
         let n = self.n;
-        let par = Par::Seq;
-
-        // 1. Balance: h = D⁻¹ A D.
-        self.h.copy_from(a);
-        balance(self.h.as_mut(), &mut self.scale);
-        let norm_balanced = frobenius(self.h.as_ref());
-
-        // 2. Hessenberg form and QZ on (H, I).
-        if n == 1 {
-            self.u[(0, 0)] = 1.0;
-            self.t[(0, 0)] = 1.0;
-        } else {
-            let stack = MemStack::new(&mut self.mem);
-            hessenberg_in_place(
-                self.h.as_mut(),
-                self.householder.as_mut(),
-                par,
-                stack,
-                Default::default(),
-            );
-            self.u.fill(0.0);
-            self.u.as_mut().diagonal_mut().fill(1.0);
-            apply_block_householder_sequence_on_the_right_in_place_with_conj(
-                self.h.as_ref().submatrix(1, 0, n - 1, n - 1),
-                self.householder.as_ref(),
-                Conj::No,
-                self.u.as_mut().submatrix_mut(1, 1, n - 1, n - 1),
-                par,
-                stack,
-            );
-            for j in 0..n {
-                for i in j + 2..n {
-                    self.h[(i, j)] = 0.0;
-                }
+        for j in 0..n {
+            for i in 0..n {
+                self.h[i + n * j] = a[(i, j)];
             }
-            self.t.fill(0.0);
-            self.t.as_mut().diagonal_mut().fill(1.0);
-            hessenberg_to_qz(
-                self.h.as_mut(),
-                self.t.as_mut(),
-                None,
-                Some(self.u.as_mut()),
-                self.alphar.as_mut(),
-                self.alphai.as_mut(),
-                self.beta.as_mut(),
-                ComputeEigenvectors::Yes,
-                par,
-                qz_params(),
-                stack,
-            );
         }
+        balance(n, &mut self.h, &mut self.scale);
+        let norm_balanced = frobenius_slice(&self.h);
 
-        // 3. R = Σ S with Σ = sign(diag T); store transposed, zero below the
-        //    quasi-triangular structure.
+        self.u.fill(0.0);
         for i in 0..n {
-            let sign = if self.t[(i, i)] < 0.0 { -1.0 } else { 1.0 };
-            let lo = i.saturating_sub(1);
+            self.u[i + n * i] = 1.0;
+        }
+        hessenberg(n, &mut self.h, &mut self.u, &mut self.v, &mut self.wv);
+        francis_qr(n, &mut self.h, &mut self.u).map_err(|()| LyapunovError::NoConvergence)?;
+
+        // Rᵀ, with everything below the quasi-triangular structure zeroed.
+        for i in 0..n {
             for j in 0..n {
-                let v = if j >= lo { sign * self.h[(i, j)] } else { 0.0 };
-                self.rt[(j, i)] = v;
+                self.rt[j + n * i] = if j + 1 >= i { self.h[i + n * j] } else { 0.0 };
             }
         }
 
-        // 4. Block partition and eigenvalue real parts.
+        // Block partition and eigenvalue real parts.
         self.blocks.clear();
+        let r = |row: usize, col: usize| self.rt[col + n * row];
         let mut max_real_part = f64::NEG_INFINITY;
         let mut i = 0;
         while i < n {
             self.blocks.push(i);
-            let r = |row: usize, col: usize| self.rt[(col, row)];
             if i + 1 < n && r(i + 1, i) != 0.0 {
                 if i + 2 < n && r(i + 2, i + 1) != 0.0 {
                     return Err(LyapunovError::NoConvergence);
@@ -315,11 +226,7 @@ impl LyapunovSolver {
                 let mean = 0.5 * (p + d);
                 let half_diff = 0.5 * (p - d);
                 let disc = half_diff * half_diff + b * c;
-                let re = if disc >= 0.0 {
-                    mean + disc.sqrt()
-                } else {
-                    mean
-                };
+                let re = if disc >= 0.0 { mean + disc.sqrt() } else { mean };
                 max_real_part = max_real_part.max(re);
                 i += 2;
             } else {
@@ -343,21 +250,24 @@ impl LyapunovSolver {
         // y = Q_b = D⁻¹ sym(Q) D⁻¹
         for j in 0..n {
             for i in 0..n {
-                self.y[(i, j)] = 0.5 * (q[(i, j)] + q[(j, i)]) / (self.scale[i] * self.scale[j]);
+                self.y[i + n * j] =
+                    0.5 * (q[(i, j)] + q[(j, i)]) / (self.scale[i] * self.scale[j]);
             }
         }
         // y = Uᵀ Q_b U
-        mul_nn(&mut self.w, &self.y, &self.u);
-        mul_tn_sym(&mut self.y, &self.u, &self.w);
+        mul_nn(n, &mut self.w, &self.y, &self.u);
+        mul_tn_sym(n, &mut self.y, &self.u, &self.w);
         // Solve R Y + Y Rᵀ = -y in place.
         self.back_substitute();
         // X_b = U Y Uᵀ, into h (free now).
-        mul_nn(&mut self.w, &self.u, &self.y);
-        mul_nt(&mut self.h, &self.w, &self.u);
+        mul_nn(n, &mut self.w, &self.u, &self.y);
+        mul_nt(n, &mut self.h, &self.w, &self.u);
         // X = D X_b D, exactly symmetric.
         for j in 0..n {
             for i in 0..=j {
-                let v = 0.5 * (self.h[(i, j)] + self.h[(j, i)]) * (self.scale[i] * self.scale[j]);
+                let v = 0.5
+                    * (self.h[i + n * j] + self.h[j + n * i])
+                    * (self.scale[i] * self.scale[j]);
                 x[(i, j)] = v;
                 x[(j, i)] = v;
             }
@@ -367,6 +277,13 @@ impl LyapunovSolver {
     /// Solves `R Y + Y Rᵀ + C = 0` where `C` is stored in `self.y` (full,
     /// symmetric) and `R` is given transposed in `self.rt`. Overwrites
     /// `self.y` with `Y` (full, symmetric).
+    ///
+    /// Blocks `(k, l)`, `k ≤ l`, are solved column-block by column-block from
+    /// the right, bottom to top, from
+    /// `R_kk Y_kl + Y_kl R_llᵀ = −C_kl − Σ_{j>k} R_kj Y_jl − Σ_{j>l} Y_kj R_ljᵀ`,
+    /// every `Y` on the right being already known (directly or by symmetry).
+    /// `C_kl` is overwritten by `Y_kl` (and `C_lk` by `Y_klᵀ`) only after
+    /// it has been read, and no later block reads it as `C`.
     fn back_substitute(&mut self) {
         let n = self.n;
         let nb = self.blocks.len() - 1;
@@ -376,21 +293,26 @@ impl LyapunovSolver {
             for kb in (0..=lb).rev() {
                 let (k0, k1) = (self.blocks[kb], self.blocks[kb + 1]);
                 let p = k1 - k0;
+                let y = &self.y;
+                let rt = &self.rt;
+                fn col(m: &[f64], n: usize, j: usize) -> &[f64] {
+                    &m[n * j..n * (j + 1)]
+                }
                 // Right-hand side F (column-major p×q).
                 let mut f = [0.0f64; 4];
                 for (cc, c) in (l0..l1).enumerate() {
+                    let yc = col(y, n, c);
+                    let rc = col(rt, n, c);
                     for (ii, i) in (k0..k1).enumerate() {
-                        let yc = self.y.col_as_slice(c);
-                        let yi = self.y.col_as_slice(i);
-                        let ri = self.rt.col_as_slice(i);
-                        let rc = self.rt.col_as_slice(c);
-                        let s1 = dot(&ri[k1..n], &yc[k1..n]);
-                        let s2 = dot(&yi[l1..n], &rc[l1..n]);
+                        let yi = col(y, n, i);
+                        let ri = col(rt, n, i);
+                        let s1 = dot(&ri[k1..], &yc[k1..]);
+                        let s2 = dot(&yi[l1..], &rc[l1..]);
                         f[ii + p * cc] = -yc[i] - s1 - s2;
                     }
                 }
-                // Small Sylvester system R_kk Y + Y R_llᵀ = F.
-                let r = |row: usize, col: usize| self.rt[(col, row)];
+                // Small Sylvester system R_kk Z + Z R_llᵀ = F.
+                let r = |row: usize, column: usize| rt[column + n * row];
                 if p == 1 && q == 1 {
                     let mut d = r(k0, k0) + r(l0, l0);
                     if d == 0.0 {
@@ -398,7 +320,7 @@ impl LyapunovSolver {
                     }
                     f[0] /= d;
                 } else {
-                    let dim = p * q;
+                    // (I_q ⊗ R_kk + R_ll ⊗ I_p) vec(Z) = vec(F)
                     let mut m = [[0.0f64; 4]; 4];
                     for c in 0..q {
                         for i in 0..p {
@@ -416,7 +338,7 @@ impl LyapunovSolver {
                             }
                         }
                     }
-                    solve_small(&mut m, &mut f, dim);
+                    solve_small(&mut m, &mut f, p * q);
                     if kb == lb {
                         // Symmetric diagonal block (p = q = 2).
                         let off = 0.5 * (f[1] + f[2]);
@@ -427,8 +349,8 @@ impl LyapunovSolver {
                 for (cc, c) in (l0..l1).enumerate() {
                     for (ii, i) in (k0..k1).enumerate() {
                         let v = f[ii + p * cc];
-                        self.y[(i, c)] = v;
-                        self.y[(c, i)] = v;
+                        self.y[i + n * c] = v;
+                        self.y[c + n * i] = v;
                     }
                 }
             }
@@ -449,24 +371,44 @@ fn all_finite(m: MatRef<'_, f64>) -> bool {
     (0..m.ncols()).all(|j| (0..m.nrows()).all(|i| m[(i, j)].is_finite()))
 }
 
-fn frobenius(m: MatRef<'_, f64>) -> f64 {
-    // Scaled sum of squares (avoids overflow for huge physical entries).
+/// Euclidean norm of the values produced by `it`, with LAPACK-style scaling
+/// (no overflow or harmful underflow).
+fn scaled_norm(it: impl Iterator<Item = f64>) -> f64 {
     let mut scale = 0.0f64;
     let mut ssq = 1.0f64;
-    for j in 0..m.ncols() {
-        for i in 0..m.nrows() {
-            let v = m[(i, j)].abs();
-            if v != 0.0 {
-                if scale < v {
-                    ssq = 1.0 + ssq * (scale / v) * (scale / v);
-                    scale = v;
-                } else {
-                    ssq += (v / scale) * (v / scale);
-                }
+    for v in it {
+        let v = v.abs();
+        if v != 0.0 {
+            if scale < v {
+                ssq = 1.0 + ssq * (scale / v) * (scale / v);
+                scale = v;
+            } else {
+                ssq += (v / scale) * (v / scale);
             }
         }
     }
     scale * ssq.sqrt()
+}
+
+fn frobenius(m: MatRef<'_, f64>) -> f64 {
+    scaled_norm((0..m.ncols()).flat_map(move |j| (0..m.nrows()).map(move |i| m[(i, j)])))
+}
+
+/// 2-norm of a slice: plain sum of squares when that is safe, scaled
+/// otherwise.
+fn norm2(x: &[f64]) -> f64 {
+    let ssq: f64 = x.iter().map(|v| v * v).sum();
+    if ssq.is_finite() && ssq > 1e-280 {
+        ssq.sqrt()
+    } else if ssq == 0.0 {
+        0.0
+    } else {
+        scaled_norm(x.iter().copied())
+    }
+}
+
+fn frobenius_slice(x: &[f64]) -> f64 {
+    norm2(x)
 }
 
 #[inline]
@@ -496,31 +438,28 @@ fn axpy(y: &mut [f64], alpha: f64, x: &[f64]) {
     }
 }
 
-/// `out = a b` (all square, column-major).
-fn mul_nn(out: &mut Mat<f64>, a: &Mat<f64>, b: &Mat<f64>) {
-    let n = a.nrows();
+/// `out = a b` (all `n × n`, column-major).
+fn mul_nn(n: usize, out: &mut [f64], a: &[f64], b: &[f64]) {
     for j in 0..n {
-        let o = out.col_as_slice_mut(j);
+        let o = &mut out[n * j..n * (j + 1)];
         o.fill(0.0);
-        let bj = b.col_as_slice(j);
-        for (k, &bkj) in bj.iter().enumerate() {
+        for (k, &bkj) in b[n * j..n * (j + 1)].iter().enumerate() {
             if bkj != 0.0 {
-                axpy(o, bkj, a.col_as_slice(k));
+                axpy(o, bkj, &a[n * k..n * (k + 1)]);
             }
         }
     }
 }
 
 /// `out = a bᵀ`.
-fn mul_nt(out: &mut Mat<f64>, a: &Mat<f64>, b: &Mat<f64>) {
-    let n = a.nrows();
+fn mul_nt(n: usize, out: &mut [f64], a: &[f64], b: &[f64]) {
     for j in 0..n {
-        let o = out.col_as_slice_mut(j);
+        let o = &mut out[n * j..n * (j + 1)];
         o.fill(0.0);
         for k in 0..n {
-            let bjk = b[(j, k)];
+            let bjk = b[j + n * k];
             if bjk != 0.0 {
-                axpy(o, bjk, a.col_as_slice(k));
+                axpy(o, bjk, &a[n * k..n * (k + 1)]);
             }
         }
     }
@@ -528,13 +467,12 @@ fn mul_nt(out: &mut Mat<f64>, a: &Mat<f64>, b: &Mat<f64>) {
 
 /// `out = aᵀ b`, assuming the result is symmetric: the upper triangle is
 /// computed and mirrored.
-fn mul_tn_sym(out: &mut Mat<f64>, a: &Mat<f64>, b: &Mat<f64>) {
-    let n = a.nrows();
+fn mul_tn_sym(n: usize, out: &mut [f64], a: &[f64], b: &[f64]) {
     for j in 0..n {
         for i in 0..=j {
-            let v = dot(a.col_as_slice(i), b.col_as_slice(j));
-            out[(i, j)] = v;
-            out[(j, i)] = v;
+            let v = dot(&a[n * i..n * (i + 1)], &b[n * j..n * (j + 1)]);
+            out[i + n * j] = v;
+            out[j + n * i] = v;
         }
     }
 }
@@ -586,12 +524,12 @@ fn solve_small(m: &mut [[f64; 4]; 4], b: &mut [f64; 4], dim: usize) {
 }
 
 /// Diagonal balancing `A ← D⁻¹ A D` with `D = diag(scale)` made of powers of
-/// two (LAPACK `dgebal` with `JOB = 'S'`, current 2-norm variant).
-fn balance(mut a: MatMut<'_, f64>, scale: &mut [f64]) {
+/// two (LAPACK `dgebal` with `JOB = 'S'`, current 2-norm variant). `a` is
+/// `n × n` column-major.
+fn balance(n: usize, a: &mut [f64], scale: &mut [f64]) {
     const RADIX: f64 = 2.0;
     const FACTOR: f64 = 0.95;
     const MAX_SWEEPS: usize = 100;
-    let n = a.nrows();
     scale.fill(1.0);
     let sfmin1 = f64::MIN_POSITIVE / f64::EPSILON;
     let sfmax1 = 1.0 / sfmin1;
@@ -600,18 +538,11 @@ fn balance(mut a: MatMut<'_, f64>, scale: &mut [f64]) {
     for _ in 0..MAX_SWEEPS {
         let mut noconv = false;
         for i in 0..n {
-            let mut c = 0.0f64;
-            let mut r = 0.0f64;
-            let mut ca = 0.0f64;
-            let mut ra = 0.0f64;
-            for k in 0..n {
-                let vc = a[(k, i)];
-                let vr = a[(i, k)];
-                c = c.hypot(vc);
-                r = r.hypot(vr);
-                ca = ca.max(vc.abs());
-                ra = ra.max(vr.abs());
-            }
+            let column = &a[n * i..n * (i + 1)];
+            let mut c = norm2(column);
+            let mut ca = column.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let mut r = scaled_row_norm(n, a, i);
+            let mut ra = (0..n).fold(0.0f64, |m, k| m.max(a[i + n * k].abs()));
             if c == 0.0 || r == 0.0 {
                 continue;
             }
@@ -651,15 +582,537 @@ fn balance(mut a: MatMut<'_, f64>, scale: &mut [f64]) {
             noconv = true;
             let g = 1.0 / f;
             for k in 0..n {
-                a[(i, k)] *= g;
+                a[i + n * k] *= g;
             }
-            for k in 0..n {
-                a[(k, i)] *= f;
+            for v in &mut a[n * i..n * (i + 1)] {
+                *v *= f;
             }
         }
         if !noconv {
             break;
         }
+    }
+}
+
+fn scaled_row_norm(n: usize, a: &[f64], i: usize) -> f64 {
+    let ssq: f64 = (0..n).map(|k| a[i + n * k] * a[i + n * k]).sum();
+    if ssq.is_finite() && ssq > 1e-280 {
+        ssq.sqrt()
+    } else {
+        scaled_norm((0..n).map(|k| a[i + n * k]))
+    }
+}
+
+/// Fortran `SIGN(x, y)`: `|x|` with the sign of `y` (`+` for `y = ±0`).
+#[inline]
+fn sign(x: f64, y: f64) -> f64 {
+    if y >= 0.0 || y.is_nan() {
+        x.abs()
+    } else {
+        -x.abs()
+    }
+}
+
+/// LAPACK `dlarfg`: elementary reflector `H = I − τ v vᵀ`, `v = [1, x']`,
+/// with `H [alpha; x] = [beta; 0]`. On exit `alpha = beta`, `x = x'`;
+/// returns `τ`.
+fn householder(alpha: &mut f64, x: &mut [f64]) -> f64 {
+    if x.is_empty() {
+        return 0.0;
+    }
+    // Fast path (the normal case): plain sums of squares are safe.
+    let xs: f64 = x.iter().map(|v| v * v).sum();
+    let all = *alpha * *alpha + xs;
+    if xs > 1e-280 && all.is_finite() {
+        let beta = -sign(all.sqrt(), *alpha);
+        let tau = (beta - *alpha) / beta;
+        let inv = 1.0 / (*alpha - beta);
+        for v in x.iter_mut() {
+            *v *= inv;
+        }
+        *alpha = beta;
+        return tau;
+    }
+    let mut xnorm = norm2(x);
+    if xnorm == 0.0 {
+        return 0.0;
+    }
+    let mut beta = -sign(alpha.hypot(xnorm), *alpha);
+    let safmin = f64::MIN_POSITIVE / (0.5 * f64::EPSILON);
+    let mut knt = 0;
+    if beta.abs() < safmin {
+        let rsafmn = 1.0 / safmin;
+        loop {
+            knt += 1;
+            for v in x.iter_mut() {
+                *v *= rsafmn;
+            }
+            beta *= rsafmn;
+            *alpha *= rsafmn;
+            if beta.abs() >= safmin || knt >= 20 {
+                break;
+            }
+        }
+        xnorm = norm2(x);
+        beta = -sign(alpha.hypot(xnorm), *alpha);
+    }
+    let tau = (beta - *alpha) / beta;
+    let inv = 1.0 / (*alpha - beta);
+    for v in x.iter_mut() {
+        *v *= inv;
+    }
+    for _ in 0..knt {
+        beta *= safmin;
+    }
+    *alpha = beta;
+    tau
+}
+
+/// Reduces the `n × n` column-major `h` to upper Hessenberg form by
+/// Householder similarities (LAPACK `dgehd2`), accumulating them into `z`
+/// (`z ← z H₁ H₂ …`). Entries below the subdiagonal are set to zero.
+/// `v`, `w` are work vectors of length `n`.
+fn hessenberg(n: usize, h: &mut [f64], z: &mut [f64], v: &mut [f64], w: &mut [f64]) {
+    for k in 0..n.saturating_sub(2) {
+        let len = n - k - 1;
+        let mut alpha = h[k + 1 + n * k];
+        let tau = householder(&mut alpha, &mut h[k + 2 + n * k..n * (k + 1)]);
+        h[k + 1 + n * k] = alpha;
+        v[0] = 1.0;
+        v[1..len].copy_from_slice(&h[k + 2 + n * k..n * (k + 1)]);
+        h[k + 2 + n * k..n * (k + 1)].fill(0.0);
+        if tau == 0.0 {
+            continue;
+        }
+        let v = &v[..len];
+        // From the right on all rows: M[:, k+1..] ← M[:, k+1..] (I − τ v vᵀ)
+        // for M = h and M = z.
+        for m in [&mut *h, &mut *z] {
+            w.fill(0.0);
+            for (l, &vl) in v.iter().enumerate() {
+                let c = k + 1 + l;
+                axpy(w, vl, &m[n * c..n * (c + 1)]);
+            }
+            for (l, &vl) in v.iter().enumerate() {
+                let c = k + 1 + l;
+                axpy(&mut m[n * c..n * (c + 1)], -tau * vl, w);
+            }
+        }
+        // From the left on rows k+1.., columns k+1..: h ← (I − τ v vᵀ) h.
+        for c in k + 1..n {
+            let col = &mut h[n * c + k + 1..n * (c + 1)];
+            let s = tau * dot(v, col);
+            axpy(col, -s, v);
+        }
+    }
+}
+
+/// LAPACK `dlanv2`: Schur factorisation of a real 2×2 non-symmetric matrix
+/// in standardised form,
+/// `[a b; c d] = [cs −sn; sn cs] [aa bb; cc dd] [cs sn; −sn cs]`, where
+/// either `cc = 0` (real eigenvalues) or `aa = dd` and `bb·cc < 0` (complex
+/// pair). Returns `(aa, bb, cc, dd, cs, sn)`.
+#[allow(clippy::many_single_char_names)]
+fn standardize_2x2(
+    mut a: f64,
+    mut b: f64,
+    mut c: f64,
+    mut d: f64,
+) -> (f64, f64, f64, f64, f64, f64) {
+    const MULTPL: f64 = 4.0;
+    let eps = f64::EPSILON;
+    // 2^int(log2(safmin / eps) / 2)
+    let safmn2 = 2f64.powi(-485);
+    let safmx2 = 1.0 / safmn2;
+    let (mut cs, mut sn);
+    if c == 0.0 {
+        cs = 1.0;
+        sn = 0.0;
+    } else if b == 0.0 {
+        // Swap rows and columns.
+        cs = 0.0;
+        sn = 1.0;
+        std::mem::swap(&mut a, &mut d);
+        b = -c;
+        c = 0.0;
+    } else if a - d == 0.0 && sign(1.0, b) != sign(1.0, c) {
+        cs = 1.0;
+        sn = 0.0;
+    } else {
+        let mut temp = a - d;
+        let mut p = 0.5 * temp;
+        let bcmax = b.abs().max(c.abs());
+        let bcmis = b.abs().min(c.abs()) * sign(1.0, b) * sign(1.0, c);
+        let mut scale = p.abs().max(bcmax);
+        let mut z = (p / scale) * p + (bcmax / scale) * bcmis;
+        if z >= MULTPL * eps {
+            // Real eigenvalues.
+            z = p + sign(scale.sqrt() * z.sqrt(), p);
+            a = d + z;
+            d -= (bcmax / z) * bcmis;
+            let tau = c.hypot(z);
+            cs = z / tau;
+            sn = c / tau;
+            b -= c;
+            c = 0.0;
+        } else {
+            // Complex or (almost) equal real eigenvalues: make the diagonal
+            // entries equal.
+            let mut count = 0;
+            let mut sigma = b + c;
+            loop {
+                count += 1;
+                scale = temp.abs().max(sigma.abs());
+                if scale >= safmx2 {
+                    sigma *= safmn2;
+                    temp *= safmn2;
+                    if count <= 20 {
+                        continue;
+                    }
+                }
+                if scale <= safmn2 {
+                    sigma *= safmx2;
+                    temp *= safmx2;
+                    if count <= 20 {
+                        continue;
+                    }
+                }
+                break;
+            }
+            p = 0.5 * temp;
+            let mut tau = sigma.hypot(temp);
+            cs = (0.5 * (1.0 + sigma.abs() / tau)).sqrt();
+            sn = -(p / (tau * cs)) * sign(1.0, sigma);
+            // [aa bb; cc dd] = [a b; c d] [cs −sn; sn cs]
+            let aa = a * cs + b * sn;
+            let bb = -a * sn + b * cs;
+            let cc = c * cs + d * sn;
+            let dd = -c * sn + d * cs;
+            // [a b; c d] = [cs sn; −sn cs] [aa bb; cc dd]
+            a = aa * cs + cc * sn;
+            b = bb * cs + dd * sn;
+            c = -aa * sn + cc * cs;
+            d = -bb * sn + dd * cs;
+            temp = 0.5 * (a + d);
+            a = temp;
+            d = temp;
+            if c != 0.0 {
+                if b != 0.0 {
+                    if sign(1.0, b) == sign(1.0, c) {
+                        // Real eigenvalues: reduce to upper triangular form.
+                        let sab = b.abs().sqrt();
+                        let sac = c.abs().sqrt();
+                        p = sign(sab * sac, c);
+                        tau = 1.0 / (b + c).abs().sqrt();
+                        a = temp + p;
+                        d = temp - p;
+                        b -= c;
+                        c = 0.0;
+                        let cs1 = sab * tau;
+                        let sn1 = sac * tau;
+                        let t = cs * cs1 - sn * sn1;
+                        sn = cs * sn1 + sn * cs1;
+                        cs = t;
+                    }
+                } else {
+                    b = -c;
+                    c = 0.0;
+                    let t = cs;
+                    cs = -sn;
+                    sn = t;
+                }
+            }
+        }
+    }
+    (a, b, c, d, cs, sn)
+}
+
+/// Plane rotation of two vectors with stride: `x ← c x + s y`,
+/// `y ← c y − s x` (BLAS `drot`), on `count` elements starting at `xi`,
+/// `yi` with stride `inc` inside `m`.
+#[inline]
+fn rotate(m: &mut [f64], xi: usize, yi: usize, inc: usize, count: usize, c: f64, s: f64) {
+    for t in 0..count {
+        let (px, py) = (xi + t * inc, yi + t * inc);
+        let (x, y) = (m[px], m[py]);
+        m[px] = c * x + s * y;
+        m[py] = c * y - s * x;
+    }
+}
+
+/// Real Schur form of the upper Hessenberg `n × n` column-major `h` by the
+/// implicit double-shift QR iteration (LAPACK `dlahqr` with `WANTT = WANTZ =
+/// true`, whole matrix active). The orthogonal transformations are
+/// accumulated into `z` (`z ← z Q`). On exit `h` is upper quasi-triangular
+/// with standardised 2×2 blocks. `Err(())` if some eigenvalue needed more
+/// than `30·max(10, n)` iterations.
+fn francis_qr(n: usize, h: &mut [f64], z: &mut [f64]) -> Result<(), ()> {
+    const KEXSH: usize = 10;
+    const DAT1: f64 = 0.75;
+    const DAT2: f64 = -0.4375;
+    if n <= 1 {
+        return Ok(());
+    }
+    let at = |i: usize, j: usize| i + n * j;
+    // Clear out the trash below the subdiagonal.
+    for j in 0..n.saturating_sub(3) {
+        h[at(j + 2, j)] = 0.0;
+        h[at(j + 3, j)] = 0.0;
+    }
+    if n >= 3 {
+        h[at(n - 1, n - 3)] = 0.0;
+    }
+    let safmin = f64::MIN_POSITIVE;
+    let ulp = f64::EPSILON;
+    let smlnum = safmin * (n as f64 / ulp);
+    let itmax = 30 * n.max(10);
+    let mut kdefl = 0usize;
+
+    // `i` is the last row of the active block.
+    let mut i = n - 1;
+    loop {
+        let mut l = 0usize;
+        let mut split = false;
+        for _its in 0..=itmax {
+            // Look for a single small subdiagonal element.
+            let mut k = i;
+            while k > l {
+                let hkk1 = h[at(k, k - 1)].abs();
+                if hkk1 <= smlnum {
+                    break;
+                }
+                let mut tst = h[at(k - 1, k - 1)].abs() + h[at(k, k)].abs();
+                if tst == 0.0 {
+                    if k >= 2 {
+                        tst += h[at(k - 1, k - 2)].abs();
+                    }
+                    if k + 1 < n {
+                        tst += h[at(k + 1, k)].abs();
+                    }
+                }
+                // Conservative deflation criterion of Ahues & Kressner.
+                if hkk1 <= ulp * tst {
+                    let hk1k = h[at(k - 1, k)].abs();
+                    let ab = hkk1.max(hk1k);
+                    let ba = hkk1.min(hk1k);
+                    let diff = (h[at(k - 1, k - 1)] - h[at(k, k)]).abs();
+                    let aa = h[at(k, k)].abs().max(diff);
+                    let bb = h[at(k, k)].abs().min(diff);
+                    let s = aa + ab;
+                    if ba * (ab / s) <= smlnum.max(ulp * (bb * (aa / s))) {
+                        break;
+                    }
+                }
+                k -= 1;
+            }
+            l = k;
+            if l > 0 {
+                h[at(l, l - 1)] = 0.0;
+            }
+            // A 1×1 or 2×2 block has split off.
+            if l + 1 >= i {
+                split = true;
+                break;
+            }
+            kdefl += 1;
+
+            // Shifts.
+            let (mut h11, mut h12, mut h21, mut h22);
+            if kdefl % (2 * KEXSH) == 0 {
+                let s = h[at(i, i - 1)].abs() + h[at(i - 1, i - 2)].abs();
+                h11 = DAT1 * s + h[at(i, i)];
+                h12 = DAT2 * s;
+                h21 = s;
+                h22 = h11;
+            } else if kdefl % KEXSH == 0 {
+                let s = h[at(l + 1, l)].abs() + h[at(l + 2, l + 1)].abs();
+                h11 = DAT1 * s + h[at(l, l)];
+                h12 = DAT2 * s;
+                h21 = s;
+                h22 = h11;
+            } else {
+                h11 = h[at(i - 1, i - 1)];
+                h21 = h[at(i, i - 1)];
+                h12 = h[at(i - 1, i)];
+                h22 = h[at(i, i)];
+            }
+            let s = h11.abs() + h12.abs() + h21.abs() + h22.abs();
+            let (rt1r, rt1i, rt2r, rt2i);
+            if s == 0.0 {
+                (rt1r, rt1i, rt2r, rt2i) = (0.0, 0.0, 0.0, 0.0);
+            } else {
+                h11 /= s;
+                h21 /= s;
+                h12 /= s;
+                h22 /= s;
+                let tr = (h11 + h22) / 2.0;
+                let det = (h11 - tr) * (h22 - tr) - h12 * h21;
+                let rtdisc = det.abs().sqrt();
+                if det >= 0.0 {
+                    // Complex conjugate shifts.
+                    rt1r = tr * s;
+                    rt2r = rt1r;
+                    rt1i = rtdisc * s;
+                    rt2i = -rt1i;
+                } else {
+                    // Real shifts (use only one of them).
+                    let r1 = tr + rtdisc;
+                    let r2 = tr - rtdisc;
+                    let r = if (r1 - h22).abs() <= (r2 - h22).abs() {
+                        r1 * s
+                    } else {
+                        r2 * s
+                    };
+                    (rt1r, rt2r, rt1i, rt2i) = (r, r, 0.0, 0.0);
+                }
+            }
+
+            // Look for two consecutive small subdiagonal elements.
+            let mut v = [0.0f64; 3];
+            let mut m = i - 2;
+            loop {
+                let h21s0 = h[at(m + 1, m)];
+                let s = (h[at(m, m)] - rt2r).abs() + rt2i.abs() + h21s0.abs();
+                let h21s = h21s0 / s;
+                v[0] = h21s * h[at(m, m + 1)]
+                    + (h[at(m, m)] - rt1r) * ((h[at(m, m)] - rt2r) / s)
+                    - rt1i * (rt2i / s);
+                v[1] = h21s * (h[at(m, m)] + h[at(m + 1, m + 1)] - rt1r - rt2r);
+                v[2] = h21s * h[at(m + 2, m + 1)];
+                let s = v[0].abs() + v[1].abs() + v[2].abs();
+                v[0] /= s;
+                v[1] /= s;
+                v[2] /= s;
+                if m == l {
+                    break;
+                }
+                let h00 = h[at(m, m - 1)].abs() * (v[1].abs() + v[2].abs());
+                let h11 = v[0].abs()
+                    * (h[at(m - 1, m - 1)].abs() + h[at(m, m)].abs() + h[at(m + 1, m + 1)].abs());
+                if h00 <= ulp * h11 {
+                    break;
+                }
+                m -= 1;
+            }
+
+            // Double-shift QR step: chase the bulge from row m to row i.
+            for k in m..i {
+                let nr = 3.min(i - k + 1);
+                if k > m {
+                    for (t, vt) in v.iter_mut().enumerate().take(nr) {
+                        *vt = h[at(k + t, k - 1)];
+                    }
+                }
+                let (head, tail) = v.split_at_mut(1);
+                let t1 = householder(&mut head[0], &mut tail[..nr - 1]);
+                if k > m {
+                    h[at(k, k - 1)] = v[0];
+                    h[at(k + 1, k - 1)] = 0.0;
+                    if k + 1 < i {
+                        h[at(k + 2, k - 1)] = 0.0;
+                    }
+                } else if m > l {
+                    // Instead of H(k, k−1) = −H(k, k−1), to avoid a bug when
+                    // v(2) and v(3) underflow.
+                    h[at(k, k - 1)] *= 1.0 - t1;
+                }
+                let v2 = v[1];
+                let t2 = t1 * v2;
+                if nr == 3 {
+                    let v3 = v[2];
+                    let t3 = t1 * v3;
+                    // From the left on rows k..k+2, columns k..n.
+                    for col in h[n * k..].chunks_exact_mut(n) {
+                        let e = &mut col[k..k + 3];
+                        let sum = e[0] + v2 * e[1] + v3 * e[2];
+                        e[0] -= sum * t1;
+                        e[1] -= sum * t2;
+                        e[2] -= sum * t3;
+                    }
+                    // From the right on columns k..k+2, rows 0..=min(k+3, i).
+                    let rows = (k + 3).min(i) + 1;
+                    right_reflect3(h, n, k, rows, v2, v3, t1, t2, t3);
+                    right_reflect3(z, n, k, n, v2, v3, t1, t2, t3);
+                } else if nr == 2 {
+                    for col in h[n * k..].chunks_exact_mut(n) {
+                        let e = &mut col[k..k + 2];
+                        let sum = e[0] + v2 * e[1];
+                        e[0] -= sum * t1;
+                        e[1] -= sum * t2;
+                    }
+                    right_reflect2(h, n, k, i + 1, v2, t1, t2);
+                    right_reflect2(z, n, k, n, v2, t1, t2);
+                }
+            }
+        }
+        if !split {
+            return Err(());
+        }
+        if l + 1 == i {
+            // A 2×2 block: standardise it and apply the rotation to the rest.
+            let (a, b, c, d, cs, sn) = standardize_2x2(
+                h[at(i - 1, i - 1)],
+                h[at(i - 1, i)],
+                h[at(i, i - 1)],
+                h[at(i, i)],
+            );
+            h[at(i - 1, i - 1)] = a;
+            h[at(i - 1, i)] = b;
+            h[at(i, i - 1)] = c;
+            h[at(i, i)] = d;
+            if i + 1 < n {
+                // Rows i−1, i of columns i+1..n (stride n).
+                rotate(h, at(i - 1, i + 1), at(i, i + 1), n, n - i - 1, cs, sn);
+            }
+            // Columns i−1, i of rows 0..i−1.
+            rotate(h, at(0, i - 1), at(0, i), 1, i - 1, cs, sn);
+            rotate(z, at(0, i - 1), at(0, i), 1, n, cs, sn);
+        }
+        kdefl = 0;
+        if l == 0 {
+            return Ok(());
+        }
+        i = l - 1;
+    }
+}
+
+/// `M[0..rows, k..k+3] ← M[0..rows, k..k+3] (I − τ v vᵀ)` with
+/// `v = [1, v2, v3]`, `t1 = τ`, `t2 = τ v2`, `t3 = τ v3`.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn right_reflect3(
+    m: &mut [f64],
+    n: usize,
+    k: usize,
+    rows: usize,
+    v2: f64,
+    v3: f64,
+    t1: f64,
+    t2: f64,
+    t3: f64,
+) {
+    let (left, right) = m.split_at_mut(n * (k + 1));
+    let c0 = &mut left[n * k..n * k + rows];
+    let (c1, c2) = right.split_at_mut(n);
+    let (c1, c2) = (&mut c1[..rows], &mut c2[..rows]);
+    for ((x, y), w) in c0.iter_mut().zip(c1.iter_mut()).zip(c2.iter_mut()) {
+        let sum = *x + v2 * *y + v3 * *w;
+        *x -= sum * t1;
+        *y -= sum * t2;
+        *w -= sum * t3;
+    }
+}
+
+/// Two-column version of [`right_reflect3`].
+#[inline]
+fn right_reflect2(m: &mut [f64], n: usize, k: usize, rows: usize, v2: f64, t1: f64, t2: f64) {
+    let (left, right) = m.split_at_mut(n * (k + 1));
+    let c0 = &mut left[n * k..n * k + rows];
+    let c1 = &mut right[..rows];
+    for (x, y) in c0.iter_mut().zip(c1.iter_mut()) {
+        let sum = *x + v2 * *y;
+        *x -= sum * t1;
+        *y -= sum * t2;
     }
 }
 
@@ -723,6 +1176,7 @@ pub fn relative_residual(a: MatRef<'_, f64>, x: MatRef<'_, f64>, q: MatRef<'_, f
 #[cfg(test)]
 mod tests {
     use super::*;
+    use faer::complex::Complex;
 
     /// Deterministic pseudo-random numbers in [-1, 1) (no dev-dependency
     /// needed inside the library).
@@ -741,60 +1195,220 @@ mod tests {
         Mat::from_fn(n, n, |_, _| rng.next())
     }
 
-    /// Uᵀ A_b U is the stored quasi-triangular R, U is orthogonal, and
-    /// D⁻¹ A D = A_b reproduces A.
-    #[test]
-    fn schur_form_is_orthogonal_quasi_triangular() {
-        let mut rng = Lcg(7);
-        for &n in &[1usize, 2, 3, 5, 8, 14, 30, 60] {
-            let mut a = random(n, &mut rng);
-            // Badly scaled rows/columns to exercise the balancing.
-            for i in 0..n {
-                let s = 2f64.powi((i as i32 % 5) * 4 - 8);
-                for k in 0..n {
-                    a[(i, k)] *= s;
-                    a[(k, i)] /= s;
-                }
+    fn to_mat(n: usize, v: &[f64]) -> Mat<f64> {
+        Mat::from_fn(n, n, |i, j| v[i + n * j])
+    }
+
+    /// Eigenvalues read off the computed Schur form.
+    fn schur_eigenvalues(solver: &LyapunovSolver) -> Vec<Complex<f64>> {
+        let n = solver.n;
+        let r = |i: usize, j: usize| solver.rt[j + n * i];
+        let mut out = Vec::new();
+        for w in solver.blocks.windows(2) {
+            let k = w[0];
+            if w[1] - k == 1 {
+                out.push(Complex::new(r(k, k), 0.0));
+            } else {
+                let im = (r(k, k + 1) * r(k + 1, k)).abs().sqrt();
+                out.push(Complex::new(r(k, k), im));
+                out.push(Complex::new(r(k, k), -im));
             }
+        }
+        out
+    }
+
+    /// Checks `Uᵀ A_b U = R` (R quasi-triangular with standardised 2×2
+    /// blocks), `UᵀU = I`, and that `A_b = D⁻¹ A D`; returns the solver.
+    fn check_schur(a: &Mat<f64>) -> LyapunovSolver {
+        let n = a.nrows();
+        let mut solver = LyapunovSolver::new(n);
+        solver.schur(a.as_ref()).unwrap();
+        let d = &solver.scale;
+        for &s in d {
+            assert_eq!(s.log2().fract(), 0.0, "scale factors are powers of two");
+        }
+        let ab = Mat::from_fn(n, n, |i, j| a[(i, j)] * d[j] / d[i]);
+        let u = to_mat(n, &solver.u);
+        let r = Mat::from_fn(n, n, |i, j| solver.rt[j + n * i]);
+        for j in 0..n {
+            for i in j + 2..n {
+                assert_eq!(r[(i, j)], 0.0);
+            }
+        }
+        for w in solver.blocks.windows(2) {
+            let k = w[0];
+            if w[1] - k == 2 {
+                assert_eq!(r[(k, k)], r[(k + 1, k + 1)], "2×2 block not standardised");
+                assert!(r[(k, k + 1)] * r[(k + 1, k)] < 0.0, "2×2 block with real eigenvalues");
+            } else if k + 1 < n {
+                assert_eq!(r[(k + 1, k)], 0.0);
+            }
+        }
+        let utu = u.transpose() * &u;
+        let eye = Mat::<f64>::identity(n, n);
+        let orth = frobenius((&utu - &eye).as_ref());
+        assert!(orth < 1e-14 * (n as f64).max(1.0), "n = {n}: ‖UᵀU − I‖ = {orth:e}");
+        let diff = u.transpose() * &ab * &u - &r;
+        let nab = frobenius(ab.as_ref()).max(f64::MIN_POSITIVE);
+        assert!(
+            frobenius(diff.as_ref()) <= 1e-14 * (n as f64) * nab,
+            "n = {n}: ‖UᵀAU − R‖/‖A‖ = {:e}",
+            frobenius(diff.as_ref()) / nab
+        );
+        solver
+    }
+
+    #[test]
+    fn schur_form_of_random_badly_scaled_matrices() {
+        let mut rng = Lcg(7);
+        for &n in &[1usize, 2, 3, 4, 5, 8, 13, 14, 30, 60, 100] {
+            for _ in 0..3 {
+                let mut a = random(n, &mut rng);
+                // Badly scaled rows/columns to exercise the balancing.
+                for i in 0..n {
+                    let s = 2f64.powi((i as i32 % 5) * 4 - 8);
+                    for k in 0..n {
+                        a[(i, k)] *= s;
+                        a[(k, i)] /= s;
+                    }
+                }
+                check_schur(&a);
+            }
+        }
+    }
+
+    #[test]
+    fn schur_form_of_structured_matrices() {
+        let mut cases: Vec<Mat<f64>> = vec![
+            Mat::zeros(4, 4),
+            Mat::identity(5, 5),
+            Mat::from_fn(6, 6, |i, j| if j == i + 1 { 1.0 } else { 0.0 }), // nilpotent
+            Mat::from_fn(6, 6, |i, j| if j >= i { 1.0 + (i + j) as f64 } else { 0.0 }),
+            Mat::from_fn(5, 5, |i, j| if i == j { -1.0 } else { 1e-300 }),
+            Mat::from_fn(4, 4, |i, j| [[0., 1., 0., 0.], [-1., 0., 0., 0.], [0., 0., 0., 2.], [0., 0., -2., 0.]][i][j]),
+        ];
+        // Cyclic permutations: all eigenvalues on the unit circle; standard
+        // shifts stall and the exceptional shifts are needed.
+        for n in 2..=9 {
+            cases.push(Mat::from_fn(n, n, |i, j| if i == (j + 1) % n { 1.0 } else { 0.0 }));
+        }
+        // Symmetric tridiagonal (real spectrum, many 2×2 splits).
+        cases.push(Mat::from_fn(12, 12, |i, j| {
+            if i == j {
+                2.0
+            } else if i.abs_diff(j) == 1 {
+                -1.0
+            } else {
+                0.0
+            }
+        }));
+        for a in &cases {
+            let solver = check_schur(a);
+            compare_with_faer_eigenvalues(a, &solver);
+        }
+    }
+
+    fn compare_with_faer_eigenvalues(a: &Mat<f64>, solver: &LyapunovSolver) {
+        let mine = schur_eigenvalues(solver);
+        let reference = a.eigenvalues().unwrap();
+        assert_eq!(mine.len(), reference.len());
+        let scale = frobenius(a.as_ref()).max(1.0);
+        let mut used = vec![false; reference.len()];
+        for z in &mine {
+            let (best, dist) = reference
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| !used[*k])
+                .map(|(k, w)| (k, (z - w).norm()))
+                .min_by(|x, y| x.1.total_cmp(&y.1))
+                .unwrap();
+            used[best] = true;
+            // Defective eigenvalues are only determined to ~ε^(1/m).
+            assert!(dist <= 1e-6 * scale, "eigenvalue {z} has no match in {reference:?}");
+        }
+    }
+
+    #[test]
+    fn eigenvalues_agree_with_faer() {
+        let mut rng = Lcg(11);
+        for &n in &[2usize, 3, 5, 8, 14, 30, 60] {
+            let a = random(n, &mut rng);
             let mut solver = LyapunovSolver::new(n);
             solver.schur(a.as_ref()).unwrap();
-            let d = &solver.scale;
-            let ab = Mat::from_fn(n, n, |i, j| a[(i, j)] * d[j] / d[i]);
-            let u = &solver.u;
-            let r = Mat::from_fn(n, n, |i, j| solver.rt[(j, i)]);
-            // Quasi-triangular: nothing below the subdiagonal, no two
-            // consecutive subdiagonal entries.
-            for j in 0..n {
-                for i in j + 2..n {
-                    assert_eq!(r[(i, j)], 0.0);
+            let mine = schur_eigenvalues(&solver);
+            let reference = a.eigenvalues().unwrap();
+            let mut used = vec![false; n];
+            for z in &mine {
+                let (best, dist) = reference
+                    .iter()
+                    .enumerate()
+                    .filter(|(k, _)| !used[*k])
+                    .map(|(k, w)| (k, (z - w).norm()))
+                    .min_by(|x, y| x.1.total_cmp(&y.1))
+                    .unwrap();
+                used[best] = true;
+                assert!(dist <= 1e-10 * (n as f64), "n = {n}: {z} vs {}", reference[best]);
+            }
+            let abscissa = spectral_abscissa(a.as_ref()).unwrap();
+            let expected = reference.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
+            assert!((abscissa - expected).abs() <= 1e-10 * (n as f64));
+        }
+    }
+
+    #[test]
+    fn standardize_2x2_cases() {
+        let cases = [
+            (1.0, 2.0, 0.0, 3.0),
+            (1.0, 0.0, 2.0, 3.0),
+            (1.0, 2.0, -3.0, 1.0),
+            (1.0, 2.0, 3.0, 4.0),
+            (-1.0, 5.0, -0.1, 2.0),
+            (0.0, 1.0, -1.0, 0.0),
+            (2.0, 1e-20, 1e-20, 2.0),
+            (1.0, 1.0, -1e-17, 1.0),
+            (3.0, -4.0, 1e-12, -2.0),
+        ];
+        for &(a, b, c, d) in &cases {
+            let (aa, bb, cc, dd, cs, sn) = standardize_2x2(a, b, c, d);
+            assert!((cs * cs + sn * sn - 1.0).abs() < 1e-15);
+            // [a b; c d] = [cs −sn; sn cs] [aa bb; cc dd] [cs sn; −sn cs]
+            let g = [[cs, -sn], [sn, cs]];
+            let t = [[aa, bb], [cc, dd]];
+            let mut rec = [[0.0; 2]; 2];
+            for (i, row) in rec.iter_mut().enumerate() {
+                for (j, v) in row.iter_mut().enumerate() {
+                    for k in 0..2 {
+                        for l in 0..2 {
+                            *v += g[i][k] * t[k][l] * g[j][l];
+                        }
+                    }
                 }
             }
-            for i in 1..n.saturating_sub(1) {
-                assert!(r[(i, i - 1)] == 0.0 || r[(i + 1, i)] == 0.0);
+            let orig = [[a, b], [c, d]];
+            let scale = a.abs() + b.abs() + c.abs() + d.abs();
+            for i in 0..2 {
+                for j in 0..2 {
+                    assert!((rec[i][j] - orig[i][j]).abs() <= 4e-16 * scale, "{orig:?} → {t:?}");
+                }
             }
-            let utu = u.transpose() * u;
-            let eye = Mat::<f64>::identity(n, n);
-            assert!(frobenius((&utu - &eye).as_ref()) < 1e-13 * (n as f64).max(1.0));
-            let diff = u.transpose() * &ab * u - &r;
-            assert!(
-                frobenius(diff.as_ref()) <= 1e-14 * (n as f64) * frobenius(ab.as_ref()),
-                "n = {n}: {}",
-                frobenius(diff.as_ref())
-            );
+            assert!(cc == 0.0 || (aa == dd && bb * cc < 0.0), "{orig:?} → {t:?}");
         }
     }
 
     #[test]
     fn balancing_reduces_badly_scaled_norm() {
-        let mut a = Mat::from_fn(3, 3, |i, j| if i == j { -1.0 } else { 0.5 });
+        let n = 3;
+        let mut a = Mat::from_fn(n, n, |i, j| if i == j { -1.0 } else { 0.5 });
         a[(0, 1)] = 1e6;
         a[(1, 0)] = 1e-6;
-        let before = frobenius(a.as_ref());
-        let mut scale = vec![0.0; 3];
-        balance(a.as_mut(), &mut scale);
-        assert!(frobenius(a.as_ref()) < 1e-2 * before);
-        for s in scale {
-            assert_eq!(s.log2().fract(), 0.0);
+        let mut v: Vec<f64> = (0..n * n).map(|k| a[(k % n, k / n)]).collect();
+        let before = norm2(&v);
+        let mut scale = vec![0.0; n];
+        balance(n, &mut v, &mut scale);
+        assert!(norm2(&v) < 1e-2 * before);
+        for (k, &x) in v.iter().enumerate() {
+            let (i, j) = (k % n, k / n);
+            assert_eq!(x, a[(i, j)] * scale[j] / scale[i], "exact power-of-two scaling");
         }
     }
 

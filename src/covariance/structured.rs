@@ -29,6 +29,7 @@
 //! (checked once).
 
 use super::lyapunov::{solve_lyapunov, LyapunovError};
+use crate::linalg::solve_dense_in_place;
 use crate::statespace::Siso;
 use faer::Mat;
 
@@ -67,6 +68,8 @@ pub struct Environment {
 pub enum EnvironmentError {
     #[error("road filter is not lower triangular (not a cascade of first-order sections)")]
     RoadNotTriangular,
+    #[error("road filter has a pole that is not in the left half-plane")]
+    RoadNotStable,
     #[error("weighting filter is not block lower triangular with blocks of size <= 2")]
     WeightingNotBlockTriangular,
     #[error("fixed filter covariance: {0}")]
@@ -76,6 +79,29 @@ pub enum EnvironmentError {
 fn row_major(a: &Mat<f64>) -> Vec<f64> {
     let n = a.nrows();
     (0..n * n).map(|k| a[(k / n, k % n)]).collect()
+}
+
+/// `A P + P Aᵀ + b bᵀ = 0` for lower-triangular A (row-major) with a negative
+/// diagonal, by substitution: entry (i, j), j ≤ i, needs only entries of
+/// earlier rows and earlier columns of its own row. Exact for any spread of
+/// pole magnitudes (a general solver's relative stability margin would
+/// reject a legitimately slow pole of a wide fitted band).
+fn lower_triangular_lyapunov(a: &[f64], b: &[f64], n: usize) -> Vec<f64> {
+    let mut p = vec![0.0; n * n];
+    for i in 0..n {
+        for j in 0..=i {
+            let mut r = -b[i] * b[j];
+            for k in 0..i {
+                r -= a[i * n + k] * p[k * n + j];
+            }
+            for k in 0..j {
+                r -= a[j * n + k] * p[i * n + k];
+            }
+            p[i * n + j] = r / (a[i * n + i] + a[j * n + j]);
+            p[j * n + i] = p[i * n + j];
+        }
+    }
+    p
 }
 
 /// Diagonal blocks of a block lower-triangular matrix (None if blocks > 2).
@@ -108,19 +134,18 @@ impl Environment {
         if (0..nf).any(|i| (i + 1..nf).any(|j| road.a[(i, j)] != 0.0)) {
             return Err(EnvironmentError::RoadNotTriangular);
         }
-        let bbt = Mat::from_fn(nf, nf, |i, j| road.b[i] * road.b[j]);
-        let p_ff = if nf > 0 {
-            solve_lyapunov(road.a.as_ref(), bbt.as_ref())?
-        } else {
-            Mat::zeros(0, 0)
-        };
+        let af = row_major(&road.a);
+        if (0..nf).any(|i| !(af[i * nf + i] < 0.0)) {
+            return Err(EnvironmentError::RoadNotStable);
+        }
+        let p_ff = lower_triangular_lyapunov(&af, &road.b, nf);
         let g = (0..nf)
-            .map(|i| (0..nf).map(|j| p_ff[(i, j)] * road.c[j]).sum::<f64>() + road.d * road.b[i])
+            .map(|i| (0..nf).map(|j| p_ff[i * nf + j] * road.c[j]).sum::<f64>() + road.d * road.b[i])
             .collect();
         let wk = weighting.map(weighting_block).transpose()?;
         Ok(Environment {
             nf,
-            af: row_major(&road.a),
+            af,
             cf: road.c.clone(),
             d: road.d,
             g,
@@ -267,7 +292,7 @@ fn solve_p_vf(env: &Environment, a_v: &[f64], b_v: &[f64], ws: &mut Workspace) {
                 ws.m[i * n + c] = a_v[i * n + c] + if i == c { akk } else { 0.0 };
             }
         }
-        gauss_solve(&mut ws.m, &mut ws.rhs, n);
+        solve_dense_in_place(&mut ws.m, &mut ws.rhs, n);
         ws.p_vf[k * n..(k + 1) * n].copy_from_slice(&ws.rhs[..n]);
     }
 }
@@ -304,7 +329,7 @@ fn symmetric_lyapunov(a: &[f64], n: usize, ws: &mut Workspace, p: &mut [f64]) {
             row += 1;
         }
     }
-    gauss_solve(m, &mut ws.rhs, count);
+    solve_dense_in_place(m, &mut ws.rhs, count);
     for i in 0..n {
         for j in 0..n {
             p[i * n + j] = ws.rhs[ws.idx[i * n + j]] * d[i] * d[j];
@@ -396,7 +421,7 @@ fn weighted_variance(
                 }
             }
         }
-        gauss_solve(m, &mut ws.rhs, unknowns);
+        solve_dense_in_place(m, &mut ws.rhs, unknowns);
         for a in 0..size {
             for c in 0..n {
                 ws.p_wv[(start + a) * n + c] = ws.rhs[a * n + c];
@@ -429,42 +454,6 @@ fn block_forward_solve(w: &WeightingBlock, lambda: f64, y: &mut [f64]) {
             y[s] = (a22 * r1 - a12 * r2) / det;
             y[s + 1] = (a11 * r2 - a21 * r1) / det;
         }
-    }
-}
-
-/// Gaussian elimination with partial pivoting on the leading n×n of `m`
-/// (row-major, stride n); `rhs` becomes the solution.
-fn gauss_solve(m: &mut [f64], rhs: &mut [f64], n: usize) {
-    for k in 0..n {
-        let mut p = k;
-        for i in k + 1..n {
-            if m[i * n + k].abs() > m[p * n + k].abs() {
-                p = i;
-            }
-        }
-        if p != k {
-            for c in 0..n {
-                m.swap(k * n + c, p * n + c);
-            }
-            rhs.swap(k, p);
-        }
-        let inv = 1.0 / m[k * n + k];
-        for i in k + 1..n {
-            let f = m[i * n + k] * inv;
-            if f != 0.0 {
-                for c in k + 1..n {
-                    m[i * n + c] -= f * m[k * n + c];
-                }
-                rhs[i] -= f * rhs[k];
-            }
-        }
-    }
-    for k in (0..n).rev() {
-        let mut v = rhs[k];
-        for c in k + 1..n {
-            v -= m[k * n + c] * rhs[c];
-        }
-        rhs[k] = v / m[k * n + k];
     }
 }
 

@@ -1,0 +1,167 @@
+//! Throughput measurements behind `regenopt bench` and the criterion benches:
+//! the benchmark cases are defined once, here.
+
+use crate::actuator::Actuator;
+use crate::covariance::lyapunov::LyapunovSolver;
+use crate::design::{Design, RoadLevel, RoadSpec};
+use crate::engine::sweep;
+use crate::model::quarter::QuarterCar;
+use crate::output::format_rows;
+use crate::response::{EvalOptions, Evaluation, Evaluator};
+use crate::road::FilterFit;
+use crate::study::{GridAxis, Study, linspace};
+use faer::Mat;
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+/// A design-point benchmark case.
+#[derive(Debug, Clone, Copy)]
+pub struct Case {
+    pub name: &'static str,
+    pub design: Design,
+    pub options: EvalOptions,
+}
+
+/// The paper's quarter car with the paper's actuator on a class C road.
+pub fn paper_design(waviness: f64) -> Design {
+    Design {
+        vehicle: QuarterCar::paper(),
+        actuator: Actuator {
+            motor_constant: 209.6,
+            coil_resistance: 0.0,
+            load_resistance: 35.0,
+            skyhook_gain: 0.0,
+            damping_multiplier: 1.0,
+        },
+        road: RoadSpec::Random {
+            level: RoadLevel::GqN0(256e-6),
+            waviness,
+            speed: 30.0,
+            cutoff: 0.0,
+            fit: FilterFit::default(),
+        },
+    }
+}
+
+/// White road and fitted w = 2.1 road, each with and without Wk.
+pub fn cases() -> [Case; 4] {
+    let no_wk = EvalOptions {
+        weighted_acceleration: false,
+    };
+    let wk = EvalOptions::default();
+    [
+        Case { name: "white road", design: paper_design(2.0), options: no_wk },
+        Case { name: "white road + Wk", design: paper_design(2.0), options: wk },
+        Case { name: "w = 2.1 road", design: paper_design(2.1), options: no_wk },
+        Case { name: "w = 2.1 road + Wk", design: paper_design(2.1), options: wk },
+    ]
+}
+
+/// Runs `f` repeatedly for about `budget` and returns calls per second.
+pub fn rate(budget: Duration, mut f: impl FnMut(usize)) -> f64 {
+    // Warm up, then time batches until the budget is spent.
+    f(0);
+    let mut calls = 0usize;
+    let start = Instant::now();
+    while start.elapsed() < budget {
+        for _ in 0..64 {
+            f(calls);
+            calls += 1;
+        }
+    }
+    calls as f64 / start.elapsed().as_secs_f64()
+}
+
+/// Design points per second on one thread: the fast kernel (varying the
+/// load resistance so nothing is cached but the road) and the general
+/// faer route as the baseline.
+pub fn single_point_rates(case: &Case, budget: Duration) -> (f64, f64) {
+    let mut ev = Evaluator::with_options(case.options);
+    let vary = |d: &Design, i: usize| {
+        let mut d = *d;
+        d.actuator.load_resistance = 5.0 + (i % 1000) as f64 * 0.2;
+        d
+    };
+    let fast = rate(budget, |i| {
+        black_box(vary(&case.design, i).evaluate_with(&mut ev));
+    });
+    let general = rate(budget, |i| {
+        black_box(general_evaluation(&vary(&case.design, i), case.options));
+    });
+    (fast, general)
+}
+
+fn general_evaluation(d: &Design, options: EvalOptions) -> Evaluation {
+    let out = d.evaluate_reference();
+    match (out, options.weighted_acceleration) {
+        (Evaluation::Stable(mut o), false) => {
+            o.a_w_rms = f64::NAN;
+            Evaluation::Stable(o)
+        }
+        (e, _) => e,
+    }
+}
+
+/// A study over motor constant × load resistance × skyhook gain around
+/// `case`, with about `points` grid points.
+pub fn grid_study(case: &Case, points: usize) -> Study {
+    let side = ((points as f64) / 10.0).sqrt().ceil() as usize;
+    Study {
+        name: format!("bench {}", case.name),
+        description: None,
+        base: case.design,
+        axes: vec![
+            GridAxis { key: "actuator.motor_constant".into(), values: linspace(100.0, 300.0, side, false) },
+            GridAxis { key: "actuator.load_resistance".into(), values: linspace(5.0, 200.0, side, true) },
+            GridAxis { key: "actuator.skyhook_gain".into(), values: linspace(0.0, 3000.0, 10, false) },
+        ],
+        options: case.options,
+        source: String::new(),
+    }
+}
+
+/// Points per second of a sweep over `study` on the current rayon pool;
+/// with `format`, rows are also formatted as CSV (what `run` writes).
+pub fn sweep_rate(study: &Study, format: bool) -> f64 {
+    let start = Instant::now();
+    let mut bytes = 0usize;
+    let summary = sweep(study, 0..study.point_count(), crate::run::CHUNK_POINTS, |chunk| {
+        if format {
+            bytes += format_rows(study, chunk).len();
+        }
+        Ok::<(), ()>(())
+    })
+    .expect("sweep sink never fails");
+    black_box(bytes);
+    summary.points as f64 / start.elapsed().as_secs_f64()
+}
+
+/// A seeded random Hurwitz matrix of order n and `Q = B Bᵀ`.
+pub fn random_stable(n: usize, seed: u64) -> (Mat<f64>, Mat<f64>) {
+    let mut state = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    let mut next = move || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    let mut a = Mat::from_fn(n, n, |_, _| next());
+    let shift = (0..n)
+        .map(|i| a[(i, i)] + (0..n).filter(|&j| j != i).map(|j| a[(i, j)].abs()).sum::<f64>())
+        .fold(f64::MIN, f64::max);
+    for i in 0..n {
+        a[(i, i)] -= shift + 0.1;
+    }
+    let b = Mat::from_fn(n, 2, |_, _| next());
+    let q = &b * b.transpose();
+    (a, q)
+}
+
+/// General Lyapunov solves per second at order n (one reused solver).
+pub fn lyapunov_rate(n: usize, budget: Duration) -> f64 {
+    let (a, q) = random_stable(n, n as u64);
+    let mut solver = LyapunovSolver::new(n);
+    let mut x = Mat::zeros(n, n);
+    rate(budget, |_| {
+        solver.solve(a.as_ref(), q.as_ref(), x.as_mut()).expect("stable");
+        black_box(&x);
+    })
+}
