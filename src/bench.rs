@@ -116,7 +116,9 @@ pub fn grid_study(case: &Case, points: usize) -> Study {
             GridAxis { key: "actuator.skyhook_gain".into(), values: linspace(0.0, 3000.0, 10, false) },
         ],
         options: case.options,
+        sections: Default::default(),
         source: String::new(),
+        file: String::new(),
     }
 }
 

@@ -12,6 +12,7 @@ pub mod bench;
 pub mod covariance;
 pub mod design;
 pub mod engine;
+pub mod expr;
 pub mod linalg;
 pub mod model;
 pub mod output;

@@ -57,6 +57,14 @@ struct StudyFile {
     outputs: OutputsSection,
     #[serde(default)]
     grid: Option<toml::Table>,
+    #[serde(default)]
+    baseline: Option<toml::Table>,
+    #[serde(default)]
+    objectives: Option<toml::Table>,
+    #[serde(default)]
+    constraints: Option<toml::Table>,
+    #[serde(default)]
+    schedule: Option<toml::Table>,
 }
 
 #[derive(Deserialize)]
@@ -150,8 +158,23 @@ pub struct Study {
     pub axes: Vec<GridAxis>,
     /// What to compute per point (`[outputs]`).
     pub options: EvalOptions,
-    /// The study file's text, for hashing and provenance.
+    /// Sections validated by the modules that use them (`pareto`,
+    /// `schedule`): `[baseline]`, `[objectives]`, `[constraints]`,
+    /// `[schedule]`, as written. Use [`Study::locator`] for their lines.
+    pub sections: Sections,
+    /// The study file's text, for provenance and error locations.
     pub source: String,
+    /// The file name used in errors.
+    pub file: String,
+}
+
+/// Raw study sections that other modules validate.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Sections {
+    pub baseline: Option<toml::Table>,
+    pub objectives: Option<toml::Table>,
+    pub constraints: Option<toml::Table>,
+    pub schedule: Option<toml::Table>,
 }
 
 impl Study {
@@ -168,7 +191,7 @@ impl Study {
 
     /// Parses and validates study text; `file` names it in errors.
     pub fn from_toml(text: &str, file: &str) -> Result<Study, StudyError> {
-        let cx = Context::new(text, file)?;
+        let cx = Locator::new(text, file)?;
         let de = toml::Deserializer::parse(text).map_err(|e| cx.from_toml(&e, None))?;
         let raw: StudyFile = serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
@@ -187,7 +210,7 @@ impl Study {
             Some(table) => grid(table, &base, &cx)?,
             None => Vec::new(),
         };
-        Ok(Study {
+        let study = Study {
             name: raw.name,
             description: raw.description,
             base,
@@ -195,6 +218,13 @@ impl Study {
             options: EvalOptions {
                 weighted_acceleration: raw.outputs.weighted_acceleration,
             },
+            sections: Sections {
+                baseline: raw.baseline,
+                objectives: raw.objectives,
+                constraints: raw.constraints,
+                schedule: raw.schedule,
+            },
+            file: file.to_string(),
             source: text.to_string(),
         })
     }
@@ -212,6 +242,32 @@ impl Study {
             (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
         });
         format!("{hash:016x}")
+    }
+
+    /// Line index of the study source, for errors about its sections.
+    pub fn locator(&self) -> Locator {
+        Locator::new(&self.source, &self.file).expect("the source parsed before")
+    }
+
+    /// The base design with the `[baseline]` overrides (dotted parameter
+    /// paths, like grid keys), if the study names a baseline design.
+    pub fn baseline(&self) -> Result<Option<Design>, StudyError> {
+        let Some(table) = &self.sections.baseline else {
+            return Ok(None);
+        };
+        let cx = self.locator();
+        let mut d = self.base;
+        for (key, value) in table {
+            let path = format!("baseline.{key}");
+            let v = number(value).ok_or_else(|| cx.error(&path, format!("expected a number, found {value}")))?;
+            if !d.set(key, v) {
+                return Err(cx.error(&path, "not a parameter of this study (use a dotted path like \"actuator.skyhook_gain\")"));
+            }
+        }
+        if let Some(reason) = d.invalidity() {
+            return Err(cx.error("baseline", reason));
+        }
+        Ok(Some(d))
     }
 
     /// Number of grid points (1 for a study without a grid).
@@ -242,7 +298,10 @@ impl Study {
 }
 
 /// Source text with a map from dotted key paths to lines.
-struct Context {
+/// Source text of a study with a map from dotted key paths to lines, for
+/// error messages that name the key and its line.
+#[derive(Debug, Clone)]
+pub struct Locator {
     file: String,
     text: String,
     lines: HashMap<String, usize>,
@@ -250,12 +309,13 @@ struct Context {
     line_starts: Vec<usize>,
 }
 
-impl Context {
-    fn new(text: &str, file: &str) -> Result<Context, StudyError> {
+impl Locator {
+    /// Indexes `text` (the study file's contents); `file` names it in errors.
+    pub fn new(text: &str, file: &str) -> Result<Locator, StudyError> {
         let line_starts: Vec<usize> = std::iter::once(0)
             .chain(text.match_indices('\n').map(|(i, _)| i + 1))
             .collect();
-        let mut cx = Context {
+        let mut cx = Locator {
             file: file.to_string(),
             text: text.to_string(),
             lines: HashMap::new(),
@@ -288,7 +348,7 @@ impl Context {
     }
 
     /// Line of `path`, or of its nearest enclosing table.
-    fn line(&self, path: &str) -> Option<usize> {
+    pub fn line(&self, path: &str) -> Option<usize> {
         let mut p = path;
         loop {
             if let Some(&l) = self.lines.get(p) {
@@ -298,7 +358,8 @@ impl Context {
         }
     }
 
-    fn error(&self, key: &str, message: impl Into<String>) -> StudyError {
+    /// An error about `key` (a dotted path), at its line (or its table's).
+    pub fn error(&self, key: &str, message: impl Into<String>) -> StudyError {
         StudyError {
             file: self.file.clone(),
             line: self.line(key),
@@ -375,7 +436,7 @@ fn missing_field(message: &str) -> Option<&str> {
     Some(&rest[..rest.find('`')?])
 }
 
-fn require(cx: &Context, key: &str, v: f64, positive: bool, unit: &str) -> Result<f64, StudyError> {
+fn require(cx: &Locator, key: &str, v: f64, positive: bool, unit: &str) -> Result<f64, StudyError> {
     let ok = v.is_finite() && if positive { v > 0.0 } else { v >= 0.0 };
     if ok {
         Ok(v)
@@ -385,7 +446,7 @@ fn require(cx: &Context, key: &str, v: f64, positive: bool, unit: &str) -> Resul
     }
 }
 
-fn vehicle(s: &VehicleSection, cx: &Context) -> Result<QuarterCar, StudyError> {
+fn vehicle(s: &VehicleSection, cx: &Locator) -> Result<QuarterCar, StudyError> {
     if s.model != "quarter" {
         return Err(cx.error(
             "vehicle.model",
@@ -414,7 +475,7 @@ fn vehicle(s: &VehicleSection, cx: &Context) -> Result<QuarterCar, StudyError> {
     })
 }
 
-fn actuator(s: &ActuatorSection, cx: &Context) -> Result<Actuator, StudyError> {
+fn actuator(s: &ActuatorSection, cx: &Locator) -> Result<Actuator, StudyError> {
     let a = Actuator {
         motor_constant: require(cx, "actuator.motor_constant", s.motor_constant, true, "N/A")?,
         coil_resistance: require(
@@ -449,7 +510,7 @@ fn actuator(s: &ActuatorSection, cx: &Context) -> Result<Actuator, StudyError> {
     Ok(a)
 }
 
-fn road(s: &RoadSection, cx: &Context) -> Result<RoadSpec, StudyError> {
+fn road(s: &RoadSection, cx: &Locator) -> Result<RoadSpec, StudyError> {
     let present: Vec<(&str, bool)> = vec![
         ("class", s.class.is_some()),
         ("gq_n0", s.gq_n0.is_some()),
@@ -586,7 +647,7 @@ fn road(s: &RoadSection, cx: &Context) -> Result<RoadSpec, StudyError> {
     })
 }
 
-fn grid(table: &toml::Table, base: &Design, cx: &Context) -> Result<Vec<GridAxis>, StudyError> {
+fn grid(table: &toml::Table, base: &Design, cx: &Locator) -> Result<Vec<GridAxis>, StudyError> {
     table
         .iter()
         .map(|(key, spec)| {
@@ -622,7 +683,7 @@ fn number(v: &toml::Value) -> Option<f64> {
     }
 }
 
-fn axis_values(spec: &toml::Value, path: &str, cx: &Context) -> Result<Vec<f64>, StudyError> {
+fn axis_values(spec: &toml::Value, path: &str, cx: &Locator) -> Result<Vec<f64>, StudyError> {
     match spec {
         toml::Value::Array(items) => {
             if items.is_empty() {
@@ -648,7 +709,7 @@ fn axis_values(spec: &toml::Value, path: &str, cx: &Context) -> Result<Vec<f64>,
     }
 }
 
-fn range_values(t: &toml::Table, path: &str, cx: &Context) -> Result<Vec<f64>, StudyError> {
+fn range_values(t: &toml::Table, path: &str, cx: &Locator) -> Result<Vec<f64>, StudyError> {
     if let Some(k) = t
         .keys()
         .find(|k| !["start", "stop", "count", "scale"].contains(&k.as_str()))

@@ -175,7 +175,8 @@ impl LyapunovSolver {
         }
         let info = self.schur(a)?;
         // Written so that a NaN abscissa is rejected too.
-        if !(info.max_real_part < -STABILITY_TOLERANCE * info.norm_balanced) {
+        let threshold = -STABILITY_TOLERANCE * info.norm_balanced;
+        if info.max_real_part.partial_cmp(&threshold) != Some(std::cmp::Ordering::Less) {
             return Err(LyapunovError::NotStable {
                 max_real_part: info.max_real_part,
             });
@@ -205,10 +206,16 @@ impl LyapunovSolver {
         francis_qr(n, &mut self.h, &mut self.u).map_err(|()| LyapunovError::NoConvergence)?;
 
         // Rᵀ, with everything below the quasi-triangular structure zeroed.
+        let mut finite = true;
         for i in 0..n {
             for j in 0..n {
-                self.rt[j + n * i] = if j + 1 >= i { self.h[i + n * j] } else { 0.0 };
+                let v = if j + 1 >= i { self.h[i + n * j] } else { 0.0 };
+                finite &= v.is_finite();
+                self.rt[j + n * i] = v;
             }
+        }
+        if !finite {
+            return Err(LyapunovError::NoConvergence);
         }
 
         // Block partition and eigenvalue real parts.
@@ -226,7 +233,11 @@ impl LyapunovSolver {
                 let mean = 0.5 * (p + d);
                 let half_diff = 0.5 * (p - d);
                 let disc = half_diff * half_diff + b * c;
-                let re = if disc >= 0.0 { mean + disc.sqrt() } else { mean };
+                let re = if disc >= 0.0 {
+                    mean + disc.sqrt()
+                } else {
+                    mean
+                };
                 max_real_part = max_real_part.max(re);
                 i += 2;
             } else {
@@ -235,9 +246,6 @@ impl LyapunovSolver {
             }
         }
         self.blocks.push(n);
-        if !max_real_part.is_finite() {
-            return Err(LyapunovError::NoConvergence);
-        }
         Ok(SchurInfo {
             max_real_part,
             norm_balanced,
@@ -250,8 +258,7 @@ impl LyapunovSolver {
         // y = Q_b = D⁻¹ sym(Q) D⁻¹
         for j in 0..n {
             for i in 0..n {
-                self.y[i + n * j] =
-                    0.5 * (q[(i, j)] + q[(j, i)]) / (self.scale[i] * self.scale[j]);
+                self.y[i + n * j] = 0.5 * (q[(i, j)] + q[(j, i)]) / (self.scale[i] * self.scale[j]);
             }
         }
         // y = Uᵀ Q_b U
@@ -265,9 +272,8 @@ impl LyapunovSolver {
         // X = D X_b D, exactly symmetric.
         for j in 0..n {
             for i in 0..=j {
-                let v = 0.5
-                    * (self.h[i + n * j] + self.h[j + n * i])
-                    * (self.scale[i] * self.scale[j]);
+                let v =
+                    0.5 * (self.h[i + n * j] + self.h[j + n * i]) * (self.scale[i] * self.scale[j]);
                 x[(i, j)] = v;
                 x[(j, i)] = v;
             }
@@ -507,8 +513,9 @@ fn solve_small(m: &mut [[f64; 4]; 4], b: &mut [f64; 4], dim: usize) {
         for i in k + 1..dim {
             let factor = m[i][k] * inv;
             if factor != 0.0 {
-                for j in k + 1..dim {
-                    m[i][j] -= factor * m[k][j];
+                let row_k = m[k];
+                for (mij, mkj) in m[i][k + 1..dim].iter_mut().zip(&row_k[k + 1..dim]) {
+                    *mij -= factor * mkj;
                 }
                 b[i] -= factor * b[k];
             }
@@ -918,13 +925,13 @@ fn francis_qr(n: usize, h: &mut [f64], z: &mut [f64]) -> Result<(), ()> {
 
             // Shifts.
             let (mut h11, mut h12, mut h21, mut h22);
-            if kdefl % (2 * KEXSH) == 0 {
+            if kdefl.is_multiple_of(2 * KEXSH) {
                 let s = h[at(i, i - 1)].abs() + h[at(i - 1, i - 2)].abs();
                 h11 = DAT1 * s + h[at(i, i)];
                 h12 = DAT2 * s;
                 h21 = s;
                 h22 = h11;
-            } else if kdefl % KEXSH == 0 {
+            } else if kdefl.is_multiple_of(KEXSH) {
                 let s = h[at(l + 1, l)].abs() + h[at(l + 2, l + 1)].abs();
                 h11 = DAT1 * s + h[at(l, l)];
                 h12 = DAT2 * s;
@@ -974,8 +981,7 @@ fn francis_qr(n: usize, h: &mut [f64], z: &mut [f64]) -> Result<(), ()> {
                 let h21s0 = h[at(m + 1, m)];
                 let s = (h[at(m, m)] - rt2r).abs() + rt2i.abs() + h21s0.abs();
                 let h21s = h21s0 / s;
-                v[0] = h21s * h[at(m, m + 1)]
-                    + (h[at(m, m)] - rt1r) * ((h[at(m, m)] - rt2r) / s)
+                v[0] = h21s * h[at(m, m + 1)] + (h[at(m, m)] - rt1r) * ((h[at(m, m)] - rt2r) / s)
                     - rt1i * (rt2i / s);
                 v[1] = h21s * (h[at(m, m)] + h[at(m + 1, m + 1)] - rt1r - rt2r);
                 v[2] = h21s * h[at(m + 2, m + 1)];
@@ -1239,7 +1245,10 @@ mod tests {
             let k = w[0];
             if w[1] - k == 2 {
                 assert_eq!(r[(k, k)], r[(k + 1, k + 1)], "2×2 block not standardised");
-                assert!(r[(k, k + 1)] * r[(k + 1, k)] < 0.0, "2×2 block with real eigenvalues");
+                assert!(
+                    r[(k, k + 1)] * r[(k + 1, k)] < 0.0,
+                    "2×2 block with real eigenvalues"
+                );
             } else if k + 1 < n {
                 assert_eq!(r[(k + 1, k)], 0.0);
             }
@@ -1247,7 +1256,10 @@ mod tests {
         let utu = u.transpose() * &u;
         let eye = Mat::<f64>::identity(n, n);
         let orth = frobenius((&utu - &eye).as_ref());
-        assert!(orth < 1e-14 * (n as f64).max(1.0), "n = {n}: ‖UᵀU − I‖ = {orth:e}");
+        assert!(
+            orth < 1e-14 * (n as f64).max(1.0),
+            "n = {n}: ‖UᵀU − I‖ = {orth:e}"
+        );
         let diff = u.transpose() * &ab * &u - &r;
         let nab = frobenius(ab.as_ref()).max(f64::MIN_POSITIVE);
         assert!(
@@ -1285,12 +1297,23 @@ mod tests {
             Mat::from_fn(6, 6, |i, j| if j == i + 1 { 1.0 } else { 0.0 }), // nilpotent
             Mat::from_fn(6, 6, |i, j| if j >= i { 1.0 + (i + j) as f64 } else { 0.0 }),
             Mat::from_fn(5, 5, |i, j| if i == j { -1.0 } else { 1e-300 }),
-            Mat::from_fn(4, 4, |i, j| [[0., 1., 0., 0.], [-1., 0., 0., 0.], [0., 0., 0., 2.], [0., 0., -2., 0.]][i][j]),
+            Mat::from_fn(4, 4, |i, j| {
+                [
+                    [0., 1., 0., 0.],
+                    [-1., 0., 0., 0.],
+                    [0., 0., 0., 2.],
+                    [0., 0., -2., 0.],
+                ][i][j]
+            }),
         ];
         // Cyclic permutations: all eigenvalues on the unit circle; standard
         // shifts stall and the exceptional shifts are needed.
         for n in 2..=9 {
-            cases.push(Mat::from_fn(n, n, |i, j| if i == (j + 1) % n { 1.0 } else { 0.0 }));
+            cases.push(Mat::from_fn(
+                n,
+                n,
+                |i, j| if i == (j + 1) % n { 1.0 } else { 0.0 },
+            ));
         }
         // Symmetric tridiagonal (real spectrum, many 2×2 splits).
         cases.push(Mat::from_fn(12, 12, |i, j| {
@@ -1324,7 +1347,10 @@ mod tests {
                 .unwrap();
             used[best] = true;
             // Defective eigenvalues are only determined to ~ε^(1/m).
-            assert!(dist <= 1e-6 * scale, "eigenvalue {z} has no match in {reference:?}");
+            assert!(
+                dist <= 1e-6 * scale,
+                "eigenvalue {z} has no match in {reference:?}"
+            );
         }
     }
 
@@ -1347,10 +1373,17 @@ mod tests {
                     .min_by(|x, y| x.1.total_cmp(&y.1))
                     .unwrap();
                 used[best] = true;
-                assert!(dist <= 1e-10 * (n as f64), "n = {n}: {z} vs {}", reference[best]);
+                assert!(
+                    dist <= 1e-10 * (n as f64),
+                    "n = {n}: {z} vs {}",
+                    reference[best]
+                );
             }
             let abscissa = spectral_abscissa(a.as_ref()).unwrap();
-            let expected = reference.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
+            let expected = reference
+                .iter()
+                .map(|z| z.re)
+                .fold(f64::NEG_INFINITY, f64::max);
             assert!((abscissa - expected).abs() <= 1e-10 * (n as f64));
         }
     }
@@ -1388,7 +1421,10 @@ mod tests {
             let scale = a.abs() + b.abs() + c.abs() + d.abs();
             for i in 0..2 {
                 for j in 0..2 {
-                    assert!((rec[i][j] - orig[i][j]).abs() <= 4e-16 * scale, "{orig:?} → {t:?}");
+                    assert!(
+                        (rec[i][j] - orig[i][j]).abs() <= 4e-16 * scale,
+                        "{orig:?} → {t:?}"
+                    );
                 }
             }
             assert!(cc == 0.0 || (aa == dd && bb * cc < 0.0), "{orig:?} → {t:?}");
@@ -1408,7 +1444,11 @@ mod tests {
         assert!(norm2(&v) < 1e-2 * before);
         for (k, &x) in v.iter().enumerate() {
             let (i, j) = (k % n, k / n);
-            assert_eq!(x, a[(i, j)] * scale[j] / scale[i], "exact power-of-two scaling");
+            assert_eq!(
+                x,
+                a[(i, j)] * scale[j] / scale[i],
+                "exact power-of-two scaling"
+            );
         }
     }
 
