@@ -226,7 +226,9 @@ impl Study {
             },
             file: file.to_string(),
             source: text.to_string(),
-        })
+        };
+        study.baseline()?;
+        Ok(study)
     }
 
     /// Identity of what this study computes: a 64-bit FNV-1a hash of its
