@@ -9,7 +9,7 @@ use crate::model::quarter::QuarterCar;
 use crate::output::format_rows;
 use crate::response::{EvalOptions, Evaluation, Evaluator};
 use crate::road::FilterFit;
-use crate::study::{GridAxis, Study, linspace};
+use crate::study::{linspace, GridAxis, Study};
 use faer::Mat;
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -50,10 +50,26 @@ pub fn cases() -> [Case; 4] {
     };
     let wk = EvalOptions::default();
     [
-        Case { name: "white road", design: paper_design(2.0), options: no_wk },
-        Case { name: "white road + Wk", design: paper_design(2.0), options: wk },
-        Case { name: "w = 2.1 road", design: paper_design(2.1), options: no_wk },
-        Case { name: "w = 2.1 road + Wk", design: paper_design(2.1), options: wk },
+        Case {
+            name: "white road",
+            design: paper_design(2.0),
+            options: no_wk,
+        },
+        Case {
+            name: "white road + Wk",
+            design: paper_design(2.0),
+            options: wk,
+        },
+        Case {
+            name: "w = 2.1 road",
+            design: paper_design(2.1),
+            options: no_wk,
+        },
+        Case {
+            name: "w = 2.1 road + Wk",
+            design: paper_design(2.1),
+            options: wk,
+        },
     ]
 }
 
@@ -111,9 +127,18 @@ pub fn grid_study(case: &Case, points: usize) -> Study {
         description: None,
         base: case.design,
         axes: vec![
-            GridAxis { key: "actuator.motor_constant".into(), values: linspace(100.0, 300.0, side, false) },
-            GridAxis { key: "actuator.load_resistance".into(), values: linspace(5.0, 200.0, side, true) },
-            GridAxis { key: "actuator.skyhook_gain".into(), values: linspace(0.0, 3000.0, 10, false) },
+            GridAxis {
+                key: "actuator.motor_constant".into(),
+                values: linspace(100.0, 300.0, side, false),
+            },
+            GridAxis {
+                key: "actuator.load_resistance".into(),
+                values: linspace(5.0, 200.0, side, true),
+            },
+            GridAxis {
+                key: "actuator.skyhook_gain".into(),
+                values: linspace(0.0, 3000.0, 10, false),
+            },
         ],
         options: case.options,
         sections: Default::default(),
@@ -127,12 +152,17 @@ pub fn grid_study(case: &Case, points: usize) -> Study {
 pub fn sweep_rate(study: &Study, format: bool) -> f64 {
     let start = Instant::now();
     let mut bytes = 0usize;
-    let summary = sweep(study, 0..study.point_count(), crate::run::CHUNK_POINTS, |chunk| {
-        if format {
-            bytes += format_rows(study, chunk).len();
-        }
-        Ok::<(), ()>(())
-    })
+    let summary = sweep(
+        study,
+        0..study.point_count(),
+        crate::run::CHUNK_POINTS,
+        |chunk| {
+            if format {
+                bytes += format_rows(study, chunk).len();
+            }
+            Ok::<(), ()>(())
+        },
+    )
     .expect("sweep sink never fails");
     black_box(bytes);
     summary.points as f64 / start.elapsed().as_secs_f64()
@@ -140,14 +170,24 @@ pub fn sweep_rate(study: &Study, format: bool) -> f64 {
 
 /// A seeded random Hurwitz matrix of order n and `Q = B Bᵀ`.
 pub fn random_stable(n: usize, seed: u64) -> (Mat<f64>, Mat<f64>) {
-    let mut state = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    let mut state = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
     let mut next = move || {
-        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
     };
     let mut a = Mat::from_fn(n, n, |_, _| next());
     let shift = (0..n)
-        .map(|i| a[(i, i)] + (0..n).filter(|&j| j != i).map(|j| a[(i, j)].abs()).sum::<f64>())
+        .map(|i| {
+            a[(i, i)]
+                + (0..n)
+                    .filter(|&j| j != i)
+                    .map(|j| a[(i, j)].abs())
+                    .sum::<f64>()
+        })
         .fold(f64::MIN, f64::max);
     for i in 0..n {
         a[(i, i)] -= shift + 0.1;
@@ -163,7 +203,9 @@ pub fn lyapunov_rate(n: usize, budget: Duration) -> f64 {
     let mut solver = LyapunovSolver::new(n);
     let mut x = Mat::zeros(n, n);
     rate(budget, |_| {
-        solver.solve(a.as_ref(), q.as_ref(), x.as_mut()).expect("stable");
+        solver
+            .solve(a.as_ref(), q.as_ref(), x.as_mut())
+            .expect("stable");
         black_box(&x);
     })
 }

@@ -138,7 +138,11 @@ impl Constraint {
                 p.pos += 1;
                 Relation::AtLeast
             }
-            _ => return Err(p.error("expected a comparison <=, >=, < or > (e.g. \"tire_load_ratio <= 0.333\")")),
+            _ => {
+                return Err(p.error(
+                    "expected a comparison <=, >=, < or > (e.g. \"tire_load_ratio <= 0.333\")",
+                ))
+            }
         };
         let rhs = p.expr(&is_known)?;
         p.skip_space();
@@ -333,7 +337,10 @@ mod tests {
         assert_eq!(c.variables(), vec!["a_w_rms", "baseline.a_w_rms"]);
         let c = Constraint::parse("power_mean > 0", known).unwrap();
         assert_eq!(c.relation, Relation::AtLeast);
-        assert!(!c.holds(&|_| None), "missing values never satisfy a constraint");
+        assert!(
+            !c.holds(&|_| None),
+            "missing values never satisfy a constraint"
+        );
     }
 
     #[test]

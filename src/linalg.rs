@@ -71,4 +71,3 @@ pub fn solve_dense_in_place(m: &mut [f64], rhs: &mut [f64], n: usize) {
         rhs[k] = v / m[k * n + k];
     }
 }
-

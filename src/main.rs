@@ -11,7 +11,11 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 #[derive(Parser)]
-#[command(name = "regenopt", version, about = "Design optimiser for regenerative vehicle suspensions")]
+#[command(
+    name = "regenopt",
+    version,
+    about = "Design optimiser for regenerative vehicle suspensions"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -39,6 +43,15 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Measure throughput: design points/s (1 thread and all threads) and Lyapunov solves/s.
+    Bench {
+        /// Shorter measurements (about 10 s in all instead of about 40 s).
+        #[arg(long)]
+        quick: bool,
+        /// Grid points of the sweep measurements.
+        #[arg(long, default_value_t = 1_000_000)]
+        points: usize,
+    },
     /// Combine the complete shard directories of one study into one result.
     Merge {
         /// Shard run directories (any order).
@@ -61,8 +74,15 @@ fn main() -> ExitCode {
             resume,
             quiet,
         } => run(&study, &out, threads, shard.as_deref(), resume, quiet),
+        Command::Bench { quick, points } => bench(quick, points),
         Command::Merge { dirs, out } => merge(&dirs, &out)
-            .map(|rows| eprintln!("merged {} shard(s): {rows} rows -> {}", dirs.len(), out.join("points.csv").display()))
+            .map(|rows| {
+                eprintln!(
+                    "merged {} shard(s): {rows} rows -> {}",
+                    dirs.len(),
+                    out.join("points.csv").display()
+                )
+            })
             .map_err(|e| e.to_string()),
     };
     match result {
@@ -124,14 +144,81 @@ fn run(
     Ok(())
 }
 
+/// Prints the benchmark table (markdown, to paste into an issue).
+fn bench(quick: bool, points: usize) -> Result<(), String> {
+    use regenopt::bench::{cases, grid_study, lyapunov_rate, single_point_rates, sweep_rate};
+    use std::time::Duration;
+    faer::set_global_parallelism(faer::Par::Seq);
+    let budget = Duration::from_millis(if quick { 300 } else { 1500 });
+    let points = if quick { points.min(200_000) } else { points };
+    let all = rayon::current_num_threads();
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .map_err(|e| e.to_string())?;
+    let mut out = std::io::stdout().lock();
+    let mut say = |line: String| writeln!(out, "{line}").or_else(ignore_broken_pipe);
+    say(format!(
+        "regenopt {} bench, {all} threads available
+",
+        env!("CARGO_PKG_VERSION")
+    ))?;
+    say("| one design point, 1 thread | kernel points/s | general faer points/s (baseline) | speed-up |".into())?;
+    say("|---|---:|---:|---:|".into())?;
+    for case in cases() {
+        let (fast, general) = single_point_rates(&case, budget);
+        say(format!(
+            "| {} | {fast:.0} | {general:.0} | {:.1}x |",
+            case.name,
+            fast / general
+        ))?;
+    }
+    say(String::new())?;
+    say(format!(
+        "| sweep of {points} points | 1 thread points/s | {all} threads points/s | scaling | {all} threads + CSV rows points/s |"
+    ))?;
+    say("|---|---:|---:|---:|---:|".into())?;
+    for case in cases() {
+        let study = grid_study(&case, points);
+        let serial = one.install(|| sweep_rate(&study, false));
+        let parallel = sweep_rate(&study, false);
+        let with_csv = sweep_rate(&study, true);
+        say(format!(
+            "| {} | {serial:.0} | {parallel:.0} | {:.2}x | {with_csv:.0} |",
+            case.name,
+            parallel / serial
+        ))?;
+    }
+    say(String::new())?;
+    say(
+        "| general Lyapunov solve (faer Bartels-Stewart), 1 thread | solves/s | µs/solve |".into(),
+    )?;
+    say("|---|---:|---:|".into())?;
+    for n in [4, 5, 8, 13, 14, 30, 60] {
+        let r = lyapunov_rate(n, budget);
+        say(format!("| n = {n} | {r:.0} | {:.2} |", 1e6 / r))?;
+    }
+    Ok(())
+}
+
+/// `| head` closes stdout early: that is a normal end, not an error.
+fn ignore_broken_pipe(e: std::io::Error) -> Result<(), String> {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        std::process::exit(0)
+    }
+    Err(e.to_string())
+}
+
 fn progress_bar(total: u64, quiet: bool) -> ProgressBar {
     if quiet || !std::io::stderr().is_terminal() {
         return ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::hidden());
     }
     let bar = ProgressBar::new(total);
     bar.set_style(
-        ProgressStyle::with_template("{bar:40} {human_pos}/{human_len} points  {per_sec}  ETA {eta}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        ProgressStyle::with_template(
+            "{bar:40} {human_pos}/{human_len} points  {per_sec}  ETA {eta}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     bar
 }

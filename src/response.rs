@@ -2,8 +2,8 @@
 //! of a random-road response or from the steady state of a harmonic one.
 
 use crate::covariance::lyapunov::{solve_lyapunov, spectral_abscissa, LyapunovError};
-use crate::linalg::solve_dense_in_place;
 use crate::covariance::structured::{solve_blocks, BlockCovariance, Environment, Workspace};
+use crate::linalg::solve_dense_in_place;
 use crate::model::VehicleSystem;
 use crate::road::{HarmonicRoad, RandomRoad};
 use crate::statespace::Siso;

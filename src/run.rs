@@ -16,7 +16,9 @@
 //! index, the result is byte-identical to an uninterrupted run.
 
 use crate::engine::{shard_range, sweep, PointResult, SweepSummary};
-use crate::output::{copy_rows, format_rows, header_line, partial_path, sync_parent, write_atomic, AppendFile};
+use crate::output::{
+    copy_rows, format_rows, header_line, partial_path, sync_parent, write_atomic, AppendFile,
+};
 use crate::study::Study;
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -61,9 +63,13 @@ impl Manifest {
             return Ok(None);
         }
         let text = std::fs::read_to_string(&path).map_err(|e| RunError::io(&path, e))?;
-        toml::from_str(&text)
-            .map(Some)
-            .map_err(|e| RunError(format!("{}: not a regenopt run manifest: {}", path.display(), e.message())))
+        toml::from_str(&text).map(Some).map_err(|e| {
+            RunError(format!(
+                "{}: not a regenopt run manifest: {}",
+                path.display(),
+                e.message()
+            ))
+        })
     }
 
     fn write(&self, dir: &Path) -> Result<(), RunError> {
@@ -124,7 +130,10 @@ pub struct RunReport {
 pub fn parse_shard(text: &str) -> Result<(usize, usize), String> {
     let bad = || format!("--shard expects K/N with 1 <= K <= N (e.g. 3/8), got \"{text}\"");
     let (k, n) = text.split_once('/').ok_or_else(bad)?;
-    let (k, n): (usize, usize) = (k.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+    let (k, n): (usize, usize) = (
+        k.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
     if k == 0 || n == 0 || k > n {
         return Err(bad());
     }
@@ -159,7 +168,10 @@ pub fn run_study(
     };
     let mut manifest = if settings.resume {
         let m = existing.ok_or_else(|| {
-            RunError(format!("{}: nothing to resume (no run.toml); run without --resume", dir.display()))
+            RunError(format!(
+                "{}: nothing to resume (no run.toml); run without --resume",
+                dir.display()
+            ))
         })?;
         check_same_run(&m, &fresh, dir)?;
         m
@@ -180,7 +192,11 @@ pub fn run_study(
         if partial.exists() {
             std::fs::rename(&partial, &points).map_err(|e| RunError::io(&points, e))?;
         }
-        return Ok(RunReport { summary: SweepSummary::default(), resumed_rows, shard_points });
+        return Ok(RunReport {
+            summary: SweepSummary::default(),
+            resumed_rows,
+            shard_points,
+        });
     }
     let header = header_line(study);
     let mut data = if manifest.bytes_done == 0 {
@@ -193,25 +209,40 @@ pub fn run_study(
     };
     let mut last_commit = Instant::now();
     let start = range.start + manifest.rows_done;
-    let summary = sweep(study, start..range.end, CHUNK_POINTS, |chunk: &[PointResult]| {
-        data.append(&format_rows(study, chunk)).map_err(|e| RunError::io(&partial, e))?;
-        manifest.rows_done += chunk.len();
-        if last_commit.elapsed() >= COMMIT_INTERVAL {
-            commit(&mut data, &mut manifest, dir, &partial)?;
-            last_commit = Instant::now();
-        }
-        progress(chunk.len());
-        Ok::<(), RunError>(())
-    })?;
+    let summary = sweep(
+        study,
+        start..range.end,
+        CHUNK_POINTS,
+        |chunk: &[PointResult]| {
+            data.append(&format_rows(study, chunk))
+                .map_err(|e| RunError::io(&partial, e))?;
+            manifest.rows_done += chunk.len();
+            if last_commit.elapsed() >= COMMIT_INTERVAL {
+                commit(&mut data, &mut manifest, dir, &partial)?;
+                last_commit = Instant::now();
+            }
+            progress(chunk.len());
+            Ok::<(), RunError>(())
+        },
+    )?;
     manifest.complete = true;
     commit(&mut data, &mut manifest, dir, &partial)?;
     drop(data);
     std::fs::rename(&partial, &points).map_err(|e| RunError::io(&points, e))?;
     sync_parent(&points).map_err(|e| RunError::io(&points, e))?;
-    Ok(RunReport { summary, resumed_rows, shard_points })
+    Ok(RunReport {
+        summary,
+        resumed_rows,
+        shard_points,
+    })
 }
 
-fn commit(data: &mut AppendFile, manifest: &mut Manifest, dir: &Path, partial: &Path) -> Result<(), RunError> {
+fn commit(
+    data: &mut AppendFile,
+    manifest: &mut Manifest,
+    dir: &Path,
+    partial: &Path,
+) -> Result<(), RunError> {
     data.sync().map_err(|e| RunError::io(partial, e))?;
     manifest.bytes_done = data.len;
     manifest.write(dir)
@@ -246,8 +277,12 @@ fn check_same_run(found: &Manifest, expected: &Manifest, dir: &Path) -> Result<(
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize, RunError> {
     let mut shards: Vec<(Manifest, PathBuf)> = Vec::new();
     for dir in dirs {
-        let m = Manifest::read(dir)?
-            .ok_or_else(|| RunError(format!("{}: not a run directory (no run.toml)", dir.display())))?;
+        let m = Manifest::read(dir)?.ok_or_else(|| {
+            RunError(format!(
+                "{}: not a run directory (no run.toml)",
+                dir.display()
+            ))
+        })?;
         if !m.complete || !dir.join("points.csv").exists() {
             return Err(RunError(format!(
                 "{}: shard {}/{} is incomplete ({} of {} rows): finish it with run --resume",
@@ -297,21 +332,32 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize, RunError> {
         .map(|s| format!("{s}/{}", first.shards))
         .collect();
     if !missing.is_empty() {
-        return Err(RunError(format!("missing shard(s): {}", missing.join(", "))));
+        return Err(RunError(format!(
+            "missing shard(s): {}",
+            missing.join(", ")
+        )));
     }
     write_merged(&shards, &first, out)
 }
 
-fn write_merged(shards: &[(Manifest, PathBuf)], first: &Manifest, out: &Path) -> Result<usize, RunError> {
+fn write_merged(
+    shards: &[(Manifest, PathBuf)],
+    first: &Manifest,
+    out: &Path,
+) -> Result<usize, RunError> {
     std::fs::create_dir_all(out).map_err(|e| RunError::io(out, e))?;
     let points = out.join("points.csv");
     if points.exists() || out.join("run.toml").exists() {
-        return Err(RunError(format!("{} already holds a run: choose another --out", out.display())));
+        return Err(RunError(format!(
+            "{} already holds a run: choose another --out",
+            out.display()
+        )));
     }
     let header = first_line(&shards[0].1.join("points.csv"))?;
     let partial = partial_path(&points);
     let mut data = AppendFile::create(&partial).map_err(|e| RunError::io(&partial, e))?;
-    data.append(&header).map_err(|e| RunError::io(&partial, e))?;
+    data.append(&header)
+        .map_err(|e| RunError::io(&partial, e))?;
     for (_, dir) in shards {
         let src = dir.join("points.csv");
         let mut sink = DataSink(&mut data);

@@ -261,7 +261,8 @@ impl Study {
         let mut d = self.base;
         for (key, value) in table {
             let path = format!("baseline.{key}");
-            let v = number(value).ok_or_else(|| cx.error(&path, format!("expected a number, found {value}")))?;
+            let v = number(value)
+                .ok_or_else(|| cx.error(&path, format!("expected a number, found {value}")))?;
             if !d.set(key, v) {
                 return Err(cx.error(&path, "not a parameter of this study (use a dotted path like \"actuator.skyhook_gain\")"));
             }
@@ -380,15 +381,23 @@ impl Locator {
             (Some(p), Some(field)) => {
                 line = self.line(p).or(line);
                 let key = format!("{p}.{field}");
-                let message = format!("missing required key `{field}`: expected {}", expected_value(&key));
+                let message = format!(
+                    "missing required key `{field}`: expected {}",
+                    expected_value(&key)
+                );
                 (Some(key), message)
             }
             (None, Some(field)) => {
                 line = None;
-                let message = format!("missing required {} `{field}`", if field == "name" { "key" } else { "section" });
+                let message = format!(
+                    "missing required {} `{field}`",
+                    if field == "name" { "key" } else { "section" }
+                );
                 (Some(field.to_string()), message)
             }
-            _ if message.starts_with("duplicate key") => (e.span().map(|s| self.key_path_at(s.start, s.end)), message),
+            _ if message.starts_with("duplicate key") => {
+                (e.span().map(|s| self.key_path_at(s.start, s.end)), message)
+            }
             _ => (path, message),
         };
         StudyError {
@@ -402,7 +411,10 @@ impl Locator {
     /// Dotted path of the key written at `start..end`: its table header
     /// (the nearest `[...]` line above) and the key text.
     fn key_path_at(&self, start: usize, end: usize) -> String {
-        let key = self.text[start..end.min(self.text.len())].trim().trim_matches('"').to_string();
+        let key = self.text[start..end.min(self.text.len())]
+            .trim()
+            .trim_matches('"')
+            .to_string();
         let header = self.text[..start]
             .lines()
             .rev()

@@ -76,7 +76,10 @@ fn parse_csv(text: &str) -> (Vec<String>, Vec<Vec<String>>) {
 fn significant_digits(s: &str) -> String {
     let mantissa = s.split(['e', 'E']).next().unwrap();
     let digits: String = mantissa.chars().filter(|c| c.is_ascii_digit()).collect();
-    digits.trim_start_matches('0').trim_end_matches('0').to_string()
+    digits
+        .trim_start_matches('0')
+        .trim_end_matches('0')
+        .to_string()
 }
 
 /// A float field: must be finite and written with the fewest significant

@@ -296,6 +296,31 @@ fn only_symmetric_part_of_q_is_used() {
 }
 
 #[test]
+fn strided_views_are_accepted() {
+    let mut rng = StdRng::seed_from_u64(0x5eed_000b);
+    let n = 7;
+    let a = nonnormal_stable(&mut rng, n, 2.0);
+    let q = gram(&normal_mat(&mut rng, n, n));
+    let reference = solve_lyapunov(a.as_ref(), q.as_ref()).unwrap();
+    // Aᵀ stored transposed (row-major view), X written into a sub-block.
+    let at = a.transpose().to_owned();
+    let mut big = Mat::<f64>::from_fn(n + 3, n + 5, |_, _| 7.0);
+    let mut solver = LyapunovSolver::new(n);
+    solver
+        .solve(
+            at.as_ref().transpose(),
+            q.as_ref(),
+            big.as_mut().submatrix_mut(2, 3, n, n),
+        )
+        .unwrap();
+    let x = big.as_ref().submatrix(2, 3, n, n).to_owned();
+    assert_eq!(x, reference);
+    // Untouched outside the sub-block.
+    assert_eq!(big[(0, 0)], 7.0);
+    assert_eq!(big[(n + 2, n + 4)], 7.0);
+}
+
+#[test]
 fn trivial_sizes() {
     // n = 0
     let e = Mat::<f64>::zeros(0, 0);
@@ -307,6 +332,35 @@ fn trivial_sizes() {
     let x = solve_lyapunov(a.as_ref(), q.as_ref()).unwrap();
     assert!((x[(0, 0)] - 0.375).abs() <= 1e-16);
     assert_eq!(spectral_abscissa(a.as_ref()).unwrap(), -4.0);
+}
+
+#[test]
+fn relative_residual_definition() {
+    let a = Mat::from_fn(2, 2, |i, j| if i == j { -1.0 - i as f64 } else { 0.0 });
+    let q = Mat::from_fn(2, 2, |i, j| if i == j { 2.0 } else { 0.0 });
+    // Exact solution of the diagonal system: x_ii = q_ii / (2 |a_ii|).
+    let exact = Mat::from_fn(
+        2,
+        2,
+        |i, j| if i == j { 1.0 / (1.0 + i as f64) } else { 0.0 },
+    );
+    assert_eq!(
+        relative_residual(a.as_ref(), exact.as_ref(), q.as_ref()),
+        0.0
+    );
+    // X = 0 leaves the whole of Q: ‖Q‖ / ‖Q‖ = 1.
+    let zero = Mat::<f64>::zeros(2, 2);
+    assert_eq!(
+        relative_residual(a.as_ref(), zero.as_ref(), q.as_ref()),
+        1.0
+    );
+    // X = 2·exact gives residual ‖Q‖ / (2‖A‖‖2X‖ + ‖Q‖).
+    let twice = Mat::from_fn(2, 2, |i, j| 2.0 * exact[(i, j)]);
+    let expected =
+        fro(q.as_ref()) / (2.0 * fro(a.as_ref()) * fro(twice.as_ref()) + fro(q.as_ref()));
+    let got = relative_residual(a.as_ref(), twice.as_ref(), q.as_ref());
+    assert!((got - expected).abs() <= 1e-15 * expected);
+    assert!(relative_residual(a.as_ref(), Mat::<f64>::zeros(3, 3).as_ref(), q.as_ref()).is_nan());
 }
 
 // ---------------------------------------------------------------------------

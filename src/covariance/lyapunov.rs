@@ -27,10 +27,11 @@
 //!    standardised as in LAPACK `dlanv2`. These are plain loops over
 //!    column-major slices: for the small matrices of this crate faer's
 //!    general-purpose routines are dominated by per-call overhead (and faer
-//!    0.24 keeps its real Schur routine crate-private; its public QZ route on
-//!    the pencil `(H, I)` was measured 3–4× slower here). faer's own
-//!    eigenvalue routine is used as an independent cross-check in the unit
-//!    tests.
+//!    0.24 keeps its real Schur routine crate-private; the public route,
+//!    faer's Hessenberg reduction followed by its QZ iteration on the pencil
+//!    `(H, I)`, gave the same accuracy but made the whole solve 4–5× slower
+//!    at n = 5…14). faer's own eigenvalue routine is used as an independent
+//!    cross-check in the unit tests.
 //! 3. **Stability check** from the diagonal blocks of `R` (see
 //!    [`STABILITY_TOLERANCE`]).
 //! 4. **Triangular solve** of `R Y + Y Rᵀ + Uᵀ Q_b U = 0` by block
@@ -196,7 +197,7 @@ impl LyapunovSolver {
             }
         }
         balance(n, &mut self.h, &mut self.scale);
-        let norm_balanced = frobenius_slice(&self.h);
+        let norm_balanced = norm2(&self.h);
 
         self.u.fill(0.0);
         for i in 0..n {
@@ -406,15 +407,9 @@ fn norm2(x: &[f64]) -> f64 {
     let ssq: f64 = x.iter().map(|v| v * v).sum();
     if ssq.is_finite() && ssq > 1e-280 {
         ssq.sqrt()
-    } else if ssq == 0.0 {
-        0.0
     } else {
         scaled_norm(x.iter().copied())
     }
-}
-
-fn frobenius_slice(x: &[f64]) -> f64 {
-    norm2(x)
 }
 
 #[inline]
@@ -1449,6 +1444,28 @@ mod tests {
                 a[(i, j)] * scale[j] / scale[i],
                 "exact power-of-two scaling"
             );
+        }
+    }
+
+    #[test]
+    fn norms_and_reflectors_at_extreme_scales() {
+        for &s in &[1e-300, 1e-200, 1e-160, 1.0, 1e150, 1e300] {
+            let x = [3.0 * s, 4.0 * s];
+            assert!((norm2(&x) / (5.0 * s) - 1.0).abs() < 1e-15, "scale {s}");
+            for &alpha0 in &[2.0 * s, -2.0 * s, 0.0] {
+                let orig = [alpha0, 3.0 * s, -4.0 * s];
+                let mut alpha = alpha0;
+                let mut tail = [orig[1], orig[2]];
+                let tau = householder(&mut alpha, &mut tail);
+                // Apply H = I − τ v vᵀ, v = [1, tail], to the original vector.
+                let v = [1.0, tail[0], tail[1]];
+                let vx: f64 = v.iter().zip(&orig).map(|(a, b)| a * b).sum();
+                let hx: Vec<f64> = (0..3).map(|k| orig[k] - tau * v[k] * vx).collect();
+                let norm = scaled_norm(orig.iter().copied());
+                assert!((hx[0] - alpha).abs() <= 1e-15 * norm, "scale {s}");
+                assert!(hx[1].abs() <= 1e-15 * norm && hx[2].abs() <= 1e-15 * norm);
+                assert!((alpha.abs() / norm - 1.0).abs() < 1e-15);
+            }
         }
     }
 

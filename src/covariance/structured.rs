@@ -140,7 +140,9 @@ impl Environment {
         }
         let p_ff = lower_triangular_lyapunov(&af, &road.b, nf);
         let g = (0..nf)
-            .map(|i| (0..nf).map(|j| p_ff[i * nf + j] * road.c[j]).sum::<f64>() + road.d * road.b[i])
+            .map(|i| {
+                (0..nf).map(|j| p_ff[i * nf + j] * road.c[j]).sum::<f64>() + road.d * road.b[i]
+            })
             .collect();
         let wk = weighting.map(weighting_block).transpose()?;
         Ok(Environment {

@@ -1,0 +1,2 @@
+//! Placeholder replaced by the Pareto benchmark (issue 4).
+fn main() {}
