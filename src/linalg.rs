@@ -39,6 +39,22 @@ pub fn complex_solve_in_place(m: &mut [Vec<Complex64>], rhs: &mut [Complex64]) {
 /// Gaussian elimination with partial pivoting on the leading n×n of `m`
 /// (row-major, stride n); `rhs` becomes the solution.
 pub fn solve_dense_in_place(m: &mut [f64], rhs: &mut [f64], n: usize) {
+    // The sizes of the quarter-car kernels get a copy with the dimension
+    // known at compile time (unrolled, no bounds checks).
+    match n {
+        4 => elimination::<4>(m, rhs),
+        8 => elimination::<8>(m, rhs),
+        10 => elimination::<10>(m, rhs),
+        _ => elimination_dyn(m, rhs, n),
+    }
+}
+
+fn elimination<const N: usize>(m: &mut [f64], rhs: &mut [f64]) {
+    elimination_dyn(&mut m[..N * N], &mut rhs[..N], N)
+}
+
+#[inline(always)]
+fn elimination_dyn(m: &mut [f64], rhs: &mut [f64], n: usize) {
     for k in 0..n {
         let mut p = k;
         for i in k + 1..n {

@@ -111,7 +111,8 @@ fn quad(row: &[f64], p: &[f64]) -> f64 {
 /// covariance `P` (both row-major n×n): `E[p] = tr(QP)`,
 /// `E[p²] = 2 tr((QP)²) + tr(QP)²`.
 fn quadratic_moments(q: &[f64], p: &[f64], n: usize) -> (f64, f64) {
-    let mut m = [0.0; MAX_VEHICLE_STATES * MAX_VEHICLE_STATES];
+    let mut storage = [0.0; MAX_VEHICLE_STATES * MAX_VEHICLE_STATES];
+    let m = &mut storage[..n * n];
     for i in 0..n {
         for j in 0..n {
             m[i * n + j] = (0..n).map(|k| q[i * n + k] * p[k * n + j]).sum();
@@ -219,10 +220,12 @@ pub fn outputs_from_covariance(
     low_frequency_deficit: f64,
 ) -> Evaluation {
     let n = vehicle.order();
-    let mut p = [0.0; MAX_VEHICLE_STATES * MAX_VEHICLE_STATES];
-    let p = &mut p[..n * n];
-    p.copy_from_slice(&p_vv[..n * n]);
-    if low_frequency_deficit != 0.0 {
+    let mut storage = [0.0; MAX_VEHICLE_STATES * MAX_VEHICLE_STATES];
+    let p = if low_frequency_deficit == 0.0 {
+        &p_vv[..n * n]
+    } else {
+        let p = &mut storage[..n * n];
+        p.copy_from_slice(&p_vv[..n * n]);
         let mut m = [0.0; MAX_VEHICLE_STATES * MAX_VEHICLE_STATES];
         m[..n * n].copy_from_slice(&vehicle.a);
         let mut x_dc = [0.0; MAX_VEHICLE_STATES];
@@ -235,7 +238,8 @@ pub fn outputs_from_covariance(
                 p[i * n + j] += x_dc[i] * x_dc[j] * low_frequency_deficit;
             }
         }
-    }
+        p
+    };
     let rms = |row: &[f64]| quad(row, p).max(0.0).sqrt();
     let (mean, mean_sq) = quadratic_moments(&vehicle.power, p, n);
     finish(vehicle, rms, a_w_var.max(0.0).sqrt(), mean, mean_sq)

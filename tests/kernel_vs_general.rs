@@ -139,3 +139,35 @@ fn stability_verdicts_agree() {
         assert_eq!(d.evaluate_reference(), Evaluation::Unstable);
     }
 }
+
+#[test]
+fn routh_hurwitz_agrees_with_schur_eigenvalues_on_random_matrices() {
+    use regenopt::covariance::lyapunov::spectral_abscissa;
+    use regenopt::covariance::structured::is_hurwitz;
+    let mut rng = StdRng::seed_from_u64(15);
+    let (mut poly, mut tmp) = (Vec::new(), Vec::new());
+    let mut decided = [0usize; 2];
+    for trial in 0..4000 {
+        let n = [2, 3, 4, 4, 5, 6][trial % 6];
+        let scale = 10f64.powf(rng.random_range(-3.0..3.0));
+        let a: Vec<f64> = (0..n * n)
+            .map(|_| rng.random_range(-1.0..1.0) * scale)
+            .collect();
+        let m = faer::Mat::from_fn(n, n, |i, j| a[i * n + j]);
+        let abscissa = spectral_abscissa(m.as_ref()).unwrap();
+        if abscissa.abs() < 1e-6 * scale {
+            continue; // too close to marginal for either verdict to be meaningful
+        }
+        let verdict = is_hurwitz(&a, n, &mut poly, &mut tmp);
+        assert_eq!(
+            verdict,
+            abscissa < 0.0,
+            "n = {n}, abscissa {abscissa:e}, A = {a:?}"
+        );
+        decided[verdict as usize] += 1;
+    }
+    assert!(
+        decided[0] > 100 && decided[1] > 100,
+        "both verdicts exercised: {decided:?}"
+    );
+}

@@ -200,6 +200,8 @@ pub struct Workspace {
     idx: Vec<usize>,
     poly: Vec<f64>,
     tmp: Vec<f64>,
+    /// Balanced vehicle matrix.
+    scaled: Vec<f64>,
 }
 
 impl Workspace {
@@ -214,6 +216,7 @@ impl Workspace {
         resize(&mut self.rhs, big);
         resize(&mut self.poly, 2 * (n + 1) * (n + 1));
         resize(&mut self.tmp, n * n.max(nw));
+        resize(&mut self.scaled, n * n);
         if self.idx.len() != n * n {
             self.idx = vec![0; n * n];
         }
@@ -318,7 +321,13 @@ fn symmetric_lyapunov(a: &[f64], n: usize, ws: &mut Workspace, p: &mut [f64]) {
     }
     let m = &mut ws.m[..count * count];
     m.fill(0.0);
-    let ab = |i: usize, j: usize| a[i * n + j] * d[j] / d[i];
+    let scaled = &mut ws.scaled[..n * n];
+    for i in 0..n {
+        for j in 0..n {
+            scaled[i * n + j] = a[i * n + j] * d[j] / d[i];
+        }
+    }
+    let ab = |i: usize, j: usize| scaled[i * n + j];
     let mut row = 0;
     for i in 0..n {
         for j in i..n {
@@ -342,24 +351,41 @@ fn symmetric_lyapunov(a: &[f64], n: usize, ws: &mut Workspace, p: &mut [f64]) {
 /// Largest vehicle block the kernel's stack arrays hold.
 pub const MAX_N: usize = 16;
 
+/// A power of two within a factor √2 of `sqrt(x)` (x > 0 finite), from the
+/// binary exponent: balancing needs no more precision than that.
+fn pow2_near_sqrt(x: f64) -> f64 {
+    let exponent = ((x.to_bits() >> 52) & 0x7ff) as i32 - 1023;
+    let half = exponent.div_euclid(2);
+    f64::from_bits(((half + 1023) as u64) << 52)
+}
+
 /// Diagonal balancing (LAPACK gebal-style, powers of two, no permutation):
 /// `d` such that rows and columns of `D⁻¹ A D` have comparable norms.
 fn balance(a: &[f64], n: usize, d: &mut [f64]) {
     d.fill(1.0);
-    for _sweep in 0..8 {
+    // Work on |A| off the diagonal, scaled in place: powers of two keep it exact.
+    let mut storage = [0.0; MAX_N * MAX_N];
+    let b = &mut storage[..n * n];
+    for i in 0..n {
+        for j in 0..n {
+            b[i * n + j] = if i == j { 0.0 } else { a[i * n + j].abs() };
+        }
+    }
+    for _sweep in 0..4 {
         let mut changed = false;
         for i in 0..n {
-            let (mut c, mut r) = (0.0, 0.0);
-            for j in (0..n).filter(|&j| j != i) {
-                c += (a[j * n + i] * d[i] / d[j]).abs();
-                r += (a[i * n + j] * d[j] / d[i]).abs();
-            }
+            let c: f64 = (0..n).map(|j| b[j * n + i]).sum();
+            let r: f64 = b[i * n..(i + 1) * n].iter().sum();
             if c == 0.0 || r == 0.0 {
                 continue;
             }
-            let f = 2f64.powi(((r / c).log2() / 2.0).round() as i32);
+            let f = pow2_near_sqrt(r / c);
             if f != 1.0 {
                 d[i] *= f;
+                for j in 0..n {
+                    b[j * n + i] *= f;
+                    b[i * n + j] /= f;
+                }
                 changed = true;
             }
         }
@@ -466,6 +492,9 @@ pub fn is_hurwitz(a: &[f64], n: usize, poly: &mut Vec<f64>, tmp: &mut Vec<f64>) 
     if a.iter().take(n * n).any(|v| !v.is_finite()) {
         return false;
     }
+    if n == 4 {
+        return routh_hurwitz_4(&characteristic_polynomial_4(a));
+    }
     resize(poly, 2 * (n + 1) * (n + 1));
     resize(tmp, 2 * n * n);
     // Faddeev–LeVerrier: coefficients c[0..=n] of det(sI - A), c[0] = 1.
@@ -496,6 +525,48 @@ pub fn is_hurwitz(a: &[f64], n: usize, poly: &mut Vec<f64>, tmp: &mut Vec<f64>) 
         *c /= omega.powi(k as i32);
     }
     routh_first_column_positive(coef, table, n)
+}
+
+/// `det(sI - A) = s⁴ + c1 s³ + c2 s² + c3 s + c4` from the sums of principal
+/// minors of the 4×4 row-major A.
+fn characteristic_polynomial_4(a: &[f64]) -> [f64; 5] {
+    let m = |i: usize, j: usize| a[i * 4 + j];
+    let minor2 = |i: usize, j: usize| m(i, i) * m(j, j) - m(i, j) * m(j, i);
+    let minor3 = |i: usize, j: usize, k: usize| {
+        m(i, i) * (m(j, j) * m(k, k) - m(j, k) * m(k, j))
+            - m(i, j) * (m(j, i) * m(k, k) - m(j, k) * m(k, i))
+            + m(i, k) * (m(j, i) * m(k, j) - m(j, j) * m(k, i))
+    };
+    let trace = m(0, 0) + m(1, 1) + m(2, 2) + m(3, 3);
+    let c2 =
+        minor2(0, 1) + minor2(0, 2) + minor2(0, 3) + minor2(1, 2) + minor2(1, 3) + minor2(2, 3);
+    let c3 = minor3(0, 1, 2) + minor3(0, 1, 3) + minor3(0, 2, 3) + minor3(1, 2, 3);
+    // det by cofactor expansion along row 0.
+    let det = m(0, 0) * minor3(1, 2, 3) - m(0, 1) * minor3_cols(a, [1, 2, 3], [0, 2, 3])
+        + m(0, 2) * minor3_cols(a, [1, 2, 3], [0, 1, 3])
+        - m(0, 3) * minor3_cols(a, [1, 2, 3], [0, 1, 2]);
+    [1.0, -trace, c2, -c3, det]
+}
+
+/// Determinant of the 3×3 submatrix of the 4×4 row-major `a` on `rows`×`cols`.
+fn minor3_cols(a: &[f64], rows: [usize; 3], cols: [usize; 3]) -> f64 {
+    let m = |r: usize, c: usize| a[rows[r] * 4 + cols[c]];
+    m(0, 0) * (m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1))
+        - m(0, 1) * (m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0))
+        + m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0))
+}
+
+/// Routh–Hurwitz for a quartic (c[0] = 1), after normalising the frequency
+/// scale so that the constant term is 1.
+fn routh_hurwitz_4(c: &[f64; 5]) -> bool {
+    if !(c[4] > 0.0) {
+        return false;
+    }
+    let w = c[4].sqrt().sqrt();
+    let (a1, a2, a3, a4) = (c[1] / w, c[2] / (w * w), c[3] / (w * w * w), 1.0);
+    let tol = ROUTH_TOLERANCE * a1.abs().max(a2.abs()).max(a3.abs()).max(1.0);
+    let b1 = (a1 * a2 - a3) / a1;
+    a1 > tol && b1 > tol && (b1 * a3 - a1 * a4) / b1 > tol
 }
 
 fn routh_first_column_positive(coef: &[f64], table: &mut [f64], n: usize) -> bool {
