@@ -42,8 +42,8 @@ pub fn push_f64(out: &mut Vec<u8>, v: f64) {
 
 /// Appends one CSV row for `r`. Grid keys and numbers never need quoting.
 fn push_row(out: &mut Vec<u8>, study: &Study, r: &PointResult) {
-    for axis_value in study.grid_values(r.index) {
-        push_f64(out, axis_value);
+    for k in 0..study.axes.len() {
+        push_f64(out, study.grid_value(r.index, k));
         out.push(b',');
     }
     match &r.evaluation {

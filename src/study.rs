@@ -290,11 +290,18 @@ impl Study {
         values
     }
 
+    /// Value of axis `k` at grid point `index` (no allocation).
+    pub fn grid_value(&self, index: usize, k: usize) -> f64 {
+        let stride: usize = self.axes[k + 1..].iter().map(|a| a.values.len()).product();
+        let axis = &self.axes[k].values;
+        axis[(index / stride) % axis.len()]
+    }
+
     /// The design at grid point `index`.
     pub fn design(&self, index: usize) -> Design {
         let mut d = self.base;
-        for (axis, v) in self.axes.iter().zip(self.grid_values(index)) {
-            d.set(&axis.key, v);
+        for (k, axis) in self.axes.iter().enumerate() {
+            d.set(&axis.key, self.grid_value(index, k));
         }
         d
     }
