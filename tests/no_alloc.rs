@@ -1,18 +1,25 @@
 //! The per-point hot path allocates nothing once an evaluator is warm
-//! (counted with a global allocator wrapper).
+//! (counted per thread with a global allocator wrapper, so the test
+//! harness's own threads do not count).
 
 use regenopt::bench::cases;
 use regenopt::response::Evaluator;
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -33,13 +40,13 @@ fn warm_evaluator_does_not_allocate() {
             "{}",
             case.name
         );
-        let before = ALLOCATIONS.load(Ordering::Relaxed);
+        let before = allocations();
         for i in 0..1000 {
             d.actuator.load_resistance = 5.0 + i as f64 * 0.2;
             d.actuator.skyhook_gain = (i % 7) as f64 * 300.0;
             assert!(d.evaluate_with(&mut ev).outputs().is_some());
         }
-        let after = ALLOCATIONS.load(Ordering::Relaxed);
+        let after = allocations();
         assert_eq!(
             after - before,
             0,
@@ -48,8 +55,8 @@ fn warm_evaluator_does_not_allocate() {
             after - before
         );
         // The counter does see allocations: the general route makes many.
-        let before = ALLOCATIONS.load(Ordering::Relaxed);
+        let before = allocations();
         assert!(d.evaluate_reference().outputs().is_some());
-        assert!(ALLOCATIONS.load(Ordering::Relaxed) > before);
+        assert!(allocations() > before);
     }
 }
