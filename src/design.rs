@@ -76,9 +76,13 @@ impl RoadSpec {
                     Some("road.speed must be > 0".into())
                 } else if !(cutoff.is_finite() && cutoff >= 0.0) {
                     Some("road.cutoff must be >= 0".into())
-                } else if !(fit.band[0] > 0.0 && fit.band[1] > fit.band[0]) {
+                } else if fit.band[0].is_nan()
+                    || fit.band[0] <= 0.0
+                    || fit.band[1].is_nan()
+                    || fit.band[1] <= fit.band[0]
+                {
                     Some("road.band must be [lo, hi] with 0 < lo < hi".into())
-                } else if !(fit.sections_per_decade > 0.0) {
+                } else if fit.sections_per_decade.is_nan() || fit.sections_per_decade <= 0.0 {
                     Some("road.sections_per_decade must be > 0".into())
                 } else {
                     None

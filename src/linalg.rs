@@ -19,9 +19,9 @@ pub fn complex_solve_in_place(m: &mut [Vec<Complex64>], rhs: &mut [Complex64]) {
             if factor == Complex64::new(0.0, 0.0) {
                 continue;
             }
-            for j in k..n {
-                let mkj = m[k][j];
-                m[i][j] -= factor * mkj;
+            let (upper, lower) = m.split_at_mut(i);
+            for (mij, mkj) in lower[0][k..].iter_mut().zip(&upper[k][k..]) {
+                *mij -= factor * mkj;
             }
             let rk = rhs[k];
             rhs[i] -= factor * rk;

@@ -192,10 +192,10 @@ impl Study {
     /// Parses and validates study text; `file` names it in errors.
     pub fn from_toml(text: &str, file: &str) -> Result<Study, StudyError> {
         let cx = Locator::new(text, file)?;
-        let de = toml::Deserializer::parse(text).map_err(|e| cx.from_toml(&e, None))?;
+        let de = toml::Deserializer::parse(text).map_err(|e| cx.toml_error(&e, None))?;
         let raw: StudyFile = serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
-            cx.from_toml(e.inner(), Some(path))
+            cx.toml_error(e.inner(), Some(path))
         })?;
         let base = Design {
             vehicle: vehicle(&raw.vehicle, &cx)?,
@@ -332,7 +332,7 @@ impl Locator {
             text_len: text.len(),
             line_starts,
         };
-        let table = toml::de::DeTable::parse(text).map_err(|e| cx.from_toml(&e, None))?;
+        let table = toml::de::DeTable::parse(text).map_err(|e| cx.toml_error(&e, None))?;
         cx.index_table(table.get_ref(), "");
         Ok(cx)
     }
@@ -378,7 +378,7 @@ impl Locator {
         }
     }
 
-    fn from_toml(&self, e: &toml::de::Error, path: Option<String>) -> StudyError {
+    fn toml_error(&self, e: &toml::de::Error, path: Option<String>) -> StudyError {
         let message = plain_words(e.message().trim());
         let path = path.filter(|p| !p.is_empty() && p != ".");
         let mut line = e.span().map(|s| self.line_of(s.start));

@@ -135,7 +135,7 @@ impl Environment {
             return Err(EnvironmentError::RoadNotTriangular);
         }
         let af = row_major(&road.a);
-        if (0..nf).any(|i| !(af[i * nf + i] < 0.0)) {
+        if (0..nf).any(|i| af[i * nf + i].is_nan() || af[i * nf + i] >= 0.0) {
             return Err(EnvironmentError::RoadNotStable);
         }
         let p_ff = lower_triangular_lyapunov(&af, &road.b, nf);
@@ -261,8 +261,9 @@ pub fn solve_blocks(
     let mut h = [0.0; MAX_N];
     let h = &mut h[..n];
     for k in 0..env.nf {
-        for i in 0..n {
-            h[i] += ws.p_vf[k * n + i] * env.cf[k];
+        let column = &ws.p_vf[k * n..(k + 1) * n];
+        for (hi, p) in h.iter_mut().zip(column) {
+            *hi += p * env.cf[k];
         }
     }
     let d2 = env.d * env.d;
@@ -559,7 +560,7 @@ fn minor3_cols(a: &[f64], rows: [usize; 3], cols: [usize; 3]) -> f64 {
 /// Routh–Hurwitz for a quartic (c[0] = 1), after normalising the frequency
 /// scale so that the constant term is 1.
 fn routh_hurwitz_4(c: &[f64; 5]) -> bool {
-    if !(c[4] > 0.0) {
+    if c[4].is_nan() || c[4] <= 0.0 {
         return false;
     }
     let w = c[4].sqrt().sqrt();
