@@ -40,35 +40,45 @@ impl SweepSummary {
 
 /// Evaluates `range` of the grid in chunks of `chunk_size` points, each
 /// chunk in parallel on the current rayon pool, and passes every chunk to
-/// `sink` in grid order. Results do not depend on the thread count: each
-/// point is computed independently of the others and of the order of work.
-pub fn sweep<E>(
+/// `sink` in grid order. The sink of one chunk runs while the next chunk is
+/// evaluated, so writing does not leave the workers idle. Results do not
+/// depend on the thread count: each point is computed independently of the
+/// others and of the order of work.
+pub fn sweep<E: Send>(
     study: &Study,
     range: Range<usize>,
     chunk_size: usize,
-    mut sink: impl FnMut(&[PointResult]) -> Result<(), E>,
+    mut sink: impl FnMut(&[PointResult]) -> Result<(), E> + Send,
 ) -> Result<SweepSummary, E> {
     let mut summary = SweepSummary::default();
     let chunk_size = chunk_size.max(1);
-    let options = study.options;
-    let mut start = range.start;
-    while start < range.end {
-        let end = (start + chunk_size).min(range.end);
-        let chunk: Vec<PointResult> = (start..end)
-            .into_par_iter()
-            .map_init(
-                || Evaluator::with_options(options),
-                |ev, index| PointResult {
-                    index,
-                    evaluation: study.design(index).evaluate_with(ev),
-                },
-            )
-            .collect();
+    let chunk_at = |start: usize| {
+        (start < range.end).then(|| evaluate_chunk(study, start..(start + chunk_size).min(range.end)))
+    };
+    let mut current = chunk_at(range.start);
+    while let Some(chunk) = current {
+        let next_start = chunk.last().map_or(range.end, |r| r.index + 1);
+        let (written, next) = rayon::join(|| sink(&chunk), || chunk_at(next_start));
+        written?;
         summary.add(&chunk);
-        sink(&chunk)?;
-        start = end;
+        current = next;
     }
     Ok(summary)
+}
+
+/// Evaluates the points of `range` in parallel, in order.
+fn evaluate_chunk(study: &Study, range: Range<usize>) -> Vec<PointResult> {
+    let options = study.options;
+    range
+        .into_par_iter()
+        .map_init(
+            || Evaluator::with_options(options),
+            |ev, index| PointResult {
+                index,
+                evaluation: study.design(index).evaluate_with(ev),
+            },
+        )
+        .collect()
 }
 
 /// The grid indices of shard `k` (1-based) of `n`: contiguous, in grid order,

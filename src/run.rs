@@ -19,6 +19,7 @@ use crate::engine::{shard_range, sweep, PointResult, SweepSummary};
 use crate::output::{
     copy_rows, format_rows, header_line, partial_path, sync_parent, write_atomic, AppendFile,
 };
+use crate::pareto::{run_front, shard_selection, FrontSummary, Selection};
 use crate::study::Study;
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -116,7 +117,7 @@ impl Default for RunSettings {
 }
 
 /// Counts of a finished run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RunReport {
     /// Points evaluated by this invocation (excludes rows already done).
     pub summary: SweepSummary,
@@ -124,6 +125,9 @@ pub struct RunReport {
     pub resumed_rows: usize,
     /// Rows of this shard.
     pub shard_points: usize,
+    /// The Pareto front written (`pareto.csv`, `pareto.svg`), if the study
+    /// has `[objectives]`.
+    pub pareto: Option<FrontSummary>,
 }
 
 /// Parses `K/N` (1 ≤ K ≤ N).
@@ -141,12 +145,57 @@ pub fn parse_shard(text: &str) -> Result<(usize, usize), String> {
 }
 
 /// Runs `study` into `dir` (see the module docs), calling `progress(rows)`
-/// after each chunk with the number of rows just added.
+/// after each chunk with the number of rows just added. If the study has
+/// `[objectives]`, the Pareto front is written too (see [`run_study_with`]).
 pub fn run_study(
     study: &Study,
     dir: &Path,
     settings: RunSettings,
-    mut progress: impl FnMut(usize),
+    progress: impl FnMut(usize) + Send,
+) -> Result<RunReport, RunError> {
+    run_study_with(study, dir, settings, 0, progress)
+}
+
+/// [`run_study`], then, if the study has `[objectives]`, the Pareto front
+/// of the finished `points.csv` (`DIR/pareto.csv`, `DIR/pareto.svg` and
+/// `DIR/pareto.toml`, each written atomically), with `refine` front points
+/// refined beyond the grid (0 = none; refinement needs an unsharded run).
+/// The study's `[objectives]`/`[constraints]` are validated before anything
+/// is written.
+pub fn run_study_with(
+    study: &Study,
+    dir: &Path,
+    settings: RunSettings,
+    refine: usize,
+    progress: impl FnMut(usize) + Send,
+) -> Result<RunReport, RunError> {
+    let selection = Selection::from_study(study).map_err(|e| RunError(e.to_string()))?;
+    if refine > 0 {
+        if selection.is_none() {
+            return Err(RunError(format!(
+                "--refine needs a Pareto front: {} has no [objectives] section",
+                study.file
+            )));
+        }
+        if settings.shard.1 > 1 {
+            return Err(RunError(
+                "--refine needs the whole front: run without --shard (refinement is not part of shards or merge)".into(),
+            ));
+        }
+    }
+    let mut report = run_points(study, dir, settings, progress)?;
+    if let Some(sel) = &selection {
+        let refine = (refine > 0).then_some((study, refine));
+        report.pareto = Some(run_front(dir, sel, &study.name, refine).map_err(RunError)?);
+    }
+    Ok(report)
+}
+
+fn run_points(
+    study: &Study,
+    dir: &Path,
+    settings: RunSettings,
+    mut progress: impl FnMut(usize) + Send,
 ) -> Result<RunReport, RunError> {
     let (k, n) = settings.shard;
     let total = study.point_count();
@@ -196,6 +245,7 @@ pub fn run_study(
             summary: SweepSummary::default(),
             resumed_rows,
             shard_points,
+            pareto: None,
         });
     }
     let header = header_line(study);
@@ -234,6 +284,7 @@ pub fn run_study(
         summary,
         resumed_rows,
         shard_points,
+        pareto: None,
     })
 }
 
@@ -271,10 +322,25 @@ fn check_same_run(found: &Manifest, expected: &Manifest, dir: &Path) -> Result<(
     Ok(())
 }
 
+/// What `merge` wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MergeReport {
+    pub rows: usize,
+    /// The Pareto front, if the shards' study has `[objectives]`.
+    pub pareto: Option<FrontSummary>,
+}
+
 /// Combines complete shard directories of one study into `out`
-/// (`points.csv` and `run.toml` as a single complete run would write them).
-/// Returns the number of rows.
+/// (`points.csv` and `run.toml` as a single complete run would write them,
+/// and the Pareto front if the study has one). Returns the number of rows.
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize, RunError> {
+    merge_with_front(dirs, out).map(|r| r.rows)
+}
+
+/// [`merge`], reporting the Pareto front too: computed from the merged
+/// `points.csv` by the same function as a single run's, under the
+/// selection the shards recorded (`pareto.toml`), so it is byte-identical.
+pub fn merge_with_front(dirs: &[PathBuf], out: &Path) -> Result<MergeReport, RunError> {
     let mut shards: Vec<(Manifest, PathBuf)> = Vec::new();
     for dir in dirs {
         let m = Manifest::read(dir)?.ok_or_else(|| {
@@ -337,7 +403,14 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize, RunError> {
             missing.join(", ")
         )));
     }
-    write_merged(&shards, &first, out)
+    let shard_dirs: Vec<PathBuf> = shards.iter().map(|(_, d)| d.clone()).collect();
+    let selection = shard_selection(&shard_dirs).map_err(RunError)?;
+    let rows = write_merged(&shards, &first, out)?;
+    let pareto = match &selection {
+        Some(sel) => Some(run_front(out, sel, &first.study, None).map_err(RunError)?),
+        None => None,
+    };
+    Ok(MergeReport { rows, pareto })
 }
 
 fn write_merged(
