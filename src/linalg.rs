@@ -42,15 +42,53 @@ pub fn solve_dense_in_place(m: &mut [f64], rhs: &mut [f64], n: usize) {
     // The sizes of the quarter-car kernels get a copy with the dimension
     // known at compile time (unrolled, no bounds checks).
     match n {
-        4 => elimination::<4>(m, rhs),
-        8 => elimination::<8>(m, rhs),
-        10 => elimination::<10>(m, rhs),
+        4 => via_array::<4>(m, rhs),
+        8 => via_array::<8>(m, rhs),
+        10 => via_array::<10>(m, rhs),
         _ => elimination_dyn(m, rhs, n),
     }
 }
 
-fn elimination<const N: usize>(m: &mut [f64], rhs: &mut [f64]) {
-    elimination_dyn(&mut m[..N * N], &mut rhs[..N], N)
+fn via_array<const N: usize>(m: &mut [f64], rhs: &mut [f64]) {
+    let mut a = [[0.0; N]; N];
+    for (i, row) in a.iter_mut().enumerate() {
+        row.copy_from_slice(&m[i * N..(i + 1) * N]);
+    }
+    let mut r = [0.0; N];
+    r.copy_from_slice(&rhs[..N]);
+    let x = solve_array(a, r);
+    rhs[..N].copy_from_slice(&x);
+}
+
+/// Solves `m x = r` by Gaussian elimination with partial pivoting for a
+/// compile-time size N.
+pub fn solve_array<const N: usize>(mut m: [[f64; N]; N], mut r: [f64; N]) -> [f64; N] {
+    for k in 0..N {
+        let mut p = k;
+        for i in k + 1..N {
+            if m[i][k].abs() > m[p][k].abs() {
+                p = i;
+            }
+        }
+        m.swap(k, p);
+        r.swap(k, p);
+        let inv = 1.0 / m[k][k];
+        for i in k + 1..N {
+            let f = m[i][k] * inv;
+            for c in k + 1..N {
+                m[i][c] -= f * m[k][c];
+            }
+            r[i] -= f * r[k];
+        }
+    }
+    for k in (0..N).rev() {
+        let mut v = r[k];
+        for c in k + 1..N {
+            v -= m[k][c] * r[c];
+        }
+        r[k] = v / m[k][k];
+    }
+    r
 }
 
 #[inline(always)]

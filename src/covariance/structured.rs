@@ -29,7 +29,7 @@
 //! (checked once).
 
 use super::lyapunov::{solve_lyapunov, LyapunovError};
-use crate::linalg::solve_dense_in_place;
+use crate::linalg::{solve_array, solve_dense_in_place};
 use crate::statespace::Siso;
 use faer::Mat;
 
@@ -60,6 +60,9 @@ pub struct Environment {
     d: f64,
     /// `g = P_ff c_fᵀ + d b_f`.
     g: Vec<f64>,
+    /// `γ_j` when every column j of A_f below the diagonal is the constant
+    /// `γ_j` (a cascade of first-order sections), else None.
+    cascade_gains: Option<Vec<f64>>,
     wk: Option<WeightingBlock>,
 }
 
@@ -145,12 +148,26 @@ impl Environment {
             })
             .collect();
         let wk = weighting.map(weighting_block).transpose()?;
+        let cascade_gains = (0..nf)
+            .all(|j| (j + 1..nf).all(|k| af[k * nf + j] == af[(j + 1).min(nf - 1) * nf + j]))
+            .then(|| {
+                (0..nf)
+                    .map(|j| {
+                        if j + 1 < nf {
+                            af[(j + 1) * nf + j]
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect()
+            });
         Ok(Environment {
             nf,
             af,
             cf: road.c.clone(),
             d: road.d,
             g,
+            cascade_gains,
             wk,
         })
     }
@@ -286,6 +303,9 @@ pub fn solve_blocks(
 /// `A_v X + X A_fᵀ + b_v gᵀ = 0`, column k: `(A_v + a_kk I) x_k = -b_v g_k - Σ_{j<k} a_kj x_j`.
 fn solve_p_vf(env: &Environment, a_v: &[f64], b_v: &[f64], ws: &mut Workspace) {
     let (n, nf) = (b_v.len(), env.nf);
+    if n == 4 {
+        return solve_p_vf_4(env, a_v, b_v, &mut ws.p_vf[..4 * nf]);
+    }
     for k in 0..nf {
         let akk = env.af[k * nf + k];
         for i in 0..n {
@@ -300,6 +320,49 @@ fn solve_p_vf(env: &Environment, a_v: &[f64], b_v: &[f64], ws: &mut Workspace) {
         }
         solve_dense_in_place(&mut ws.m, &mut ws.rhs, n);
         ws.p_vf[k * n..(k + 1) * n].copy_from_slice(&ws.rhs[..n]);
+    }
+}
+
+/// [`solve_p_vf`] for a 4-state vehicle on fixed-size arrays. For a cascade
+/// of first-order sections every column of A_f below the diagonal is
+/// constant (`a_kj = γ_j`, the section's output gain), so the coupling
+/// `Σ_{j<k} a_kj x_j` is a running sum.
+fn solve_p_vf_4(env: &Environment, a_v: &[f64], b_v: &[f64], p_vf: &mut [f64]) {
+    let nf = env.nf;
+    let mut a = [[0.0; 4]; 4];
+    for (i, row) in a.iter_mut().enumerate() {
+        row.copy_from_slice(&a_v[i * 4..(i + 1) * 4]);
+    }
+    let b = [b_v[0], b_v[1], b_v[2], b_v[3]];
+    let mut running = [0.0; 4];
+    for k in 0..nf {
+        let akk = env.af[k * nf + k];
+        let coupling = match &env.cascade_gains {
+            Some(_) => running,
+            None => {
+                let mut s = [0.0; 4];
+                for (j, col) in p_vf[..4 * k].chunks_exact(4).enumerate() {
+                    let akj = env.af[k * nf + j];
+                    for i in 0..4 {
+                        s[i] += akj * col[i];
+                    }
+                }
+                s
+            }
+        };
+        let mut m = a;
+        let mut r = [0.0; 4];
+        for i in 0..4 {
+            m[i][i] += akk;
+            r[i] = -b[i] * env.g[k] - coupling[i];
+        }
+        let x = solve_array(m, r);
+        p_vf[4 * k..4 * k + 4].copy_from_slice(&x);
+        if let Some(gains) = &env.cascade_gains {
+            for i in 0..4 {
+                running[i] += gains[k] * x[i];
+            }
+        }
     }
 }
 
