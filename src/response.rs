@@ -245,6 +245,9 @@ pub fn outputs_from_covariance(
     finish(vehicle, rms, a_w_var.max(0.0).sqrt(), mean, mean_sq)
 }
 
+/// Road environments an [`Evaluator`] keeps.
+const ROAD_CACHE: usize = 16;
+
 /// What to compute for each design point.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct EvalOptions {
@@ -266,9 +269,10 @@ impl Default for EvalOptions {
 #[derive(Debug, Default)]
 pub struct Evaluator {
     options: EvalOptions,
-    /// Road and weighting flag the environment was built for, the
-    /// environment, and the road's low-frequency deficit.
-    env: Option<(RandomRoad, bool, Environment, f64)>,
+    /// Environments of the roads seen most recently (a grid that sweeps
+    /// the road, e.g. `road.speed` as its fastest axis, cycles through a
+    /// few): road, weighting flag, environment, low-frequency deficit.
+    envs: Vec<(RandomRoad, bool, Environment, f64)>,
     ws: Workspace,
     cov: BlockCovariance,
     system: VehicleSystem,
@@ -297,18 +301,27 @@ impl Evaluator {
     /// the model's `state_space_into`) on `road`.
     pub fn random_response(&mut self, road: &RandomRoad) -> Evaluation {
         let weighted = self.options.weighted_acceleration;
-        let fresh = match &self.env {
-            Some((r, w, _, _)) => r != road || *w != weighted,
-            None => true,
-        };
-        if fresh {
-            let wk = weighted.then(wk_filter);
-            match Environment::new(&road.shaping_filter(), wk.as_ref()) {
-                Ok(env) => self.env = Some((*road, weighted, env, road.low_frequency_deficit())),
-                Err(e) => return Evaluation::Invalid(e.to_string()),
+        let cached = self
+            .envs
+            .iter()
+            .position(|(r, w, _, _)| r == road && *w == weighted);
+        let slot = match cached {
+            Some(i) => i,
+            None => {
+                let wk = weighted.then(wk_filter);
+                let env = match Environment::new(&road.shaping_filter(), wk.as_ref()) {
+                    Ok(env) => env,
+                    Err(e) => return Evaluation::Invalid(e.to_string()),
+                };
+                if self.envs.len() == ROAD_CACHE {
+                    self.envs.remove(0);
+                }
+                self.envs
+                    .push((*road, weighted, env, road.low_frequency_deficit()));
+                self.envs.len() - 1
             }
-        }
-        let (_, _, env, deficit) = self.env.as_ref().expect("environment");
+        };
+        let (_, _, env, deficit) = &self.envs[slot];
         let sys = &self.system;
         if sys.order() > MAX_VEHICLE_STATES {
             return Evaluation::Invalid("vehicle model too large".into());
