@@ -242,7 +242,12 @@ pub fn outputs_from_covariance(
     };
     let rms = |row: &[f64]| quad(row, p).max(0.0).sqrt();
     let (mean, mean_sq) = quadratic_moments(&vehicle.power, p, n);
-    finish(vehicle, rms, a_w_var.max(0.0).sqrt(), mean, mean_sq)
+    let a_w_rms = if a_w_var.is_nan() {
+        f64::NAN
+    } else {
+        a_w_var.max(0.0).sqrt()
+    };
+    finish(vehicle, rms, a_w_rms, mean, mean_sq)
 }
 
 /// Road environments an [`Evaluator`] keeps.

@@ -459,3 +459,42 @@ fn multi_chunk_grid_is_in_grid_order() {
         }
     }
 }
+
+#[test]
+fn unweighted_study_leaves_a_w_rms_empty() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/studies/quickstart.toml"
+    ))
+    .unwrap()
+    .replace(
+        "[grid]",
+        "[outputs]\nweighted_acceleration = false\n\n[grid]",
+    );
+    let study = dir.path().join("study.toml");
+    std::fs::write(&study, text).unwrap();
+    let out = dir.path().join("out");
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_regenopt"))
+        .args([
+            "run",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let csv = std::fs::read_to_string(out.join("points.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = header.iter().position(|h| *h == "a_w_rms").unwrap();
+    for line in csv.lines().skip(1) {
+        let fields: Vec<&str> = line.split(',').collect();
+        assert_eq!(
+            fields[col], "",
+            "a_w_rms must be empty when not computed: {line}"
+        );
+        assert!(!fields[col + 1].is_empty(), "other outputs present: {line}");
+    }
+}
