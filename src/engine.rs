@@ -53,7 +53,8 @@ pub fn sweep<E: Send>(
     let mut summary = SweepSummary::default();
     let chunk_size = chunk_size.max(1);
     let chunk_at = |start: usize| {
-        (start < range.end).then(|| evaluate_chunk(study, start..(start + chunk_size).min(range.end)))
+        (start < range.end)
+            .then(|| evaluate_chunk(study, start..(start + chunk_size).min(range.end)))
     };
     let mut current = chunk_at(range.start);
     while let Some(chunk) = current {

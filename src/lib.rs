@@ -8,6 +8,7 @@
 //! sweep engine ([`engine`]) → CSV ([`output`]).
 
 pub mod actuator;
+pub mod bandlimited;
 pub mod bench;
 pub mod covariance;
 pub mod design;
@@ -16,9 +17,12 @@ pub mod expr;
 pub mod linalg;
 pub mod model;
 pub mod output;
+pub mod pareto;
+pub mod plot;
 pub mod response;
 pub mod road;
 pub mod run;
+pub mod schedule;
 pub mod statespace;
 pub mod study;
 pub mod weighting;

@@ -62,6 +62,8 @@ fn via_array<const N: usize>(m: &mut [f64], rhs: &mut [f64]) {
 
 /// Solves `m x = r` by Gaussian elimination with partial pivoting for a
 /// compile-time size N.
+// Rows i and k of one array are read and written together: index loops are clearer.
+#[allow(clippy::needless_range_loop)]
 pub fn solve_array<const N: usize>(mut m: [[f64; N]; N], mut r: [f64; N]) -> [f64; N] {
     for k in 0..N {
         let mut p = k;

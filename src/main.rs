@@ -1,12 +1,13 @@
 //! `regenopt` command line: parses arguments, calls the library, reports
 //! errors as one line on stderr with a non-zero exit code.
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use regenopt::run::{merge, parse_shard, run_study, RunSettings};
+use regenopt::pareto::{pareto_command, Sense};
+use regenopt::run::{merge_with_front, parse_shard, run_study_with, RunSettings};
 use regenopt::Study;
 use std::io::{IsTerminal, Write};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -42,6 +43,34 @@ enum Command {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Refine K well-spread Pareto-front points beyond the grid (needs [objectives]; not with --shard).
+        #[arg(long, value_name = "K", default_value_t = 0)]
+        refine: usize,
+    },
+    /// Write the non-dominated rows of any results CSV (and a picture beside them).
+    Pareto {
+        /// Input CSV (e.g. DIR/points.csv).
+        points: PathBuf,
+        /// Objective column to minimise (repeat, or separate with commas).
+        #[arg(long, value_name = "COL", value_delimiter = ',')]
+        min: Vec<String>,
+        /// Objective column to maximise (repeat, or separate with commas).
+        #[arg(long, value_name = "COL", value_delimiter = ',')]
+        max: Vec<String>,
+        /// Keep only rows satisfying a constraint, e.g. "tire_load_ratio <= 0.333" (repeatable: all must hold).
+        #[arg(long = "where", value_name = "EXPR")]
+        where_: Vec<String>,
+        /// Output CSV; the picture is written beside it with extension .svg.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Per-frequency-band load-resistance schedule from the study's [schedule]: DIR/schedule.csv and .svg.
+    Schedule {
+        /// Study file (TOML) with a [schedule] section.
+        study: PathBuf,
+        /// Output directory (created if missing).
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Measure throughput: design points/s (1 thread and all threads) and Lyapunov solves/s.
     Bench {
@@ -64,7 +93,8 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let matches = Cli::command().get_matches();
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     let result = match cli.command {
         Command::Run {
             study,
@@ -73,15 +103,62 @@ fn main() -> ExitCode {
             shard,
             resume,
             quiet,
-        } => run(&study, &out, threads, shard.as_deref(), resume, quiet),
+            refine,
+        } => run(
+            &study,
+            &out,
+            threads,
+            shard.as_deref(),
+            resume,
+            quiet,
+            refine,
+        ),
+        Command::Pareto {
+            points,
+            min,
+            max,
+            where_,
+            out,
+        } => {
+            // Objectives in command-line order, whichever flag gave them.
+            let sub = matches
+                .subcommand_matches("pareto")
+                .expect("pareto matches");
+            let at = |id: &str| -> Vec<usize> {
+                sub.indices_of(id).map(|i| i.collect()).unwrap_or_default()
+            };
+            let mut objectives: Vec<(usize, String, Sense)> = Vec::new();
+            objectives.extend(
+                at("min")
+                    .into_iter()
+                    .zip(min)
+                    .map(|(i, c)| (i, c, Sense::Minimize)),
+            );
+            objectives.extend(
+                at("max")
+                    .into_iter()
+                    .zip(max)
+                    .map(|(i, c)| (i, c, Sense::Maximize)),
+            );
+            objectives.sort_by_key(|o| o.0);
+            let objectives: Vec<(String, Sense)> =
+                objectives.into_iter().map(|(_, c, s)| (c, s)).collect();
+            pareto_command(&points, &objectives, &where_, &out)
+                .map(|summary| eprintln!("{summary}"))
+        }
+        Command::Schedule { study, out } => schedule(&study, &out),
         Command::Bench { quick, points } => bench(quick, points),
-        Command::Merge { dirs, out } => merge(&dirs, &out)
-            .map(|rows| {
+        Command::Merge { dirs, out } => merge_with_front(&dirs, &out)
+            .map(|report| {
                 eprintln!(
-                    "merged {} shard(s): {rows} rows -> {}",
+                    "merged {} shard(s): {} rows -> {}",
                     dirs.len(),
+                    report.rows,
                     out.join("points.csv").display()
-                )
+                );
+                if let Some(front) = report.pareto {
+                    eprintln!("{front}");
+                }
             })
             .map_err(|e| e.to_string()),
     };
@@ -95,12 +172,13 @@ fn main() -> ExitCode {
 }
 
 fn run(
-    study_path: &PathBuf,
-    out: &PathBuf,
+    study_path: &Path,
+    out: &Path,
     threads: Option<usize>,
     shard: Option<&str>,
     resume: bool,
     quiet: bool,
+    refine: usize,
 ) -> Result<(), String> {
     let study = Study::from_file(study_path).map_err(|e| e.to_string())?;
     let shard = shard.map(parse_shard).transpose()?.unwrap_or((1, 1));
@@ -116,7 +194,7 @@ fn run(
     let started = Instant::now();
     let settings = RunSettings { shard, resume };
     let report = pool
-        .install(|| run_study(&study, out, settings, |rows| bar.inc(rows as u64)))
+        .install(|| run_study_with(&study, out, settings, refine, |rows| bar.inc(rows as u64)))
         .map_err(|e| e.to_string())?;
     bar.finish_and_clear();
     let secs = started.elapsed().as_secs_f64();
@@ -140,6 +218,24 @@ fn run(
         secs,
         s.points as f64 / secs.max(1e-9),
         out.join("points.csv").display()
+    );
+    if let Some(front) = &report.pareto {
+        eprintln!("{front}");
+    }
+    Ok(())
+}
+
+fn schedule(study_path: &Path, out: &Path) -> Result<(), String> {
+    let study = Study::from_file(study_path).map_err(|e| e.to_string())?;
+    faer::set_global_parallelism(faer::Par::Seq);
+    let report = regenopt::schedule::run_schedule(&study, out).map_err(|e| e.to_string())?;
+    let mut stdout = std::io::stdout().lock();
+    write!(stdout, "{}", report.table()).or_else(ignore_broken_pipe)?;
+    eprintln!(
+        "{}: schedule -> {} and {}",
+        study.name,
+        report.csv.display(),
+        report.svg.display()
     );
     Ok(())
 }
@@ -198,6 +294,23 @@ fn bench(quick: bool, points: usize) -> Result<(), String> {
         let r = lyapunov_rate(n, budget);
         say(format!("| n = {n} | {r:.0} | {:.2} |", 1e6 / r))?;
     }
+    say(String::new())?;
+    let repeat = if quick { 1 } else { 3 };
+    say(format!(
+        "| Pareto front of 10^6 random 3-objective points, 1 thread | front points | s (best of {repeat}) |"
+    ))?;
+    say("|---|---:|---:|".into())?;
+    for (name, case) in [
+        ("uniform cube", regenopt::pareto::BenchCase::Cube),
+        ("near simplex", regenopt::pareto::BenchCase::Simplex),
+    ] {
+        let (front, secs) = regenopt::pareto::bench_front(case, 1_000_000, repeat);
+        say(format!("| {name} | {front} | {secs:.3} |"))?;
+    }
+    say(
+        "(moocore's is_nondominated: run scripts/pareto_vs_moocore.py for a same-run comparison)"
+            .into(),
+    )?;
     Ok(())
 }
 

@@ -160,7 +160,7 @@ fn quickstart_run_contract() {
             "studies/quickstart.toml no longer has the grid line {l}"
         );
     }
-    let motor = vec![150.0, 209.6, 250.0];
+    let motor = [150.0, 209.6, 250.0];
     let load = expected_range(5.0, 200.0, 40, true);
     let sky = expected_range(0.0, 3000.0, 7, false);
 

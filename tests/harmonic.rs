@@ -115,7 +115,7 @@ fn every_output_matches_direct_2dof_solve() {
                 for k in 0..9 {
                     let e = rel(lib[k], r.values[k]);
                     worst = worst.max(e);
-                    if !(e <= TOL) {
+                    if e.is_nan() || e > TOL {
                         failures.push(format!(
                             "{name} f={f:.4} Y={amp}: {}: library {:.12e} reference {:.12e} rel {e:.2e}",
                             NAMES[k], lib[k], r.values[k]

@@ -123,7 +123,7 @@ fn compare(title: &str, cases: &[Case], tol: f64) -> Vec<String> {
         for (k, name) in NAMES.iter().enumerate() {
             let e = rel(lib[k], reference.values[k]);
             print!(" {e:>10.2e}");
-            if !(e <= tol) {
+            if e.is_nan() || e > tol {
                 failures.push(format!(
                     "{}: {name}: library {:.12e} reference {:.12e} rel err {e:.3e}",
                     c.name, lib[k], reference.values[k]

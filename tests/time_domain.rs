@@ -11,6 +11,9 @@
 //! wrong: white noise is not piecewise constant). Standard errors come from
 //! batch means over batches much longer than the slowest correlation time.
 //! Every run is seeded, so the test is deterministic.
+// Dense matrix code (exponentials, Cholesky, covariances) reads best with explicit indices;
+// NaN-rejecting `!(x < y)` checks are intended.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 mod common_td;
 

@@ -2,7 +2,8 @@
 //! fixed-size matrices, a scaling-and-squaring Taylor matrix exponential,
 //! Van Loan's exact discretisation of a linear system driven by white noise,
 //! and a Cholesky factorisation. Independent of the library's own solvers.
-
+// Dense matrix code (exponentials, Cholesky) reads best with explicit indices.
+#![allow(clippy::needless_range_loop)]
 #![allow(dead_code)]
 
 /// Row-major N×N matrix.

@@ -13,6 +13,8 @@
 //! * [`integrate`]: adaptive Gauss–Kronrod (G7K15) quadrature of a vector of
 //!   integrands with per-component relative error control.
 //! * [`random_reference`] / [`harmonic_reference`]: the nine outputs.
+// The Gauss–Kronrod nodes and weights are QUADPACK's published digits.
+#![allow(clippy::excessive_precision)]
 #![allow(dead_code)]
 
 use num_complex::Complex64 as C;

@@ -1,0 +1,411 @@
+//! Pictures of Pareto fronts (plotters, SVG backend). Text is written as
+//! SVG `<text>` elements, so no fonts are needed to draw it.
+//!
+//! `pareto.svg` shows the front in its two most important projections: the
+//! first objective against the second, and against the third if there is
+//! one. Front points are coloured by a third column (the third objective,
+//! or `tire_load_ratio`), refined points are black triangles, the
+//! baseline design is a red cross, and, for inputs of fewer than 10⁵ rows,
+//! every feasible row is drawn faintly behind the front.
+
+use crate::design::PARAMETERS;
+use crate::pareto::{short, FrontResult, FrontRow, Selection};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// Meaning and unit of every output column (the README's table).
+pub const OUTPUT_UNITS: [(&str, &str, &str); 9] = [
+    ("a_rms", "RMS body acceleration", "m/s²"),
+    ("a_w_rms", "Wk-weighted RMS body acceleration", "m/s²"),
+    ("tire_defl_rms", "RMS tire deflection", "m"),
+    ("tire_load_ratio", "dynamic / static tire load", "–"),
+    ("travel_rms", "RMS suspension travel", "m"),
+    ("rel_vel_rms", "RMS relative velocity", "m/s"),
+    ("force_rms", "RMS actuator force", "N"),
+    ("power_mean", "mean harvested power", "W"),
+    ("power_rms", "RMS instantaneous power", "W"),
+];
+
+/// The unit of a column: an output column's, or a parameter's by its path.
+pub fn column_unit(name: &str) -> Option<&'static str> {
+    OUTPUT_UNITS
+        .iter()
+        .find(|(n, _, _)| *n == name)
+        .map(|(_, _, u)| *u)
+        .or_else(|| PARAMETERS.iter().find(|(p, _)| *p == name).map(|(_, u)| *u))
+}
+
+/// An axis label: `name — meaning (unit)` for output columns, `name (unit)`
+/// for parameters, the bare name otherwise.
+pub fn column_label(name: &str) -> String {
+    if let Some((_, meaning, unit)) = OUTPUT_UNITS.iter().find(|(n, _, _)| *n == name) {
+        return format!("{name} — {meaning} ({unit})");
+    }
+    match column_unit(name) {
+        Some(unit) => format!("{name} ({unit})"),
+        None => name.to_string(),
+    }
+}
+
+/// Most front points drawn per panel (a larger front is thinned evenly).
+pub const MAX_FRONT_POINTS: usize = 20_000;
+/// Most background points drawn per panel.
+pub const MAX_BACKGROUND_POINTS: usize = 20_000;
+
+/// What one panel shows.
+struct Panel {
+    x: String,
+    y: String,
+    colour: Option<String>,
+    /// (x, y, colour value or NaN, refined)
+    front: Vec<(f64, f64, f64, bool)>,
+    background: Vec<(f64, f64)>,
+    baseline: Option<(f64, f64)>,
+    thinned: usize,
+}
+
+fn viridis(t: f64) -> RGBColor {
+    const STOPS: [(u8, u8, u8); 9] = [
+        (68, 1, 84),
+        (71, 44, 122),
+        (59, 81, 139),
+        (44, 113, 142),
+        (33, 144, 141),
+        (39, 173, 129),
+        (92, 200, 99),
+        (170, 220, 50),
+        (253, 231, 37),
+    ];
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let x = t * (STOPS.len() - 1) as f64;
+    let i = (x.floor() as usize).min(STOPS.len() - 2);
+    let f = x - i as f64;
+    let mix = |a: u8, b: u8| (a as f64 + (b as f64 - a as f64) * f).round() as u8;
+    let (a, b) = (STOPS[i], STOPS[i + 1]);
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+fn range_of(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    (lo <= hi).then_some((lo, hi))
+}
+
+fn padded((lo, hi): (f64, f64)) -> std::ops::Range<f64> {
+    let span = hi - lo;
+    let pad = if span > 0.0 {
+        0.05 * span
+    } else {
+        (lo.abs() * 0.05).max(1e-12)
+    };
+    (lo - pad)..(hi + pad)
+}
+
+fn panels(result: &FrontResult, selection: &Selection) -> Vec<Panel> {
+    let objs: Vec<&str> = selection
+        .objectives
+        .iter()
+        .map(|o| o.column.as_str())
+        .collect();
+    let k = objs.len();
+    let mut pairs: Vec<(usize, String, Option<String>)> = Vec::new();
+    let has = |c: &str| result.column(c).is_some();
+    if k >= 2 {
+        let colour = if k >= 3 {
+            Some(objs[2].to_string())
+        } else {
+            ["tire_load_ratio", "travel_rms", "a_w_rms", "power_mean"]
+                .into_iter()
+                .find(|c| has(c) && !objs.contains(c))
+                .map(str::to_string)
+        };
+        pairs.push((1, objs[1].to_string(), colour));
+        if k >= 3 {
+            pairs.push((2, objs[2].to_string(), Some(objs[1].to_string())));
+        }
+    } else {
+        let y = selection
+            .design_columns
+            .iter()
+            .find(|c| has(c))
+            .cloned()
+            .unwrap_or_else(|| objs[0].to_string());
+        pairs.push((usize::MAX, y, None));
+    }
+    let stride = result.rows.len().div_ceil(MAX_FRONT_POINTS).max(1);
+    let value = |row: &FrontRow, c: &str| result.value(row, c).unwrap_or(f64::NAN);
+    pairs
+        .into_iter()
+        .map(|(yj, y, colour)| {
+            let front = result
+                .rows
+                .iter()
+                .step_by(stride)
+                .map(|r| {
+                    let yv = if yj == usize::MAX {
+                        value(r, &y)
+                    } else {
+                        r.objectives[yj]
+                    };
+                    let c = colour.as_deref().map_or(f64::NAN, |c| value(r, c));
+                    (r.objectives[0], yv, c, r.refined)
+                })
+                .collect();
+            let background = match (&result.background, yj) {
+                (Some(b), j) if j != usize::MAX => {
+                    let n = b.len() / k;
+                    let step = n.div_ceil(MAX_BACKGROUND_POINTS).max(1);
+                    (0..n)
+                        .step_by(step)
+                        .map(|i| (b[i * k], b[i * k + j]))
+                        .collect()
+                }
+                _ => Vec::new(),
+            };
+            let baseline = selection
+                .baseline_value(objs[0])
+                .zip(selection.baseline_value(&y));
+            Panel {
+                x: objs[0].to_string(),
+                y,
+                colour,
+                front,
+                background,
+                baseline,
+                thinned: stride,
+            }
+        })
+        .collect()
+}
+
+type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
+
+fn draw_panel(area: &Area<'_>, p: &Panel) -> Result<(), String> {
+    let err = |e: DrawingAreaErrorKind<_>| format!("drawing pareto.svg: {e}");
+    let (w, _) = area.dim_in_pixel();
+    let (chart_area, bar_area) = area.split_horizontally(w.saturating_sub(110));
+    let xs = p
+        .front
+        .iter()
+        .map(|f| f.0)
+        .chain(p.background.iter().map(|b| b.0))
+        .chain(p.baseline.map(|b| b.0));
+    let ys = p
+        .front
+        .iter()
+        .map(|f| f.1)
+        .chain(p.background.iter().map(|b| b.1))
+        .chain(p.baseline.map(|b| b.1));
+    let xr = padded(range_of(xs).unwrap_or((0.0, 1.0)));
+    let yr = padded(range_of(ys).unwrap_or((0.0, 1.0)));
+    let legend_at = emptiest_corner(p, &xr, &yr);
+    let caption = if p.thinned > 1 {
+        format!("{} vs {} (every {}th front point)", p.y, p.x, p.thinned)
+    } else {
+        format!("{} vs {}", p.y, p.x)
+    };
+    let mut chart = ChartBuilder::on(&chart_area)
+        .margin(12)
+        .caption(caption, ("sans-serif", 16))
+        .x_label_area_size(48)
+        .y_label_area_size(78)
+        .build_cartesian_2d(xr, yr)
+        .map_err(err)?;
+    let fmt = |v: &f64| short(*v);
+    chart
+        .configure_mesh()
+        .x_desc(column_label(&p.x))
+        .y_desc(column_label(&p.y))
+        .x_label_formatter(&fmt)
+        .y_label_formatter(&fmt)
+        .axis_desc_style(("sans-serif", 14))
+        .label_style(("sans-serif", 12))
+        .max_light_lines(2)
+        .light_line_style(RGBColor(240, 240, 240))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .draw()
+        .map_err(err)?;
+    let grey = RGBColor(175, 175, 175).mix(0.45);
+    if !p.background.is_empty() {
+        chart
+            .draw_series(
+                p.background
+                    .iter()
+                    .map(|&(x, y)| Circle::new((x, y), 1, grey.filled())),
+            )
+            .map_err(err)?
+            .label("feasible rows")
+            .legend(move |(x, y)| Circle::new((x, y), 3, grey.filled()));
+    }
+    let c_range = range_of(p.front.iter().map(|f| f.2));
+    let colour_of = |c: f64| match c_range {
+        Some((lo, hi)) if c.is_finite() => {
+            let t = if hi > lo { (c - lo) / (hi - lo) } else { 0.5 };
+            viridis(t)
+        }
+        _ => RGBColor(60, 90, 160),
+    };
+    chart
+        .draw_series(
+            p.front
+                .iter()
+                .filter(|f| !f.3)
+                .map(|&(x, y, c, _)| Circle::new((x, y), 3, colour_of(c).filled())),
+        )
+        .map_err(err)?
+        .label("Pareto front")
+        .legend(|(x, y)| Circle::new((x, y), 3, viridis(0.5).filled()));
+    if p.front.iter().any(|f| f.3) {
+        chart
+            .draw_series(
+                p.front
+                    .iter()
+                    .filter(|f| f.3)
+                    .map(|&(x, y, _, _)| TriangleMarker::new((x, y), 6, BLACK.filled())),
+            )
+            .map_err(err)?
+            .label("refined (off-grid)")
+            .legend(|(x, y)| TriangleMarker::new((x, y), 5, BLACK.filled()));
+    }
+    if let Some((bx, by)) = p.baseline {
+        chart
+            .draw_series(std::iter::once(Cross::new(
+                (bx, by),
+                7,
+                RED.stroke_width(2),
+            )))
+            .map_err(err)?
+            .label("baseline design")
+            .legend(|(x, y)| Cross::new((x, y), 5, RED.stroke_width(2)));
+        chart
+            .draw_series(std::iter::once(Text::new(
+                "baseline",
+                (bx, by),
+                ("sans-serif", 12).into_font().color(&RED),
+            )))
+            .map_err(err)?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(160, 160, 160))
+        .label_font(("sans-serif", 12))
+        .position(legend_at)
+        .draw()
+        .map_err(err)?;
+    if let (Some(name), Some((lo, hi))) = (&p.colour, c_range) {
+        colour_bar(&bar_area, name, lo, hi).map_err(err)?;
+    }
+    Ok(())
+}
+
+/// The corner of the panel (a quarter of each axis) with the fewest points.
+fn emptiest_corner(
+    p: &Panel,
+    xr: &std::ops::Range<f64>,
+    yr: &std::ops::Range<f64>,
+) -> SeriesLabelPosition {
+    let pts = p
+        .front
+        .iter()
+        .map(|f| (f.0, f.1))
+        .chain(p.background.iter().copied());
+    let (mut counts, w, h) = ([0usize; 4], xr.end - xr.start, yr.end - yr.start);
+    for (x, y) in pts {
+        let (tx, ty) = ((x - xr.start) / w, (y - yr.start) / h);
+        let right = tx > 0.55;
+        let left = tx < 0.45;
+        let top = ty > 0.7;
+        let bottom = ty < 0.3;
+        for (i, hit) in [top && right, top && left, bottom && right, bottom && left]
+            .into_iter()
+            .enumerate()
+        {
+            counts[i] += hit as usize;
+        }
+    }
+    let best = (0..4).min_by_key(|&i| counts[i]).unwrap_or(0);
+    [
+        SeriesLabelPosition::UpperRight,
+        SeriesLabelPosition::UpperLeft,
+        SeriesLabelPosition::LowerRight,
+        SeriesLabelPosition::LowerLeft,
+    ][best]
+        .clone()
+}
+
+fn colour_bar(
+    area: &Area<'_>,
+    name: &str,
+    lo: f64,
+    hi: f64,
+) -> Result<(), DrawingAreaErrorKind<std::io::Error>> {
+    let (_, h) = area.dim_in_pixel();
+    let top = 60i32;
+    let bottom = h as i32 - 70;
+    let (x0, x1) = (10i32, 30i32);
+    let steps = 60;
+    for s in 0..steps {
+        let t0 = s as f64 / steps as f64;
+        let t1 = (s + 1) as f64 / steps as f64;
+        let y0 = bottom - ((bottom - top) as f64 * t1).round() as i32;
+        let y1 = bottom - ((bottom - top) as f64 * t0).round() as i32;
+        area.draw(&Rectangle::new(
+            [(x0, y0), (x1, y1)],
+            viridis((t0 + t1) / 2.0).filled(),
+        ))?;
+    }
+    area.draw(&Rectangle::new(
+        [(x0, top), (x1, bottom)],
+        BLACK.stroke_width(1),
+    ))?;
+    let font = ("sans-serif", 11).into_font();
+    let unit = column_unit(name)
+        .map(|u| format!(" ({u})"))
+        .unwrap_or_default();
+    area.draw(&Text::new(
+        format!("{name}{unit}"),
+        (2, top - 22),
+        font.clone(),
+    ))?;
+    area.draw(&Text::new(short(hi), (x1 + 4, top - 4), font.clone()))?;
+    area.draw(&Text::new(short(lo), (x1 + 4, bottom - 6), font))?;
+    Ok(())
+}
+
+/// The SVG picture of a front.
+pub fn front_svg(
+    result: &FrontResult,
+    selection: &Selection,
+    title: &str,
+) -> Result<String, String> {
+    let panels = panels(result, selection);
+    let width = 720 * panels.len() as u32;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (width, 560)).into_drawing_area();
+        let err = |e: DrawingAreaErrorKind<_>| format!("drawing pareto.svg: {e}");
+        root.fill(&WHITE).map_err(err)?;
+        let c = &result.counts;
+        let heading = format!(
+            "{title}: {} front points of {} rows ({} unstable, {} infeasible)",
+            result.rows.len(),
+            c.rows,
+            c.unstable + c.missing,
+            c.infeasible
+        );
+        let root = root.titled(&heading, ("sans-serif", 18)).map_err(err)?;
+        for (area, panel) in root.split_evenly((1, panels.len())).iter().zip(&panels) {
+            draw_panel(area, panel)?;
+        }
+        root.present().map_err(err)?;
+    }
+    Ok(svg)
+}
