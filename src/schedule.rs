@@ -700,6 +700,30 @@ struct Sample {
     rhs: Vec<f64>,
 }
 
+/// Per-constraint scale: the largest `|lhs| + |rhs|` seen, so that the
+/// normalised slack is continuous and comparable across constraints.
+fn constraint_scales<'a>(m: usize, samples: impl Iterator<Item = &'a Sample> + Clone) -> Vec<f64> {
+    (0..m)
+        .map(|i| {
+            samples
+                .clone()
+                .map(|s| s.size[i])
+                .fold(0.0, f64::max)
+                .max(f64::MIN_POSITIVE)
+        })
+        .collect()
+}
+
+/// The smallest normalised slack of a sample (≥ 0 when feasible), capped at 1.
+fn normalised_margin(s: &Sample, scales: &[f64]) -> f64 {
+    s.slack
+        .iter()
+        .zip(scales)
+        .map(|(slack, scale)| slack / scale)
+        .fold(f64::INFINITY, f64::min)
+        .min(1.0)
+}
+
 /// One band of one (speed, road): the band-limited evaluator, the baseline
 /// design's band-limited outputs, and the goal and constraints.
 #[derive(Debug, Clone)]
@@ -867,23 +891,8 @@ impl<'a> BandProblem<'a> {
             .map(|&x| self.sample(x, c_sky))
             .collect::<Result<Vec<Sample>, String>>()?;
         let m = self.spec.constraints.len();
-        // Per-constraint scale: the largest |lhs| + |rhs| seen, so that the
-        // normalised slack is continuous and comparable across constraints.
-        let scales: Vec<f64> = (0..m)
-            .map(|i| {
-                samples
-                    .iter()
-                    .map(|s| s.size[i])
-                    .fold(0.0, f64::max)
-                    .max(f64::MIN_POSITIVE)
-            })
-            .collect();
-        let margin = |s: &Sample| -> f64 {
-            (0..m)
-                .map(|i| s.slack[i] / scales[i])
-                .fold(f64::INFINITY, f64::min)
-                .min(1.0)
-        };
+        let scales = constraint_scales(m, samples.iter());
+        let margin = |s: &Sample| normalised_margin(s, &scales);
         let g = |x: f64| -> Result<f64, String> { Ok(margin(&self.sample(x, c_sky)?)) };
         let flags: Vec<bool> = samples.iter().map(|s| margin(s) >= 0.0).collect();
 
@@ -1071,20 +1080,8 @@ impl<'a> BandProblem<'a> {
             }
         }
         let m = self.spec.constraints.len();
-        let scales: Vec<f64> = (0..m)
-            .map(|i| {
-                grid.iter()
-                    .map(|(_, s)| s.size[i])
-                    .fold(0.0, f64::max)
-                    .max(f64::MIN_POSITIVE)
-            })
-            .collect();
-        let margin = |s: &Sample| -> f64 {
-            (0..m)
-                .map(|i| s.slack[i] / scales[i])
-                .fold(f64::INFINITY, f64::min)
-                .min(1.0)
-        };
+        let scales = constraint_scales(m, grid.iter().map(|(_, s)| s));
+        let margin = |s: &Sample| normalised_margin(s, &scales);
         let start = grid
             .iter()
             .filter(|(_, s)| margin(s) >= 0.0)
