@@ -183,9 +183,8 @@ pub fn random_response(
         return Evaluation::Invalid("vehicle model too large".into());
     }
     let deficit = road.low_frequency_deficit();
-    let road = road.shaping_filter();
-    let road = &road;
-    let (a, noise) = augmented_system(vehicle, road, weighting);
+    let filter = road.shaping_filter();
+    let (a, noise) = augmented_system(vehicle, &filter, weighting);
     let n = a.nrows();
     let q = Mat::from_fn(n, n, |i, j| noise[i] * noise[j]);
     let p = match solve_lyapunov(a.as_ref(), q.as_ref()) {
@@ -197,7 +196,7 @@ pub fn random_response(
     let p_vv: Vec<f64> = (0..nv * nv).map(|k| p[(k / nv, k % nv)]).collect();
     let a_w_var = match weighting {
         Some(w) => {
-            let o = nv + road.order();
+            let o = nv + filter.order();
             let nw = w.order();
             let p_ww: Vec<f64> = (0..nw * nw).map(|k| p[(o + k / nw, o + k % nw)]).collect();
             quad(&w.c, &p_ww)

@@ -280,14 +280,9 @@ impl Study {
 
     /// Grid values of point `index` (one per axis, in axis order).
     pub fn grid_values(&self, index: usize) -> Vec<f64> {
-        let mut rest = index;
-        let mut values = vec![0.0; self.axes.len()];
-        for (k, axis) in self.axes.iter().enumerate().rev() {
-            let len = axis.values.len();
-            values[k] = axis.values[rest % len];
-            rest /= len;
-        }
-        values
+        (0..self.axes.len())
+            .map(|k| self.grid_value(index, k))
+            .collect()
     }
 
     /// Value of axis `k` at grid point `index` (no allocation).
@@ -789,19 +784,17 @@ pub fn linspace(start: f64, stop: f64, count: usize, log: bool) -> Vec<f64> {
         (start, stop)
     };
     (0..count)
-        .map(|i| {
-            let t = i as f64 / (count - 1) as f64;
-            let x = if i == count - 1 { b } else { a + (b - a) * t };
-            if log {
-                if i == 0 {
-                    start
-                } else if i == count - 1 {
-                    stop
-                } else {
+        .map(|i| match i {
+            // The ends exactly as written, whatever the rounding in between.
+            0 => start,
+            _ if i == count - 1 => stop,
+            _ => {
+                let x = a + (b - a) * (i as f64 / (count - 1) as f64);
+                if log {
                     x.exp()
+                } else {
+                    x
                 }
-            } else {
-                x
             }
         })
         .collect()

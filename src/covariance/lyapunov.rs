@@ -1322,15 +1322,21 @@ mod tests {
         }));
         for a in &cases {
             let solver = check_schur(a);
-            compare_with_faer_eigenvalues(a, &solver);
+            // Defective eigenvalues are only determined to ~ε^(1/m).
+            compare_with_faer_eigenvalues(a, &solver, 1e-6 * frobenius(a.as_ref()).max(1.0));
         }
     }
 
-    fn compare_with_faer_eigenvalues(a: &Mat<f64>, solver: &LyapunovSolver) {
+    /// Matches the Schur form's eigenvalues one to one with faer's
+    /// `eigenvalues()`, each within `tol`; returns faer's.
+    fn compare_with_faer_eigenvalues(
+        a: &Mat<f64>,
+        solver: &LyapunovSolver,
+        tol: f64,
+    ) -> Vec<faer::c64> {
         let mine = schur_eigenvalues(solver);
         let reference = a.eigenvalues().unwrap();
         assert_eq!(mine.len(), reference.len());
-        let scale = frobenius(a.as_ref()).max(1.0);
         let mut used = vec![false; reference.len()];
         for z in &mine {
             let (best, dist) = reference
@@ -1341,12 +1347,13 @@ mod tests {
                 .min_by(|x, y| x.1.total_cmp(&y.1))
                 .unwrap();
             used[best] = true;
-            // Defective eigenvalues are only determined to ~ε^(1/m).
             assert!(
-                dist <= 1e-6 * scale,
-                "eigenvalue {z} has no match in {reference:?}"
+                dist <= tol,
+                "eigenvalue {z} vs {} (tolerance {tol:e})",
+                reference[best]
             );
         }
+        reference
     }
 
     #[test]
@@ -1356,24 +1363,7 @@ mod tests {
             let a = random(n, &mut rng);
             let mut solver = LyapunovSolver::new(n);
             solver.schur(a.as_ref()).unwrap();
-            let mine = schur_eigenvalues(&solver);
-            let reference = a.eigenvalues().unwrap();
-            let mut used = vec![false; n];
-            for z in &mine {
-                let (best, dist) = reference
-                    .iter()
-                    .enumerate()
-                    .filter(|(k, _)| !used[*k])
-                    .map(|(k, w)| (k, (z - w).norm()))
-                    .min_by(|x, y| x.1.total_cmp(&y.1))
-                    .unwrap();
-                used[best] = true;
-                assert!(
-                    dist <= 1e-10 * (n as f64),
-                    "n = {n}: {z} vs {}",
-                    reference[best]
-                );
-            }
+            let reference = compare_with_faer_eigenvalues(&a, &solver, 1e-10 * n as f64);
             let abscissa = spectral_abscissa(a.as_ref()).unwrap();
             let expected = reference
                 .iter()
