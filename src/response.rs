@@ -1,6 +1,7 @@
 //! Outputs of one design point (DESIGN.md §2), from the stationary covariance
 //! of a random-road response or from the steady state of a harmonic one.
 
+use crate::covariance::kinematic::KinematicQuarter;
 use crate::covariance::lyapunov::{solve_lyapunov, spectral_abscissa, LyapunovError};
 use crate::covariance::structured::{solve_blocks, BlockCovariance, Environment, Workspace};
 use crate::linalg::solve_dense_in_place;
@@ -98,9 +99,23 @@ pub const MAX_VEHICLE_STATES: usize = 16;
 /// `r P rᵀ` for a row-major n×n `p`.
 fn quad(row: &[f64], p: &[f64]) -> f64 {
     let n = row.len();
+    if n == 4 {
+        return quad_fixed::<4>(row, p);
+    }
     let mut acc = 0.0;
     for i in 0..n {
         let pi = &p[i * n..(i + 1) * n];
+        let s: f64 = row.iter().zip(pi).map(|(r, v)| r * v).sum();
+        acc += row[i] * s;
+    }
+    acc
+}
+
+/// [`quad`] with the order known at compile time (unrolled, no bounds checks).
+fn quad_fixed<const N: usize>(row: &[f64], p: &[f64]) -> f64 {
+    let row: &[f64; N] = row.try_into().expect("row of length N");
+    let mut acc = 0.0;
+    for (i, pi) in p[..N * N].chunks_exact(N).enumerate() {
         let s: f64 = row.iter().zip(pi).map(|(r, v)| r * v).sum();
         acc += row[i] * s;
     }
@@ -111,6 +126,9 @@ fn quad(row: &[f64], p: &[f64]) -> f64 {
 /// covariance `P` (both row-major n×n): `E[p] = tr(QP)`,
 /// `E[p²] = 2 tr((QP)²) + tr(QP)²`.
 fn quadratic_moments(q: &[f64], p: &[f64], n: usize) -> (f64, f64) {
+    if n == 4 {
+        return quadratic_moments_fixed::<4>(q, p);
+    }
     let mut storage = [0.0; MAX_VEHICLE_STATES * MAX_VEHICLE_STATES];
     let m = &mut storage[..n * n];
     for i in 0..n {
@@ -125,6 +143,20 @@ fn quadratic_moments(q: &[f64], p: &[f64], n: usize) -> (f64, f64) {
             trace_sq += m[i * n + j] * m[j * n + i];
         }
     }
+    (trace, 2.0 * trace_sq + trace * trace)
+}
+
+/// [`quadratic_moments`] with the order known at compile time.
+fn quadratic_moments_fixed<const N: usize>(q: &[f64], p: &[f64]) -> (f64, f64) {
+    let (q, p) = (&q[..N * N], &p[..N * N]);
+    let mut m = [[0.0; N]; N];
+    for (i, row) in m.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = (0..N).map(|k| q[i * N + k] * p[k * N + j]).sum();
+        }
+    }
+    let trace: f64 = (0..N).map(|i| m[i][i]).sum();
+    let trace_sq: f64 = (0..N * N).map(|k| m[k / N][k % N] * m[k % N][k / N]).sum();
     (trace, 2.0 * trace_sq + trace * trace)
 }
 
@@ -225,13 +257,21 @@ pub fn outputs_from_covariance(
     } else {
         let p = &mut storage[..n * n];
         p.copy_from_slice(&p_vv[..n * n]);
-        let mut m = [0.0; MAX_VEHICLE_STATES * MAX_VEHICLE_STATES];
-        m[..n * n].copy_from_slice(&vehicle.a);
         let mut x_dc = [0.0; MAX_VEHICLE_STATES];
         for (x, b) in x_dc.iter_mut().zip(&vehicle.b) {
             *x = -b;
         }
-        solve_dense_in_place(&mut m[..n * n], &mut x_dc[..n], n);
+        match KinematicQuarter::from_row_major(&vehicle.a) {
+            Some(q) => {
+                let x = q.shifted_solve(0.0, [x_dc[0], x_dc[1], x_dc[2], x_dc[3]]);
+                x_dc[..4].copy_from_slice(&x);
+            }
+            None => {
+                let mut m = [0.0; MAX_VEHICLE_STATES * MAX_VEHICLE_STATES];
+                m[..n * n].copy_from_slice(&vehicle.a);
+                solve_dense_in_place(&mut m[..n * n], &mut x_dc[..n], n);
+            }
+        }
         for i in 0..n {
             for j in 0..n {
                 p[i * n + j] += x_dc[i] * x_dc[j] * low_frequency_deficit;

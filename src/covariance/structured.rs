@@ -28,6 +28,7 @@
 //! characteristic polynomial; the fixed filters are stable by construction
 //! (checked once).
 
+use super::kinematic::KinematicQuarter;
 use super::lyapunov::{solve_lyapunov, LyapunovError};
 use crate::linalg::{solve_array, solve_dense_in_place};
 use crate::statespace::Siso;
@@ -270,6 +271,9 @@ pub fn solve_blocks(
 ) -> bool {
     let n = b_v.len();
     ws.reserve(n, env);
+    if let Some(quarter) = KinematicQuarter::from_row_major(a_v) {
+        return solve_blocks_kinematic(env, &quarter, a_v, b_v, c_a, ws, out);
+    }
     if !is_hurwitz(a_v, n, &mut ws.poly, &mut ws.tmp) {
         return false;
     }
@@ -294,7 +298,47 @@ pub fn solve_blocks(
     }
     symmetric_lyapunov(a_v, n, ws, &mut out.p_vv);
     out.a_w_var = match &env.wk {
-        Some(w) => weighted_variance(env, w, a_v, b_v, c_a, &out.p_vv, ws),
+        Some(w) => weighted_variance(env, w, None, a_v, b_v, c_a, &out.p_vv, ws),
+        None => f64::NAN,
+    };
+    true
+}
+
+/// [`solve_blocks`] for a quarter car with kinematic rows: every solve is
+/// the reduced elimination of [`KinematicQuarter`], on stack arrays.
+fn solve_blocks_kinematic(
+    env: &Environment,
+    quarter: &KinematicQuarter,
+    a_v: &[f64],
+    b_v: &[f64],
+    c_a: &[f64],
+    ws: &mut Workspace,
+    out: &mut BlockCovariance,
+) -> bool {
+    if a_v.iter().any(|v| !v.is_finite()) || !routh_hurwitz_4(&quarter.characteristic_polynomial())
+    {
+        return false;
+    }
+    let b = [b_v[0], b_v[1], b_v[2], b_v[3]];
+    solve_p_vf_4(env, &b, &mut ws.p_vf[..4 * env.nf], |akk, r| {
+        quarter.shifted_solve(akk, r)
+    });
+    let mut h = [0.0; 4];
+    for (column, cf) in ws.p_vf[..4 * env.nf].chunks_exact(4).zip(&env.cf) {
+        for i in 0..4 {
+            h[i] += column[i] * cf;
+        }
+    }
+    let d2 = env.d * env.d;
+    let s: [f64; 16] = std::array::from_fn(|k| {
+        let (i, j) = (k / 4, k % 4);
+        b[i] * h[j] + h[i] * b[j] + d2 * b[i] * b[j]
+    });
+    let p = quarter.lyapunov(&s);
+    out.p_vv.clear();
+    out.p_vv.extend_from_slice(&p);
+    out.a_w_var = match &env.wk {
+        Some(w) => weighted_variance(env, w, Some(quarter), a_v, b_v, c_a, &p, ws),
         None => f64::NAN,
     };
     true
@@ -304,7 +348,18 @@ pub fn solve_blocks(
 fn solve_p_vf(env: &Environment, a_v: &[f64], b_v: &[f64], ws: &mut Workspace) {
     let (n, nf) = (b_v.len(), env.nf);
     if n == 4 {
-        return solve_p_vf_4(env, a_v, b_v, &mut ws.p_vf[..4 * nf]);
+        let mut a = [[0.0; 4]; 4];
+        for (i, row) in a.iter_mut().enumerate() {
+            row.copy_from_slice(&a_v[i * 4..(i + 1) * 4]);
+        }
+        let b = [b_v[0], b_v[1], b_v[2], b_v[3]];
+        return solve_p_vf_4(env, &b, &mut ws.p_vf[..4 * nf], |akk, r| {
+            let mut m = a;
+            for (i, row) in m.iter_mut().enumerate() {
+                row[i] += akk;
+            }
+            solve_array(m, r)
+        });
     }
     for k in 0..nf {
         let akk = env.af[k * nf + k];
@@ -323,17 +378,18 @@ fn solve_p_vf(env: &Environment, a_v: &[f64], b_v: &[f64], ws: &mut Workspace) {
     }
 }
 
-/// [`solve_p_vf`] for a 4-state vehicle on fixed-size arrays. For a cascade
-/// of first-order sections every column of A_f below the diagonal is
-/// constant (`a_kj = γ_j`, the section's output gain), so the coupling
+/// [`solve_p_vf`] for a 4-state vehicle on fixed-size arrays, with
+/// `shifted(a_kk, r)` solving `(A_v + a_kk I) x = r`. For a cascade of
+/// first-order sections every column of A_f below the diagonal is constant
+/// (`a_kj = γ_j`, the section's output gain), so the coupling
 /// `Σ_{j<k} a_kj x_j` is a running sum.
-fn solve_p_vf_4(env: &Environment, a_v: &[f64], b_v: &[f64], p_vf: &mut [f64]) {
+fn solve_p_vf_4(
+    env: &Environment,
+    b: &[f64; 4],
+    p_vf: &mut [f64],
+    shifted: impl Fn(f64, [f64; 4]) -> [f64; 4],
+) {
     let nf = env.nf;
-    let mut a = [[0.0; 4]; 4];
-    for (i, row) in a.iter_mut().enumerate() {
-        row.copy_from_slice(&a_v[i * 4..(i + 1) * 4]);
-    }
-    let b = [b_v[0], b_v[1], b_v[2], b_v[3]];
     let mut running = [0.0; 4];
     for k in 0..nf {
         let akk = env.af[k * nf + k];
@@ -350,13 +406,8 @@ fn solve_p_vf_4(env: &Environment, a_v: &[f64], b_v: &[f64], p_vf: &mut [f64]) {
                 s
             }
         };
-        let mut m = a;
-        let mut r = [0.0; 4];
-        for i in 0..4 {
-            m[i][i] += akk;
-            r[i] = -b[i] * env.g[k] - coupling[i];
-        }
-        let x = solve_array(m, r);
+        let r = std::array::from_fn(|i| -b[i] * env.g[k] - coupling[i]);
+        let x = shifted(akk, r);
         p_vf[4 * k..4 * k + 4].copy_from_slice(&x);
         if let Some(gains) = &env.cascade_gains {
             for i in 0..4 {
@@ -459,9 +510,12 @@ fn balance(a: &[f64], n: usize, d: &mut [f64]) {
     }
 }
 
+// The blocks of the augmented system are passed separately on purpose.
+#[allow(clippy::too_many_arguments)]
 fn weighted_variance(
     env: &Environment,
     w: &WeightingBlock,
+    quarter: Option<&KinematicQuarter>,
     a_v: &[f64],
     b_v: &[f64],
     c_a: &[f64],
@@ -493,6 +547,10 @@ fn weighted_variance(
     }
     // P_wv by block rows: A_ii Z_i + Z_i A_vᵀ = -(R_i + Σ_{j<i} A_ij Z_j).
     for &(start, size) in &w.blocks {
+        if let Some(q) = quarter {
+            kinematic_block_row(w, q, start, size, ws);
+            continue;
+        }
         let unknowns = size * n;
         let m = &mut ws.m[..unknowns * unknowns];
         m.fill(0.0);
@@ -524,6 +582,38 @@ fn weighted_variance(
     2.0 * (0..nw)
         .map(|r| (0..n).map(|c| ws.p_wv[r * n + c] * c_a[c]).sum::<f64>() * w.lb[r])
         .sum::<f64>()
+}
+
+/// One block row of `P_wv` for a quarter car with kinematic rows (see
+/// [`weighted_variance`]): `R_i` from `ws.tmp`, the result into `ws.p_wv`.
+fn kinematic_block_row(
+    w: &WeightingBlock,
+    q: &KinematicQuarter,
+    start: usize,
+    size: usize,
+    ws: &mut Workspace,
+) {
+    let nw = w.n;
+    let rhs = |a: usize| -> [f64; 4] {
+        let r = start + a;
+        std::array::from_fn(|c| {
+            let mut v = -ws.tmp[r * 4 + c];
+            for col in 0..start {
+                v -= w.a[r * nw + col] * ws.p_wv[col * 4 + c];
+            }
+            v
+        })
+    };
+    let a = |i: usize, j: usize| w.a[(start + i) * nw + start + j];
+    if size == 1 {
+        let z = q.shifted_solve(a(0, 0), rhs(0));
+        ws.p_wv[start * 4..start * 4 + 4].copy_from_slice(&z);
+    } else {
+        let m = [[a(0, 0), a(0, 1)], [a(1, 0), a(1, 1)]];
+        let z = q.sylvester_block(m, [rhs(0), rhs(1)]);
+        ws.p_wv[start * 4..start * 4 + 4].copy_from_slice(&z[0]);
+        ws.p_wv[start * 4 + 4..start * 4 + 8].copy_from_slice(&z[1]);
+    }
 }
 
 /// Solves `(A_w + λ I) y = rhs` in place by forward substitution over the
