@@ -49,6 +49,9 @@ struct WeightingBlock {
     lb: Vec<f64>,
     /// Start of each diagonal block and its size (1 or 2).
     blocks: Vec<(usize, usize)>,
+    /// `G`, row-major nw×nf: `P_wf c_fᵀ = G (c_a P_vf)ᵀ` (see
+    /// [`filter_coupling`]); empty until the road is known.
+    coupling: Vec<f64>,
 }
 
 /// Design-independent part of the augmented system, precomputed once.
@@ -148,7 +151,10 @@ impl Environment {
                 (0..nf).map(|j| p_ff[i * nf + j] * road.c[j]).sum::<f64>() + road.d * road.b[i]
             })
             .collect();
-        let wk = weighting.map(weighting_block).transpose()?;
+        let mut wk = weighting.map(weighting_block).transpose()?;
+        if let Some(w) = &mut wk {
+            w.coupling = filter_coupling(w, &af, &road.c, nf);
+        }
         let cascade_gains = (0..nf)
             .all(|j| (j + 1..nf).all(|k| af[k * nf + j] == af[(j + 1).min(nf - 1) * nf + j]))
             .then(|| {
@@ -199,7 +205,41 @@ fn weighting_block(w: &Siso) -> Result<WeightingBlock, EnvironmentError> {
         b: w.b.clone(),
         lb,
         blocks,
+        coupling: Vec::new(),
     })
+}
+
+/// The design-independent map `G` (nw×nf, row-major) with
+/// `P_wf c_fᵀ = G rᵀ`, `r = c_a P_vf`.
+///
+/// `P_wf` solves the Sylvester equation `A_w Y + Y A_fᵀ + b_w r = 0` of two
+/// fixed filters whose right-hand side is the rank-one `b_w r`; it is linear
+/// in the row `r`, so column j of G is `Y⁽ʲ⁾ c_fᵀ` for `r = e_j`. Solved
+/// once per road, it replaces a per-point triangular solve of nw×nf
+/// unknowns by one nw×nf matrix-vector product.
+fn filter_coupling(w: &WeightingBlock, af: &[f64], cf: &[f64], nf: usize) -> Vec<f64> {
+    let nw = w.n;
+    let mut g = vec![0.0; nw * nf];
+    let mut y = vec![0.0; nw * nf];
+    for j in 0..nf {
+        // Column k of Y⁽ʲ⁾: (A_w + a_kk I) y_k = -(b_w δ_jk + Σ_{i<k} a_ki y_i);
+        // zero for k < j.
+        y.fill(0.0);
+        for k in j..nf {
+            let mut rhs: Vec<f64> = (0..nw)
+                .map(|r| {
+                    let drive = if k == j { -w.b[r] } else { 0.0 };
+                    drive - (j..k).map(|i| af[k * nf + i] * y[i * nw + r]).sum::<f64>()
+                })
+                .collect();
+            block_forward_solve(w, af[k * nf + k], &mut rhs);
+            y[k * nw..(k + 1) * nw].copy_from_slice(&rhs);
+        }
+        for r in 0..nw {
+            g[r * nf + j] = (j..nf).map(|k| y[k * nw + r] * cf[k]).sum();
+        }
+    }
+    g
 }
 
 /// Work arrays for one thread; sized on first use, reused afterwards.
@@ -207,8 +247,8 @@ fn weighting_block(w: &Siso) -> Result<WeightingBlock, EnvironmentError> {
 pub struct Workspace {
     /// P_vf, column-major: column k at `k*n..(k+1)*n`.
     p_vf: Vec<f64>,
-    /// P_wf, column-major (nw per column).
-    p_wf: Vec<f64>,
+    /// `c_a P_vf`, nf.
+    r_f: Vec<f64>,
     /// P_wv, row-major nw×n.
     p_wv: Vec<f64>,
     /// Dense elimination matrix and right-hand side.
@@ -228,8 +268,8 @@ impl Workspace {
         let nsym = n * (n + 1) / 2;
         let big = nsym.max(2 * n).max(n);
         resize(&mut self.p_vf, n * env.nf);
-        resize(&mut self.p_wf, nw * env.nf);
         resize(&mut self.p_wv, nw * n);
+        resize(&mut self.r_f, env.nf);
         resize(&mut self.m, big * big);
         resize(&mut self.rhs, big);
         resize(&mut self.poly, 2 * (n + 1) * (n + 1));
@@ -523,26 +563,21 @@ fn weighted_variance(
     ws: &mut Workspace,
 ) -> f64 {
     let (n, nf, nw) = (b_v.len(), env.nf, w.n);
-    // P_wf, column k: (A_w + a_kk I) y_k = -(b_w (c_a x_k) + Σ_{j<k} a_kj y_j).
-    for k in 0..nf {
-        let akk = env.af[k * nf + k];
-        let ca_x: f64 = (0..n).map(|i| c_a[i] * ws.p_vf[k * n + i]).sum();
-        for r in 0..nw {
-            let mut v = -w.b[r] * ca_x;
-            for j in 0..k {
-                v -= env.af[k * nf + j] * ws.p_wf[j * nw + r];
-            }
-            ws.rhs[r] = v;
-        }
-        block_forward_solve(w, akk, &mut ws.rhs[..nw]);
-        ws.p_wf[k * nw..(k + 1) * nw].copy_from_slice(&ws.rhs[..nw]);
+    // r = c_a P_vf, then P_wf c_fᵀ = G rᵀ (P_wf itself is never formed).
+    let r_f = &mut ws.r_f[..nf];
+    for (rk, x) in r_f.iter_mut().zip(ws.p_vf.chunks_exact(n)) {
+        *rk = c_a.iter().zip(x).map(|(c, x)| c * x).sum();
+    }
+    let mut ca_p = [0.0; MAX_N];
+    for (c, v) in ca_p[..n].iter_mut().enumerate() {
+        *v = (0..n).map(|i| c_a[i] * p_vv[i * n + c]).sum();
     }
     // R = b_w (c_a P_vv) + (P_wf c_fᵀ) b_vᵀ, row-major nw×n, in tmp.
     for r in 0..nw {
-        let pwf_cf: f64 = (0..nf).map(|k| ws.p_wf[k * nw + r] * env.cf[k]).sum();
+        let g_row = &w.coupling[r * nf..(r + 1) * nf];
+        let pwf_cf: f64 = g_row.iter().zip(r_f.iter()).map(|(g, x)| g * x).sum();
         for c in 0..n {
-            let ca_p: f64 = (0..n).map(|i| c_a[i] * p_vv[i * n + c]).sum();
-            ws.tmp[r * n + c] = w.b[r] * ca_p + pwf_cf * b_v[c];
+            ws.tmp[r * n + c] = w.b[r] * ca_p[c] + pwf_cf * b_v[c];
         }
     }
     // P_wv by block rows: A_ii Z_i + Z_i A_vᵀ = -(R_i + Σ_{j<i} A_ij Z_j).
