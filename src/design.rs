@@ -186,47 +186,7 @@ impl Design {
 
     /// A mutable reference to the parameter at `path`, if this design has it.
     fn parameter_mut(&mut self, path: &str) -> Option<&mut f64> {
-        if path.starts_with("road.") {
-            return self.road_parameter_mut(path);
-        }
-        let v = &mut self.vehicle;
-        let a = &mut self.actuator;
-        Some(match path {
-            "vehicle.sprung_mass" => &mut v.sprung_mass,
-            "vehicle.unsprung_mass" => &mut v.unsprung_mass,
-            "vehicle.suspension_stiffness" => &mut v.suspension_stiffness,
-            "vehicle.tire_stiffness" => &mut v.tire_stiffness,
-            "vehicle.tire_damping" => &mut v.tire_damping,
-            "vehicle.passive_damping" => &mut v.passive_damping,
-            "actuator.motor_constant" => &mut a.motor_constant,
-            "actuator.coil_resistance" => &mut a.coil_resistance,
-            "actuator.load_resistance" => &mut a.load_resistance,
-            "actuator.skyhook_gain" => &mut a.skyhook_gain,
-            "actuator.damping_multiplier" => &mut a.damping_multiplier,
-            _ => return None,
-        })
-    }
-
-    fn road_parameter_mut(&mut self, path: &str) -> Option<&mut f64> {
-        match (&mut self.road, path) {
-            (RoadSpec::Random { level, .. }, "road.gq_n0") => match level {
-                RoadLevel::GqN0(g) => Some(g),
-                RoadLevel::PowerLaw(_) => None,
-            },
-            (RoadSpec::Random { level, .. }, "road.roughness") => match level {
-                RoadLevel::PowerLaw(c) => Some(c),
-                RoadLevel::GqN0(_) => None,
-            },
-            (RoadSpec::Random { waviness, .. }, "road.waviness") => Some(waviness),
-            (RoadSpec::Random { speed, .. }, "road.speed") => Some(speed),
-            (RoadSpec::Random { cutoff, .. }, "road.cutoff") => Some(cutoff),
-            (RoadSpec::Random { fit, .. }, "road.sections_per_decade") => {
-                Some(&mut fit.sections_per_decade)
-            }
-            (RoadSpec::Harmonic(h), "road.amplitude") => Some(&mut h.amplitude),
-            (RoadSpec::Harmonic(h), "road.frequency") => Some(&mut h.frequency),
-            _ => None,
-        }
+        accessor(path)?(self)
     }
 
     /// Whether `path` names a parameter of this design.
@@ -250,5 +210,97 @@ impl Design {
     pub fn get(&self, path: &str) -> Option<f64> {
         let mut d = *self;
         d.parameter_mut(path).map(|p| *p)
+    }
+}
+
+/// A resolved parameter path: the parameter of a design, if the design has
+/// it (`road.gq_n0` exists only on an ISO 8608-level random road, ...).
+/// Resolving once lets the sweep set grid values without matching strings.
+pub type Accessor = fn(&mut Design) -> Option<&mut f64>;
+
+/// The accessor of the parameter at `path` (one of [`PARAMETERS`]).
+pub fn accessor(path: &str) -> Option<Accessor> {
+    // The expected type gives each closure the higher-ranked signature.
+    fn of(f: Accessor) -> Accessor {
+        f
+    }
+    Some(match path {
+        "vehicle.sprung_mass" => of(|d| Some(&mut d.vehicle.sprung_mass)),
+        "vehicle.unsprung_mass" => of(|d| Some(&mut d.vehicle.unsprung_mass)),
+        "vehicle.suspension_stiffness" => of(|d| Some(&mut d.vehicle.suspension_stiffness)),
+        "vehicle.tire_stiffness" => of(|d| Some(&mut d.vehicle.tire_stiffness)),
+        "vehicle.tire_damping" => of(|d| Some(&mut d.vehicle.tire_damping)),
+        "vehicle.passive_damping" => of(|d| Some(&mut d.vehicle.passive_damping)),
+        "actuator.motor_constant" => of(|d| Some(&mut d.actuator.motor_constant)),
+        "actuator.coil_resistance" => of(|d| Some(&mut d.actuator.coil_resistance)),
+        "actuator.load_resistance" => of(|d| Some(&mut d.actuator.load_resistance)),
+        "actuator.skyhook_gain" => of(|d| Some(&mut d.actuator.skyhook_gain)),
+        "actuator.damping_multiplier" => of(|d| Some(&mut d.actuator.damping_multiplier)),
+        "road.gq_n0" => of(|d| match &mut d.road {
+            RoadSpec::Random {
+                level: RoadLevel::GqN0(g),
+                ..
+            } => Some(g),
+            _ => None,
+        }),
+        "road.roughness" => of(|d| match &mut d.road {
+            RoadSpec::Random {
+                level: RoadLevel::PowerLaw(c),
+                ..
+            } => Some(c),
+            _ => None,
+        }),
+        "road.waviness" => of(|d| match &mut d.road {
+            RoadSpec::Random { waviness, .. } => Some(waviness),
+            _ => None,
+        }),
+        "road.speed" => of(|d| match &mut d.road {
+            RoadSpec::Random { speed, .. } => Some(speed),
+            _ => None,
+        }),
+        "road.cutoff" => of(|d| match &mut d.road {
+            RoadSpec::Random { cutoff, .. } => Some(cutoff),
+            _ => None,
+        }),
+        "road.sections_per_decade" => of(|d| match &mut d.road {
+            RoadSpec::Random { fit, .. } => Some(&mut fit.sections_per_decade),
+            _ => None,
+        }),
+        "road.amplitude" => of(|d| match &mut d.road {
+            RoadSpec::Harmonic(h) => Some(&mut h.amplitude),
+            _ => None,
+        }),
+        "road.frequency" => of(|d| match &mut d.road {
+            RoadSpec::Harmonic(h) => Some(&mut h.frequency),
+            _ => None,
+        }),
+        _ => return None,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_listed_parameter_has_an_accessor_and_nothing_else_does() {
+        for (path, _) in PARAMETERS {
+            assert!(accessor(path).is_some(), "{path}");
+        }
+        assert!(accessor("vehicle.mass").is_none());
+        assert!(accessor("road.speed ").is_none());
+    }
+
+    #[test]
+    fn accessors_reach_the_field_they_name() {
+        let mut d = crate::bench::paper_design(2.0);
+        assert!(d.set("actuator.load_resistance", 12.5));
+        assert_eq!(d.actuator.load_resistance, 12.5);
+        assert!(d.set("road.speed", 7.0));
+        assert!(matches!(d.road, RoadSpec::Random { speed, .. } if speed == 7.0));
+        // A power-law level is not an ISO 8608 level, a random road has no amplitude.
+        assert!(!d.set("road.roughness", 1e-6));
+        assert!(!d.set("road.amplitude", 0.01));
+        assert_eq!(d.get("vehicle.sprung_mass"), Some(280.0));
     }
 }

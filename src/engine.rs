@@ -70,13 +70,14 @@ pub fn sweep<E: Send>(
 /// Evaluates the points of `range` in parallel, in order.
 fn evaluate_chunk(study: &Study, range: Range<usize>) -> Vec<PointResult> {
     let options = study.options;
+    let points = study.points();
     range
         .into_par_iter()
         .map_init(
             || Evaluator::with_options(options),
             |ev, index| PointResult {
                 index,
-                evaluation: study.design(index).evaluate_with(ev),
+                evaluation: points.design(index).evaluate_with(ev),
             },
         )
         .collect()

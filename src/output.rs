@@ -8,7 +8,7 @@
 
 use crate::engine::PointResult;
 use crate::response::{Evaluation, OUTPUT_NAMES};
-use crate::study::Study;
+use crate::study::{GridPoints, Study};
 use rayon::prelude::*;
 use std::fs::{File, OpenOptions};
 use std::io::{self, BufRead, BufReader, Read, Seek, SeekFrom, Write};
@@ -41,9 +41,9 @@ pub fn push_f64(out: &mut Vec<u8>, v: f64) {
 }
 
 /// Appends one CSV row for `r`. Grid keys and numbers never need quoting.
-fn push_row(out: &mut Vec<u8>, study: &Study, r: &PointResult) {
-    for k in 0..study.axes.len() {
-        push_f64(out, study.grid_value(r.index, k));
+fn push_row(out: &mut Vec<u8>, points: &GridPoints, r: &PointResult) {
+    for k in 0..points.axis_count() {
+        push_f64(out, points.value(r.index, k));
         out.push(b',');
     }
     match &r.evaluation {
@@ -64,12 +64,13 @@ fn push_row(out: &mut Vec<u8>, study: &Study, r: &PointResult) {
 
 /// Formats a chunk of results as CSV rows, in parallel, in order.
 pub fn format_rows(study: &Study, chunk: &[PointResult]) -> Vec<u8> {
+    let points = study.points();
     let parts: Vec<Vec<u8>> = chunk
         .par_chunks(512)
         .map(|part| {
             let mut buf = Vec::with_capacity(part.len() * 200);
             for r in part {
-                push_row(&mut buf, study, r);
+                push_row(&mut buf, &points, r);
             }
             buf
         })

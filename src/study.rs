@@ -8,7 +8,7 @@
 //! that is not physical is reported as such in its row.
 
 use crate::actuator::Actuator;
-use crate::design::{Design, RoadLevel, RoadSpec, PARAMETERS};
+use crate::design::{accessor, Accessor, Design, RoadLevel, RoadSpec, PARAMETERS};
 use crate::model::quarter::QuarterCar;
 use crate::response::EvalOptions;
 use crate::road::{iso8608_gq_n0, FilterFit, HarmonicRoad};
@@ -294,9 +294,54 @@ impl Study {
 
     /// The design at grid point `index`.
     pub fn design(&self, index: usize) -> Design {
-        let mut d = self.base;
-        for (k, axis) in self.axes.iter().enumerate() {
-            d.set(&axis.key, self.grid_value(index, k));
+        self.points().design(index)
+    }
+
+    /// The grid resolved for per-point access in hot loops.
+    pub fn points(&self) -> GridPoints<'_> {
+        let mut stride = 1;
+        let mut strides = vec![0; self.axes.len()];
+        for (s, axis) in strides.iter_mut().zip(&self.axes).rev() {
+            *s = stride;
+            stride *= axis.values.len();
+        }
+        GridPoints {
+            study: self,
+            strides,
+            accessors: self.axes.iter().map(|a| accessor(&a.key)).collect(),
+        }
+    }
+}
+
+/// A study's grid with axis strides and parameter accessors resolved once
+/// ([`Study::points`]): grid values and designs without string matching.
+#[derive(Debug, Clone)]
+pub struct GridPoints<'a> {
+    study: &'a Study,
+    strides: Vec<usize>,
+    accessors: Vec<Option<Accessor>>,
+}
+
+impl GridPoints<'_> {
+    /// Number of grid axes.
+    pub fn axis_count(&self) -> usize {
+        self.strides.len()
+    }
+
+    /// Value of axis `k` at grid point `index`.
+    pub fn value(&self, index: usize, k: usize) -> f64 {
+        let axis = &self.study.axes[k].values;
+        axis[(index / self.strides[k]) % axis.len()]
+    }
+
+    /// The design at grid point `index` (an axis the base design lacks is
+    /// skipped; validation rejects such studies).
+    pub fn design(&self, index: usize) -> Design {
+        let mut d = self.study.base;
+        for (k, access) in self.accessors.iter().enumerate() {
+            if let Some(p) = access.and_then(|f| f(&mut d)) {
+                *p = self.value(index, k);
+            }
         }
         d
     }
