@@ -271,14 +271,20 @@ fn bench(quick: bool, points: usize) -> Result<(), String> {
     }
     say(String::new())?;
     say(format!(
-        "| sweep of {points} points | 1 thread points/s | {all} threads points/s | scaling | {all} threads + CSV rows points/s |"
+        "| sweep of {points} points (best of {repeat}) | 1 thread points/s | {all} threads points/s | scaling | {all} threads + CSV rows points/s |"
     ))?;
     say("|---|---:|---:|---:|---:|".into())?;
+    // Best of `repeat`, 1 thread and all threads interleaved, so that a
+    // burst of load from elsewhere on a noisy machine hits both alike.
+    let repeat = if quick { 1 } else { 3 };
     for case in cases() {
         let study = grid_study(&case, points);
-        let serial = one.install(|| sweep_rate(&study, false));
-        let parallel = sweep_rate(&study, false);
-        let with_csv = sweep_rate(&study, true);
+        let (mut serial, mut parallel, mut with_csv) = (0.0f64, 0.0f64, 0.0f64);
+        for _ in 0..repeat {
+            serial = serial.max(one.install(|| sweep_rate(&study, false)));
+            parallel = parallel.max(sweep_rate(&study, false));
+            with_csv = with_csv.max(sweep_rate(&study, true));
+        }
         say(format!(
             "| {} | {serial:.0} | {parallel:.0} | {:.2}x | {with_csv:.0} |",
             case.name,
@@ -295,7 +301,6 @@ fn bench(quick: bool, points: usize) -> Result<(), String> {
         say(format!("| n = {n} | {r:.0} | {:.2} |", 1e6 / r))?;
     }
     say(String::new())?;
-    let repeat = if quick { 1 } else { 3 };
     say(format!(
         "| Pareto front of 10^6 random 3-objective points, 1 thread | front points | s (best of {repeat}) |"
     ))?;
