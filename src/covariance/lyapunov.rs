@@ -21,25 +21,34 @@
 //! 2. **Real Schur form** `A_b = U R Uᵀ` (`U` orthogonal, `R` upper
 //!    quasi-triangular; its 2×2 diagonal blocks are in standard form, i.e.
 //!    have equal diagonal entries and a complex-conjugate eigenvalue pair).
-//!    Householder reduction to Hessenberg form (LAPACK `dgehd2`) followed by
-//!    the implicit double-shift Francis QR iteration with Ahues–Tisseur
-//!    deflation and exceptional shifts (LAPACK `dlahqr`), with 2×2 blocks
-//!    standardised as in LAPACK `dlanv2`. These are plain loops over
-//!    column-major slices: for the small matrices of this crate faer's
-//!    general-purpose routines are dominated by per-call overhead (and faer
-//!    0.24 keeps its real Schur routine crate-private; the public route,
-//!    faer's Hessenberg reduction followed by its QZ iteration on the pencil
-//!    `(H, I)`, gave the same accuracy but made the whole solve 4–5× slower
-//!    at n = 5…14). faer's own eigenvalue routine is used as an independent
-//!    cross-check in the unit tests.
+//!    Householder reduction to Hessenberg form (LAPACK `dgehd2`, the
+//!    orthogonal factor then formed by backward accumulation as in
+//!    `dorghr`) followed by the implicit double-shift Francis QR iteration
+//!    with Ahues–Tisseur deflation and exceptional shifts (LAPACK
+//!    `dlahqr`), with 2×2 blocks standardised as in LAPACK `dlanv2`. These
+//!    are plain loops over column-major slices: for the small matrices of
+//!    this crate faer's general-purpose routines are dominated by per-call
+//!    overhead (and faer 0.24 keeps its real Schur routine crate-private;
+//!    the public route, faer's Hessenberg reduction followed by its QZ
+//!    iteration on the pencil `(H, I)`, gave the same accuracy but made the
+//!    whole solve 4–5× slower at n = 5…14). faer's own eigenvalue routine is
+//!    used as an independent cross-check in the unit tests.
 //! 3. **Stability check** from the diagonal blocks of `R` (see
 //!    [`STABILITY_TOLERANCE`]).
-//! 4. **Triangular solve** of `R Y + Y Rᵀ + Uᵀ Q_b U = 0` by block
-//!    back-substitution from the bottom-right corner, computing only the
-//!    blocks on and above the diagonal (symmetry). Each block is a Sylvester
-//!    system of size 1, 2 or 4, solved by Gaussian elimination with partial
-//!    pivoting.
-//! 5. `X = D U Y Uᵀ D`, symmetrised exactly.
+//! 4. **Triangular solve** of `R Y + Y Rᵀ + Uᵀ Q_b U = 0` (only the upper
+//!    triangle of `Uᵀ Q_b U` is formed) by block back-substitution,
+//!    column block by column block from the right and bottom to top within
+//!    each, computing only the blocks on and above the diagonal (symmetry).
+//!    Every solved block is eliminated from the remaining right-hand sides
+//!    by column updates, O(n³) in total. Each block is a Sylvester system of
+//!    size 1, 2 or 4, solved by Gaussian elimination with partial pivoting.
+//! 5. `X = D U Y Uᵀ D`, of which only the upper triangle is computed and
+//!    then mirrored (exactly symmetric).
+//!
+//! The stages are compiled twice, for the x86-64 baseline (SSE2) and with
+//! AVX2, and the AVX2 version is used when the CPU has it (detected once
+//! in [`LyapunovSolver::new`]). FMA is not used and no reduction depends on
+//! the vector width, so both give bit-identical results.
 //!
 //! No eigendecomposition is used at any point, so (near-)defective `A`
 //! (critically damped modes) is handled with full backward stability.
@@ -87,26 +96,32 @@ pub enum LyapunovError {
 #[derive(Clone)]
 pub struct LyapunovSolver {
     n: usize,
-    /// Balanced `A`, then its Hessenberg form, then the Schur form `R`;
-    /// finally reused as a product buffer. Column-major, leading dimension n
+    /// Balanced `A`, then its Hessenberg form (Householder vectors below the
+    /// subdiagonal), then the Schur form `R` with everything below its
+    /// quasi-triangular structure zeroed. Column-major, leading dimension n
     /// (as are all matrices below).
     h: Vec<f64>,
     /// Orthogonal Schur vectors `U` of the balanced matrix.
     u: Vec<f64>,
-    /// Transposed Schur form: `rt[j + n i] = R[i][j]`, so row `i` of `R` is a
-    /// contiguous column.
-    rt: Vec<f64>,
-    /// Right-hand side / solution in the Schur basis.
+    /// `Uᵀ`.
+    ut: Vec<f64>,
+    /// `Q` as given, then the right-hand side / solution in the Schur basis.
     y: Vec<f64>,
     /// Product buffer.
     w: Vec<f64>,
-    /// Length-n work vectors (Householder vector and product).
-    v: Vec<f64>,
+    /// Householder scalars of the Hessenberg reduction.
+    tau: Vec<f64>,
+    /// Length-n work vector.
     wv: Vec<f64>,
     /// Balancing scale factors `D`.
     scale: Vec<f64>,
     /// Start index of every diagonal block of `R` (plus `n` as sentinel).
     blocks: Vec<usize>,
+    /// Whether the CPU supports AVX2 (detected once in `new`): the same
+    /// code is then compiled with 256-bit vectors. No FMA is enabled, and
+    /// no reduction depends on the vector width, so both paths give
+    /// bit-identical results.
+    avx2: bool,
 }
 
 impl std::fmt::Debug for LyapunovSolver {
@@ -124,6 +139,16 @@ struct SchurInfo {
     norm_balanced: f64,
 }
 
+#[cfg(target_arch = "x86_64")]
+fn detect_avx2() -> bool {
+    std::arch::is_x86_feature_detected!("avx2")
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn detect_avx2() -> bool {
+    false
+}
+
 impl LyapunovSolver {
     /// Allocates a solver for `n × n` systems.
     pub fn new(n: usize) -> Self {
@@ -131,13 +156,14 @@ impl LyapunovSolver {
             n,
             h: vec![0.0; n * n],
             u: vec![0.0; n * n],
-            rt: vec![0.0; n * n],
+            ut: vec![0.0; n * n],
             y: vec![0.0; n * n],
             w: vec![0.0; n * n],
-            v: vec![0.0; n],
+            tau: vec![0.0; n],
             wv: vec![0.0; n],
             scale: vec![1.0; n],
             blocks: Vec::with_capacity(n + 1),
+            avx2: detect_avx2(),
         }
     }
 
@@ -168,13 +194,21 @@ impl LyapunovSolver {
         check_shape("A", a.nrows(), a.ncols(), n)?;
         check_shape("Q", q.nrows(), q.ncols(), n)?;
         check_shape("X", x.nrows(), x.ncols(), n)?;
-        if !all_finite(a) || !all_finite(q) {
+        copy_in(n, &mut self.h, a);
+        copy_in(n, &mut self.y, q);
+        if !all_finite(&self.h) || !all_finite(&self.y) {
             return Err(LyapunovError::NonFinite);
         }
         if n == 0 {
             return Ok(());
         }
-        let info = self.schur(a)?;
+        self.solve_loaded(x)
+    }
+
+    /// The solve once `A` is in `self.h` and `Q` in `self.y` (both finite,
+    /// `n >= 1`).
+    fn solve_loaded(&mut self, x: MatMut<'_, f64>) -> Result<(), LyapunovError> {
+        let info = self.schur_loaded()?;
         // Written so that a NaN abscissa is rejected too.
         let threshold = -STABILITY_TOLERANCE * info.norm_balanced;
         if info.max_real_part.partial_cmp(&threshold) != Some(std::cmp::Ordering::Less) {
@@ -182,38 +216,40 @@ impl LyapunovSolver {
                 max_real_part: info.max_real_part,
             });
         }
-        self.solve_from_schur(q, x);
+        self.solve_from_schur(x);
         Ok(())
     }
 
     /// Balances `a` and computes the real Schur form of the balanced matrix:
-    /// `self.u`, `self.rt` (= Rᵀ) and the block partition `self.blocks`.
+    /// `self.u`, `self.h` (= R) and the block partition `self.blocks`.
     /// `a` must be square of size `self.n >= 1` and finite.
+    #[cfg(test)]
     fn schur(&mut self, a: MatRef<'_, f64>) -> Result<SchurInfo, LyapunovError> {
+        copy_in(self.n, &mut self.h, a);
+        self.schur_loaded()
+    }
+
+    /// [`Self::schur`] with `A` already copied into `self.h`.
+    fn schur_loaded(&mut self) -> Result<SchurInfo, LyapunovError> {
         let n = self.n;
-        for j in 0..n {
-            for i in 0..n {
-                self.h[i + n * j] = a[(i, j)];
-            }
-        }
-        balance(n, &mut self.h, &mut self.scale);
-        let norm_balanced = norm2(&self.h);
+        let norm_balanced = reduce_stage(
+            self.avx2,
+            n,
+            &mut self.h,
+            &mut self.scale,
+            &mut self.tau,
+            &mut self.wv,
+            &mut self.u,
+        );
+        francis_stage(self.avx2, n, &mut self.h, &mut self.u)
+            .map_err(|()| LyapunovError::NoConvergence)?;
 
-        self.u.fill(0.0);
-        for i in 0..n {
-            self.u[i + n * i] = 1.0;
-        }
-        hessenberg(n, &mut self.h, &mut self.u, &mut self.v, &mut self.wv);
-        francis_qr(n, &mut self.h, &mut self.u).map_err(|()| LyapunovError::NoConvergence)?;
-
-        // Rᵀ, with everything below the quasi-triangular structure zeroed.
+        // Zero everything below the quasi-triangular structure.
         let mut finite = true;
-        for i in 0..n {
-            for j in 0..n {
-                let v = if j + 1 >= i { self.h[i + n * j] } else { 0.0 };
-                finite &= v.is_finite();
-                self.rt[j + n * i] = v;
-            }
+        for (j, col) in self.h.chunks_exact_mut(n).enumerate() {
+            let (top, below) = col.split_at_mut((j + 2).min(n));
+            below.fill(0.0);
+            finite &= all_finite(top);
         }
         if !finite {
             return Err(LyapunovError::NoConvergence);
@@ -221,7 +257,8 @@ impl LyapunovSolver {
 
         // Block partition and eigenvalue real parts.
         self.blocks.clear();
-        let r = |row: usize, col: usize| self.rt[col + n * row];
+        let h = &self.h;
+        let r = |row: usize, col: usize| h[row + n * col];
         let mut max_real_part = f64::NEG_INFINITY;
         let mut i = 0;
         while i < n {
@@ -253,112 +290,284 @@ impl LyapunovSolver {
         })
     }
 
-    /// Steps 4–5 of the method, given a successful [`Self::schur`].
-    fn solve_from_schur(&mut self, q: MatRef<'_, f64>, mut x: MatMut<'_, f64>) {
-        let n = self.n;
-        // y = Q_b = D⁻¹ sym(Q) D⁻¹
-        for j in 0..n {
-            for i in 0..n {
-                self.y[i + n * j] = 0.5 * (q[(i, j)] + q[(j, i)]) / (self.scale[i] * self.scale[j]);
+    /// Steps 4–5 of the method, given a successful [`Self::schur_loaded`]
+    /// and `Q` in `self.y`.
+    fn solve_from_schur(&mut self, x: MatMut<'_, f64>) {
+        transform_solve_stage(
+            self.avx2,
+            self.n,
+            &self.h,
+            &self.u,
+            &self.scale,
+            &self.blocks,
+            &mut self.ut,
+            &mut self.y,
+            &mut self.w,
+            x,
+        );
+    }
+}
+
+/// Defines `fn $name(avx2: bool, args…)` running `body` compiled either for
+/// the baseline target or, when `avx2` is true, with AVX2 enabled (the same
+/// source; everything the body calls is `#[inline(always)]`, so it is all
+/// compiled for the chosen instruction set). No FMA is enabled, and no
+/// reduction depends on the vector width, so both give bit-identical
+/// results.
+macro_rules! multiversioned {
+    ($(#[$meta:meta])* fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? $body:block) => {
+        $(#[$meta])*
+        #[allow(clippy::too_many_arguments)]
+        fn $name(avx2: bool, $($arg: $ty),*) $(-> $ret)? {
+            #[inline(always)]
+            fn imp<const AVX2: bool>($($arg: $ty),*) $(-> $ret)? $body
+            #[inline(never)]
+            fn imp_baseline($($arg: $ty),*) $(-> $ret)? {
+                imp::<false>($($arg),*)
             }
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx2")]
+            #[inline(never)]
+            fn imp_avx2($($arg: $ty),*) $(-> $ret)? {
+                imp::<true>($($arg),*)
+            }
+            #[cfg(target_arch = "x86_64")]
+            if avx2 {
+                // SAFETY: `avx2` is only true when AVX2 support was
+                // detected at run time (`LyapunovSolver::new`).
+                return unsafe { imp_avx2($($arg),*) };
+            }
+            let _ = avx2;
+            imp_baseline($($arg),*)
         }
-        // y = Uᵀ Q_b U
-        mul_nn(n, &mut self.w, &self.y, &self.u);
-        mul_tn_sym(n, &mut self.y, &self.u, &self.w);
-        // Solve R Y + Y Rᵀ = -y in place.
-        self.back_substitute();
-        // X_b = U Y Uᵀ, into h (free now).
-        mul_nn(n, &mut self.w, &self.u, &self.y);
-        mul_nt(n, &mut self.h, &self.w, &self.u);
-        // X = D X_b D, exactly symmetric.
-        for j in 0..n {
-            for i in 0..=j {
-                let v =
-                    0.5 * (self.h[i + n * j] + self.h[j + n * i]) * (self.scale[i] * self.scale[j]);
-                x[(i, j)] = v;
-                x[(j, i)] = v;
+    };
+}
+
+multiversioned! {
+    /// Balancing, Hessenberg reduction and its orthogonal factor (into
+    /// `u`); returns `‖A_b‖_F`.
+    fn reduce_stage(
+        n: usize,
+        h: &mut [f64],
+        scale: &mut [f64],
+        tau: &mut [f64],
+        wv: &mut [f64],
+        u: &mut [f64],
+    ) -> f64 {
+        balance(n, h, scale);
+        let norm_balanced = norm2(h);
+        hessenberg(n, h, tau, wv);
+        form_hessenberg_q(n, h, tau, u);
+        norm_balanced
+    }
+}
+
+multiversioned! {
+    /// [`francis_qr`].
+    fn francis_stage(n: usize, h: &mut [f64], u: &mut [f64]) -> Result<(), ()> {
+        francis_qr::<AVX2>(n, h, u)
+    }
+}
+
+multiversioned! {
+    /// Steps 4–5: `Y` from `R Y + Y Rᵀ + Uᵀ Q_b U = 0`, `X = D U Y Uᵀ D`.
+    /// `y` holds `Q` on entry.
+    fn transform_solve_stage(
+        n: usize,
+        r: &[f64],
+        u: &[f64],
+        scale: &[f64],
+        blocks: &[usize],
+        ut: &mut [f64],
+        y: &mut [f64],
+        w: &mut [f64],
+        x: MatMut<'_, f64>,
+    ) {
+        transform_solve(n, r, u, scale, blocks, ut, y, w, x)
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn transform_solve(
+    n: usize,
+    r: &[f64],
+    u: &[f64],
+    scale: &[f64],
+    blocks: &[usize],
+    ut: &mut [f64],
+    y: &mut [f64],
+    w: &mut [f64],
+    mut x: MatMut<'_, f64>,
+) {
+    // w = Q_b = D⁻¹ sym(Q) D⁻¹ (exactly symmetric).
+    for j in 0..n {
+        for i in 0..=j {
+            let v = 0.5 * (y[i + n * j] + y[j + n * i]) / (scale[i] * scale[j]);
+            w[i + n * j] = v;
+            w[j + n * i] = v;
+        }
+    }
+    transpose(n, ut, u);
+    // w = Uᵀ (Q_b U), upper triangle and first subdiagonal only (what the
+    // back substitution reads).
+    mul_nn(n, y, w, u, None);
+    mul_nn(n, w, ut, y, Some(2));
+    // Solve R Y + Y Rᵀ = -w, into w (full, symmetric).
+    back_substitute(n, r, w, blocks);
+    // X_b = (U Y) Uᵀ, upper triangle only.
+    mul_nn(n, y, u, w, None);
+    mul_nn(n, w, y, ut, Some(1));
+    // X = D X_b D, exactly symmetric.
+    let w = &*w;
+    for j in 0..n {
+        let value = |i: usize| {
+            let v = if i <= j { w[i + n * j] } else { w[j + n * i] };
+            v * (scale[i] * scale[j])
+        };
+        match x.as_mut().col_mut(j).try_as_col_major_mut() {
+            Some(col) => {
+                for (i, out) in col.as_slice_mut().iter_mut().enumerate() {
+                    *out = value(i);
+                }
+            }
+            None => {
+                for i in 0..n {
+                    x[(i, j)] = value(i);
+                }
             }
         }
     }
+}
 
-    /// Solves `R Y + Y Rᵀ + C = 0` where `C` is stored in `self.y` (full,
-    /// symmetric) and `R` is given transposed in `self.rt`. Overwrites
-    /// `self.y` with `Y` (full, symmetric).
-    ///
-    /// Blocks `(k, l)`, `k ≤ l`, are solved column-block by column-block from
-    /// the right, bottom to top, from
-    /// `R_kk Y_kl + Y_kl R_llᵀ = −C_kl − Σ_{j>k} R_kj Y_jl − Σ_{j>l} Y_kj R_ljᵀ`,
-    /// every `Y` on the right being already known (directly or by symmetry).
-    /// `C_kl` is overwritten by `Y_kl` (and `C_lk` by `Y_klᵀ`) only after
-    /// it has been read, and no later block reads it as `C`.
-    fn back_substitute(&mut self) {
-        let n = self.n;
-        let nb = self.blocks.len() - 1;
-        for lb in (0..nb).rev() {
-            let (l0, l1) = (self.blocks[lb], self.blocks[lb + 1]);
-            let q = l1 - l0;
-            for kb in (0..=lb).rev() {
-                let (k0, k1) = (self.blocks[kb], self.blocks[kb + 1]);
-                let p = k1 - k0;
-                let y = &self.y;
-                let rt = &self.rt;
-                fn col(m: &[f64], n: usize, j: usize) -> &[f64] {
-                    &m[n * j..n * (j + 1)]
+/// Solves `R Y + Y Rᵀ + C = 0` for the symmetric `Y`, where `R` (`r`,
+/// column-major) is upper quasi-triangular with diagonal blocks starting at
+/// `blocks` (plus `n` as sentinel) and `C` is symmetric, given in `y` by
+/// its upper triangle and first subdiagonal. Overwrites `y` with `Y`
+/// (full, symmetric).
+///
+/// Column blocks `L` are solved from the right. With
+/// `F_kL = −C_kL − Σ_{j>l} (R_kj Y_jL + Y_kj R_Ljᵀ)` for all `k ≤ l` (two
+/// column updates per `j`, every `Y_·j` being known and stored above the
+/// diagonal), the blocks of column `L` are then found bottom to top from
+/// `R_kk Y_kL + Y_kL R_llᵀ = F_kL − Σ_{k<j≤l} R_kj Y_jL`, each solved block
+/// being eliminated from the right-hand sides above it by one column
+/// update. `F` overwrites `C` in place and `Y` overwrites `F`; O(n³) in
+/// total.
+#[inline(always)]
+fn back_substitute(n: usize, r: &[f64], y: &mut [f64], blocks: &[usize]) {
+    let rr = |row: usize, column: usize| r[row + n * column];
+    for lb in (0..blocks.len() - 1).rev() {
+        let (l0, l1) = (blocks[lb], blocks[lb + 1]);
+        let q = l1 - l0;
+        {
+            let (known, later) = y.split_at_mut(n * l1);
+            for c in l0..l1 {
+                let f = &mut known[n * c..n * c + l1];
+                for v in f.iter_mut() {
+                    *v = -*v;
                 }
-                // Right-hand side F (column-major p×q).
-                let mut f = [0.0f64; 4];
-                for (cc, c) in (l0..l1).enumerate() {
-                    let yc = col(y, n, c);
-                    let rc = col(rt, n, c);
-                    for (ii, i) in (k0..k1).enumerate() {
-                        let yi = col(y, n, i);
-                        let ri = col(rt, n, i);
-                        let s1 = dot(&ri[k1..], &yc[k1..]);
-                        let s2 = dot(&yi[l1..], &rc[l1..]);
-                        f[ii + p * cc] = -yc[i] - s1 - s2;
+                for (j, (yj, rj)) in later
+                    .chunks_exact(n)
+                    .zip(r[n * l1..].chunks_exact(n))
+                    .enumerate()
+                {
+                    let rcj = rj[c];
+                    let ycj = yj[c];
+                    let _ = j;
+                    for ((fi, &yij), &rij) in f.iter_mut().zip(&yj[..l1]).zip(&rj[..l1]) {
+                        *fi -= rcj * yij + ycj * rij;
                     }
                 }
-                // Small Sylvester system R_kk Z + Z R_llᵀ = F.
-                let r = |row: usize, column: usize| rt[column + n * row];
-                if p == 1 && q == 1 {
-                    let mut d = r(k0, k0) + r(l0, l0);
-                    if d == 0.0 {
-                        d = f64::MIN_POSITIVE;
-                    }
-                    f[0] /= d;
+            }
+        }
+        for kb in (0..=lb).rev() {
+            let (k0, k1) = (blocks[kb], blocks[kb + 1]);
+            let p = k1 - k0;
+            let mut f = [0.0f64; 4];
+            for cc in 0..q {
+                for ii in 0..p {
+                    f[ii + p * cc] = y[k0 + ii + n * (l0 + cc)];
+                }
+            }
+            if p == 1 && q == 1 {
+                let mut d = rr(k0, k0) + rr(l0, l0);
+                if d == 0.0 {
+                    d = f64::MIN_POSITIVE;
+                }
+                f[0] /= d;
+            } else if p == 2 && q == 2 {
+                let mut m = [[0.0f64; 4]; 4];
+                kron_sum(
+                    &mut m,
+                    |i, i2| rr(k0 + i, k0 + i2),
+                    |c, c2| rr(l0 + c, l0 + c2),
+                );
+                solve_small(&mut m, &mut f);
+                if kb == lb {
+                    // Symmetric diagonal block.
+                    let off = 0.5 * (f[1] + f[2]);
+                    f[1] = off;
+                    f[2] = off;
+                }
+            } else {
+                // (I_q ⊗ R_kk + R_ll ⊗ I_p) with p·q = 2.
+                let mut m = [[0.0f64; 2]; 2];
+                let mut g = [f[0], f[1]];
+                if p == 2 {
+                    let d = rr(l0, l0);
+                    m = [
+                        [rr(k0, k0) + d, rr(k0, k0 + 1)],
+                        [rr(k0 + 1, k0), rr(k0 + 1, k0 + 1) + d],
+                    ];
                 } else {
-                    // (I_q ⊗ R_kk + R_ll ⊗ I_p) vec(Z) = vec(F)
-                    let mut m = [[0.0f64; 4]; 4];
-                    for c in 0..q {
-                        for i in 0..p {
-                            for c2 in 0..q {
-                                for i2 in 0..p {
-                                    let mut v = 0.0;
-                                    if c == c2 {
-                                        v += r(k0 + i, k0 + i2);
-                                    }
-                                    if i == i2 {
-                                        v += r(l0 + c, l0 + c2);
-                                    }
-                                    m[i + p * c][i2 + p * c2] = v;
-                                }
-                            }
-                        }
-                    }
-                    solve_small(&mut m, &mut f, p * q);
-                    if kb == lb {
-                        // Symmetric diagonal block (p = q = 2).
-                        let off = 0.5 * (f[1] + f[2]);
-                        f[1] = off;
-                        f[2] = off;
-                    }
+                    let d = rr(k0, k0);
+                    m[0] = [rr(l0, l0) + d, rr(l0, l0 + 1)];
+                    m[1] = [rr(l0 + 1, l0), rr(l0 + 1, l0 + 1) + d];
                 }
-                for (cc, c) in (l0..l1).enumerate() {
-                    for (ii, i) in (k0..k1).enumerate() {
-                        let v = f[ii + p * cc];
-                        self.y[i + n * c] = v;
-                        self.y[c + n * i] = v;
+                solve_small(&mut m, &mut g);
+                f[0] = g[0];
+                f[1] = g[1];
+            }
+            for cc in 0..q {
+                let col = &mut y[n * (l0 + cc)..n * (l0 + cc + 1)];
+                for ii in 0..p {
+                    let z = f[ii + p * cc];
+                    col[k0 + ii] = z;
+                    // F[0..k0, c] −= R[0..k0, i] z
+                    axpy(&mut col[..k0], -z, &r[n * (k0 + ii)..n * (k0 + ii) + k0]);
+                }
+            }
+        }
+    }
+    // Mirror the upper triangle.
+    for j in 0..n {
+        for i in 0..j {
+            y[j + n * i] = y[i + n * j];
+        }
+    }
+}
+
+/// `m[i + p c][i2 + p c2] = δ_{c c2} a(i, i2) + δ_{i i2} b(c, c2)` for
+/// `p = q = 2` (the Kronecker sum `I ⊗ A + B ⊗ I`).
+#[inline(always)]
+fn kron_sum(
+    m: &mut [[f64; 4]; 4],
+    a: impl Fn(usize, usize) -> f64,
+    b: impl Fn(usize, usize) -> f64,
+) {
+    for c in 0..2 {
+        for i in 0..2 {
+            for c2 in 0..2 {
+                for i2 in 0..2 {
+                    let mut v = 0.0;
+                    if c == c2 {
+                        v += a(i, i2);
                     }
+                    if i == i2 {
+                        v += b(c, c2);
+                    }
+                    m[i + 2 * c][i2 + 2 * c2] = v;
                 }
             }
         }
@@ -374,8 +583,40 @@ fn check_shape(name: &str, rows: usize, cols: usize, n: usize) -> Result<(), Lya
     Ok(())
 }
 
-fn all_finite(m: MatRef<'_, f64>) -> bool {
-    (0..m.ncols()).all(|j| (0..m.nrows()).all(|i| m[(i, j)].is_finite()))
+/// Copies `a` (`n × n`) into the column-major `dst`.
+#[inline]
+fn copy_in(n: usize, dst: &mut [f64], a: MatRef<'_, f64>) {
+    if n == 0 {
+        return;
+    }
+    for (j, d) in dst.chunks_exact_mut(n).enumerate() {
+        match a.col(j).try_as_col_major() {
+            Some(col) => d.copy_from_slice(col.as_slice()),
+            None => {
+                for (i, v) in d.iter_mut().enumerate() {
+                    *v = a[(i, j)];
+                }
+            }
+        }
+    }
+}
+
+#[inline(always)]
+fn all_finite(x: &[f64]) -> bool {
+    // NaN and ±∞ are exactly the values with x · 0 ≠ 0; summing the
+    // products keeps the loop branch-free (and vectorised).
+    let mut acc = [0.0f64; 4];
+    let mut chunks = x.chunks_exact(4);
+    for c in &mut chunks {
+        for (a, &v) in acc.iter_mut().zip(c) {
+            *a += v * 0.0;
+        }
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for &v in chunks.remainder() {
+        s += v * 0.0;
+    }
+    s == 0.0
 }
 
 /// Euclidean norm of the values produced by `it`, with LAPACK-style scaling
@@ -412,7 +653,7 @@ fn norm2(x: &[f64]) -> f64 {
     }
 }
 
-#[inline]
+#[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     debug_assert_eq!(a.len(), b.len());
     // Four independent accumulators let the compiler vectorise.
@@ -432,67 +673,81 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     s
 }
 
-#[inline]
+#[inline(always)]
 fn axpy(y: &mut [f64], alpha: f64, x: &[f64]) {
     for (yi, xi) in y.iter_mut().zip(x) {
         *yi += alpha * xi;
     }
 }
 
-/// `out = a b` (all `n × n`, column-major).
-fn mul_nn(n: usize, out: &mut [f64], a: &[f64], b: &[f64]) {
-    for j in 0..n {
-        let o = &mut out[n * j..n * (j + 1)];
-        o.fill(0.0);
-        for (k, &bkj) in b[n * j..n * (j + 1)].iter().enumerate() {
-            if bkj != 0.0 {
+/// `out = aᵀ` (`n × n`, column-major).
+#[inline(always)]
+fn transpose(n: usize, out: &mut [f64], a: &[f64]) {
+    for (j, col) in a.chunks_exact(n).enumerate() {
+        for (i, &v) in col.iter().enumerate() {
+            out[j + n * i] = v;
+        }
+    }
+}
+
+/// `out = a b` (all `n × n`, column-major). With `upper = Some(e)` only
+/// rows `0..min(n, j + e)` of every column `j` are needed (a few more may be
+/// computed).
+///
+/// Rows are done in register-resident chunks of 8 (or 4 for n < 8); the
+/// last chunk overlaps the previous one instead of leaving a remainder
+/// (the overlapping rows are recomputed identically).
+#[inline(always)]
+fn mul_nn(n: usize, out: &mut [f64], a: &[f64], b: &[f64], upper: Option<usize>) {
+    for (j, (o, bj)) in out.chunks_exact_mut(n).zip(b.chunks_exact(n)).enumerate() {
+        let rows = upper.map_or(n, |e| (j + e).min(n));
+        if n >= 8 {
+            mul_col_chunks::<8>(n, rows, o, a, bj);
+        } else if n >= 4 {
+            mul_col_chunks::<4>(n, rows, o, a, bj);
+        } else {
+            o.fill(0.0);
+            for (k, &bkj) in bj.iter().enumerate() {
                 axpy(o, bkj, &a[n * k..n * (k + 1)]);
             }
         }
     }
 }
 
-/// `out = a bᵀ`.
-fn mul_nt(n: usize, out: &mut [f64], a: &[f64], b: &[f64]) {
-    for j in 0..n {
-        let o = &mut out[n * j..n * (j + 1)];
-        o.fill(0.0);
-        for k in 0..n {
-            let bjk = b[j + n * k];
-            if bjk != 0.0 {
-                axpy(o, bjk, &a[n * k..n * (k + 1)]);
+/// Rows `0..rows` (rounded up to chunks of `R`, `R ≤ n`) of `o = a bj`.
+#[inline(always)]
+fn mul_col_chunks<const R: usize>(n: usize, rows: usize, o: &mut [f64], a: &[f64], bj: &[f64]) {
+    let mut r0 = 0;
+    while r0 < rows {
+        let start = r0.min(n - R);
+        let mut acc = [0.0f64; R];
+        for (k, &bkj) in bj.iter().enumerate().take(n) {
+            let ak = &a[start + n * k..start + n * k + R];
+            for (s, &x) in acc.iter_mut().zip(ak) {
+                *s += x * bkj;
             }
         }
+        o[start..start + R].copy_from_slice(&acc);
+        r0 += R;
     }
 }
 
-/// `out = aᵀ b`, assuming the result is symmetric: the upper triangle is
-/// computed and mirrored.
-fn mul_tn_sym(n: usize, out: &mut [f64], a: &[f64], b: &[f64]) {
-    for j in 0..n {
-        for i in 0..=j {
-            let v = dot(&a[n * i..n * (i + 1)], &b[n * j..n * (j + 1)]);
-            out[i + n * j] = v;
-            out[j + n * i] = v;
-        }
-    }
-}
-
-/// Solves the `dim × dim` (`dim ≤ 4`) system `m z = b` in place (`b`
-/// becomes `z`) by Gaussian elimination with partial pivoting. Tiny pivots
-/// are replaced by `ε·max|m|` (as in LAPACK `dlasy2`), so the result is
-/// always finite.
-fn solve_small(m: &mut [[f64; 4]; 4], b: &mut [f64; 4], dim: usize) {
+/// Solves the `D × D` (`D ≤ 4`) system `m z = b` in place (`b` becomes
+/// `z`) by Gaussian elimination with partial pivoting. Tiny pivots are
+/// replaced by `ε·max|m|` (as in LAPACK `dlasy2`), so the result is always
+/// finite.
+#[inline(always)]
+fn solve_small<const D: usize>(m: &mut [[f64; D]; D], b: &mut [f64; D]) {
     let mut mmax = 0.0f64;
-    for row in m.iter().take(dim) {
-        for v in row.iter().take(dim) {
+    for row in m.iter() {
+        for v in row.iter() {
             mmax = mmax.max(v.abs());
         }
     }
     let smin = (f64::EPSILON * mmax).max(f64::MIN_POSITIVE);
-    for k in 0..dim {
+    for k in 0..D {
         let mut piv = k;
-        for i in k + 1..dim {
+        for i in k + 1..D {
             if m[i][k].abs() > m[piv][k].abs() {
                 piv = i;
             }
@@ -505,20 +760,20 @@ fn solve_small(m: &mut [[f64; 4]; 4], b: &mut [f64; 4], dim: usize) {
             m[k][k] = smin;
         }
         let inv = 1.0 / m[k][k];
-        for i in k + 1..dim {
+        for i in k + 1..D {
             let factor = m[i][k] * inv;
             if factor != 0.0 {
                 let row_k = m[k];
-                for (mij, mkj) in m[i][k + 1..dim].iter_mut().zip(&row_k[k + 1..dim]) {
+                for (mij, mkj) in m[i][k + 1..].iter_mut().zip(&row_k[k + 1..]) {
                     *mij -= factor * mkj;
                 }
                 b[i] -= factor * b[k];
             }
         }
     }
-    for k in (0..dim).rev() {
+    for k in (0..D).rev() {
         let mut acc = b[k];
-        for j in k + 1..dim {
+        for j in k + 1..D {
             acc -= m[k][j] * b[j];
         }
         b[k] = acc / m[k][k];
@@ -528,6 +783,7 @@ fn solve_small(m: &mut [[f64; 4]; 4], b: &mut [f64; 4], dim: usize) {
 /// Diagonal balancing `A ← D⁻¹ A D` with `D = diag(scale)` made of powers of
 /// two (LAPACK `dgebal` with `JOB = 'S'`, current 2-norm variant). `a` is
 /// `n × n` column-major.
+#[inline(always)]
 fn balance(n: usize, a: &mut [f64], scale: &mut [f64]) {
     const RADIX: f64 = 2.0;
     const FACTOR: f64 = 0.95;
@@ -615,9 +871,32 @@ fn sign(x: f64, y: f64) -> f64 {
     }
 }
 
+/// [`householder`] for a vector of fixed small length, with the normal case
+/// inlined.
+#[inline(always)]
+fn householder_small<const M: usize>(alpha: &mut f64, x: &mut [f64; M]) -> f64 {
+    let mut xs = 0.0;
+    for v in x.iter() {
+        xs += v * v;
+    }
+    let all = *alpha * *alpha + xs;
+    if xs > 1e-280 && all.is_finite() {
+        let beta = -sign(all.sqrt(), *alpha);
+        let tau = (beta - *alpha) / beta;
+        let inv = 1.0 / (*alpha - beta);
+        for v in x.iter_mut() {
+            *v *= inv;
+        }
+        *alpha = beta;
+        return tau;
+    }
+    householder(alpha, x)
+}
+
 /// LAPACK `dlarfg`: elementary reflector `H = I − τ v vᵀ`, `v = [1, x']`,
 /// with `H [alpha; x] = [beta; 0]`. On exit `alpha = beta`, `x = x'`;
 /// returns `τ`.
+#[inline(never)]
 fn householder(alpha: &mut f64, x: &mut [f64]) -> f64 {
     if x.is_empty() {
         return 0.0;
@@ -671,41 +950,68 @@ fn householder(alpha: &mut f64, x: &mut [f64]) -> f64 {
 }
 
 /// Reduces the `n × n` column-major `h` to upper Hessenberg form by
-/// Householder similarities (LAPACK `dgehd2`), accumulating them into `z`
-/// (`z ← z H₁ H₂ …`). Entries below the subdiagonal are set to zero.
-/// `v`, `w` are work vectors of length `n`.
-fn hessenberg(n: usize, h: &mut [f64], z: &mut [f64], v: &mut [f64], w: &mut [f64]) {
+/// Householder similarities (LAPACK `dgehd2`). The vectors `v_k` (without
+/// their leading 1) are left below the subdiagonal of column `k` and the
+/// scalars in `tau`; `w` is a work vector of length `n`.
+#[inline(always)]
+fn hessenberg(n: usize, h: &mut [f64], tau: &mut [f64], w: &mut [f64]) {
     for k in 0..n.saturating_sub(2) {
-        let len = n - k - 1;
-        let mut alpha = h[k + 1 + n * k];
-        let tau = householder(&mut alpha, &mut h[k + 2 + n * k..n * (k + 1)]);
-        h[k + 1 + n * k] = alpha;
-        v[0] = 1.0;
-        v[1..len].copy_from_slice(&h[k + 2 + n * k..n * (k + 1)]);
-        h[k + 2 + n * k..n * (k + 1)].fill(0.0);
-        if tau == 0.0 {
+        let (left, right) = h.split_at_mut(n * (k + 1));
+        let col = &mut left[n * k + k + 1..];
+        let (alpha, x) = col.split_first_mut().expect("k + 1 < n");
+        let t = householder(alpha, x);
+        tau[k] = t;
+        if t == 0.0 {
             continue;
         }
-        let v = &v[..len];
-        // From the right on all rows: M[:, k+1..] ← M[:, k+1..] (I − τ v vᵀ)
-        // for M = h and M = z.
-        for m in [&mut *h, &mut *z] {
-            w.fill(0.0);
-            for (l, &vl) in v.iter().enumerate() {
-                let c = k + 1 + l;
-                axpy(w, vl, &m[n * c..n * (c + 1)]);
-            }
-            for (l, &vl) in v.iter().enumerate() {
-                let c = k + 1 + l;
-                axpy(&mut m[n * c..n * (c + 1)], -tau * vl, w);
-            }
+        let beta = *alpha;
+        // v = [1, x] in place.
+        *alpha = 1.0;
+        let v = &*col;
+        // From the right on all rows: h[:, k+1..] ← h[:, k+1..] (I − τ v vᵀ).
+        w.fill(0.0);
+        for (c, &vl) in right.chunks_exact(n).zip(v) {
+            axpy(w, vl, c);
+        }
+        for (c, &vl) in right.chunks_exact_mut(n).zip(v) {
+            axpy(c, -t * vl, w);
         }
         // From the left on rows k+1.., columns k+1..: h ← (I − τ v vᵀ) h.
-        for c in k + 1..n {
-            let col = &mut h[n * c + k + 1..n * (c + 1)];
-            let s = tau * dot(v, col);
-            axpy(col, -s, v);
+        for c in right.chunks_exact_mut(n) {
+            let c = &mut c[k + 1..];
+            let s = t * dot(v, c);
+            axpy(c, -s, v);
         }
+        left[n * k + k + 1] = beta;
+    }
+}
+
+/// Forms `U = H₀ H₁ ⋯ H_{n−3}` from the reflectors left by [`hessenberg`]
+/// (LAPACK `dorghr`, backward accumulation: `H_k` only touches the trailing
+/// block), then zeroes them in `h`.
+#[inline(always)]
+fn form_hessenberg_q(n: usize, h: &mut [f64], tau: &[f64], u: &mut [f64]) {
+    u.fill(0.0);
+    for i in 0..n {
+        u[i + n * i] = 1.0;
+    }
+    for k in (0..n.saturating_sub(2)).rev() {
+        let t = tau[k];
+        if t == 0.0 {
+            continue;
+        }
+        // v = [1, h[k+2.., k]] on rows k+1..
+        let x = &h[n * k + k + 2..n * (k + 1)];
+        for c in u[n * (k + 1)..].chunks_exact_mut(n) {
+            let c = &mut c[k + 1..];
+            let (c0, rest) = c.split_first_mut().expect("k + 1 < n");
+            let s = t * (*c0 + dot(x, rest));
+            *c0 -= s;
+            axpy(rest, -s, x);
+        }
+    }
+    for k in 0..n.saturating_sub(2) {
+        h[n * k + k + 2..n * (k + 1)].fill(0.0);
     }
 }
 
@@ -832,7 +1138,7 @@ fn standardize_2x2(
 /// Plane rotation of two vectors with stride: `x ← c x + s y`,
 /// `y ← c y − s x` (BLAS `drot`), on `count` elements starting at `xi`,
 /// `yi` with stride `inc` inside `m`.
-#[inline]
+#[inline(always)]
 fn rotate(m: &mut [f64], xi: usize, yi: usize, inc: usize, count: usize, c: f64, s: f64) {
     for t in 0..count {
         let (px, py) = (xi + t * inc, yi + t * inc);
@@ -848,7 +1154,8 @@ fn rotate(m: &mut [f64], xi: usize, yi: usize, inc: usize, count: usize, c: f64,
 /// accumulated into `z` (`z ← z Q`). On exit `h` is upper quasi-triangular
 /// with standardised 2×2 blocks. `Err(())` if some eigenvalue needed more
 /// than `30·max(10, n)` iterations.
-fn francis_qr(n: usize, h: &mut [f64], z: &mut [f64]) -> Result<(), ()> {
+#[inline(always)]
+fn francis_qr<const AVX2: bool>(n: usize, h: &mut [f64], z: &mut [f64]) -> Result<(), ()> {
     const KEXSH: usize = 10;
     const DAT1: f64 = 0.75;
     const DAT2: f64 = -0.4375;
@@ -1004,8 +1311,16 @@ fn francis_qr(n: usize, h: &mut [f64], z: &mut [f64]) -> Result<(), ()> {
                         *vt = h[at(k + t, k - 1)];
                     }
                 }
-                let (head, tail) = v.split_at_mut(1);
-                let t1 = householder(&mut head[0], &mut tail[..nr - 1]);
+                let t1 = if nr == 3 {
+                    let [alpha, x @ ..] = &mut v;
+                    householder_small(alpha, x)
+                } else {
+                    let [alpha, x1, _] = &mut v;
+                    let mut x = [*x1];
+                    let t = householder_small(alpha, &mut x);
+                    *x1 = x[0];
+                    t
+                };
                 if k > m {
                     h[at(k, k - 1)] = v[0];
                     h[at(k + 1, k - 1)] = 0.0;
@@ -1022,24 +1337,28 @@ fn francis_qr(n: usize, h: &mut [f64], z: &mut [f64]) -> Result<(), ()> {
                 if nr == 3 {
                     let v3 = v[2];
                     let t3 = t1 * v3;
-                    // From the left on rows k..k+2, columns k..n.
-                    for col in h[n * k..].chunks_exact_mut(n) {
-                        let e = &mut col[k..k + 3];
-                        let sum = e[0] + v2 * e[1] + v3 * e[2];
-                        e[0] -= sum * t1;
-                        e[1] -= sum * t2;
-                        e[2] -= sum * t3;
+                    // From the left on rows k..k+2, columns k..n. Every
+                    // chunk starts at row k of a column and has at least
+                    // n − k ≥ 3 entries.
+                    for col in h[at(k, k)..].chunks_mut(n) {
+                        let [e0, e1, e2, ..] = col else {
+                            unreachable!()
+                        };
+                        let sum = *e0 + v2 * *e1 + v3 * *e2;
+                        *e0 -= sum * t1;
+                        *e1 -= sum * t2;
+                        *e2 -= sum * t3;
                     }
                     // From the right on columns k..k+2, rows 0..=min(k+3, i).
                     let rows = (k + 3).min(i) + 1;
-                    right_reflect3(h, n, k, rows, v2, v3, t1, t2, t3);
-                    right_reflect3(z, n, k, n, v2, v3, t1, t2, t3);
+                    right_reflect3::<AVX2>(h, n, k, rows, v2, v3, t1, t2, t3);
+                    right_reflect3::<AVX2>(z, n, k, n, v2, v3, t1, t2, t3);
                 } else if nr == 2 {
-                    for col in h[n * k..].chunks_exact_mut(n) {
-                        let e = &mut col[k..k + 2];
-                        let sum = e[0] + v2 * e[1];
-                        e[0] -= sum * t1;
-                        e[1] -= sum * t2;
+                    for col in h[at(k, k)..].chunks_mut(n) {
+                        let [e0, e1, ..] = col else { unreachable!() };
+                        let sum = *e0 + v2 * *e1;
+                        *e0 -= sum * t1;
+                        *e1 -= sum * t2;
                     }
                     right_reflect2(h, n, k, i + 1, v2, t1, t2);
                     right_reflect2(z, n, k, n, v2, t1, t2);
@@ -1080,8 +1399,8 @@ fn francis_qr(n: usize, h: &mut [f64], z: &mut [f64]) -> Result<(), ()> {
 /// `M[0..rows, k..k+3] ← M[0..rows, k..k+3] (I − τ v vᵀ)` with
 /// `v = [1, v2, v3]`, `t1 = τ`, `t2 = τ v2`, `t3 = τ v3`.
 #[allow(clippy::too_many_arguments)]
-#[inline]
-fn right_reflect3(
+#[inline(always)]
+fn right_reflect3<const AVX2: bool>(
     m: &mut [f64],
     n: usize,
     k: usize,
@@ -1092,11 +1411,53 @@ fn right_reflect3(
     t2: f64,
     t3: f64,
 ) {
-    let (left, right) = m.split_at_mut(n * (k + 1));
-    let c0 = &mut left[n * k..n * k + rows];
-    let (c1, c2) = right.split_at_mut(n);
-    let (c1, c2) = (&mut c1[..rows], &mut c2[..rows]);
-    for ((x, y), w) in c0.iter_mut().zip(c1.iter_mut()).zip(c2.iter_mut()) {
+    let (c0, rest) = m[n * k..].split_at_mut(n);
+    let (c1, c2) = rest.split_at_mut(n);
+    reflect3::<AVX2>(
+        &mut c0[..rows],
+        &mut c1[..rows],
+        &mut c2[..rows],
+        v2,
+        v3,
+        t1,
+        t2,
+        t3,
+    );
+}
+
+/// `(x, y, w) ← (x, y, w) − (x + v2 y + v3 w)·(t1, t2, t3)` element-wise
+/// (one Householder reflector `I − τ v vᵀ`, `v = [1, v2, v3]`, applied from
+/// the right to three columns), on equally long slices. `AVX2` must only be
+/// true when the CPU supports AVX2.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn reflect3<const AVX2: bool>(
+    x: &mut [f64],
+    y: &mut [f64],
+    w: &mut [f64],
+    v2: f64,
+    v3: f64,
+    t1: f64,
+    t2: f64,
+    t3: f64,
+) {
+    let len = x.len().min(y.len()).min(w.len());
+    let (x, y, w) = (&mut x[..len], &mut y[..len], &mut w[..len]);
+    #[cfg(not(target_arch = "x86_64"))]
+    let done = 0;
+    #[cfg(target_arch = "x86_64")]
+    let done;
+    #[cfg(target_arch = "x86_64")]
+    {
+        if AVX2 {
+            // SAFETY: AVX2 is available (the caller's contract).
+            done = unsafe { simd::reflect3_avx2(x, y, w, [v2, v3, t1, t2, t3]) };
+        } else {
+            // SAFETY: SSE2 is part of the x86-64 baseline.
+            done = unsafe { simd::reflect3_sse2(x, y, w, [v2, v3, t1, t2, t3]) };
+        }
+    }
+    for ((x, y), w) in x[done..].iter_mut().zip(&mut y[done..]).zip(&mut w[done..]) {
         let sum = *x + v2 * *y + v3 * *w;
         *x -= sum * t1;
         *y -= sum * t2;
@@ -1104,13 +1465,88 @@ fn right_reflect3(
     }
 }
 
-/// Two-column version of [`right_reflect3`].
-#[inline]
+/// Explicit vector kernels for [`reflect3`]: the compiler's own vectoriser
+/// interleaves across iterations (with shuffles) or needs long trip counts
+/// here, which is slow for columns of 5–60 entries. Each kernel does the
+/// leading multiple of the vector width and returns how many entries it
+/// did; the operations per entry are exactly those of the scalar loop, so
+/// results are identical.
+#[cfg(target_arch = "x86_64")]
+mod simd {
+    use std::arch::x86_64::*;
+
+    /// SSE2 (part of the x86-64 baseline, so always safe to call).
+    #[target_feature(enable = "sse2")]
+    #[inline]
+    pub(super) fn reflect3_sse2(x: &mut [f64], y: &mut [f64], w: &mut [f64], c: [f64; 5]) -> usize {
+        let len = x.len().min(y.len()).min(w.len());
+        let end = len - len % 2;
+        let [v2, v3, t1, t2, t3] = c.map(|v| _mm_set1_pd(v));
+        let (px, py, pw) = (x.as_mut_ptr(), y.as_mut_ptr(), w.as_mut_ptr());
+        let mut i = 0;
+        while i < end {
+            // SAFETY: i + 2 <= len <= the length of each slice, and the
+            // three slices are distinct (`&mut`).
+            unsafe {
+                let a = _mm_loadu_pd(px.add(i));
+                let b = _mm_loadu_pd(py.add(i));
+                let d = _mm_loadu_pd(pw.add(i));
+                let s = _mm_add_pd(_mm_add_pd(a, _mm_mul_pd(v2, b)), _mm_mul_pd(v3, d));
+                _mm_storeu_pd(px.add(i), _mm_sub_pd(a, _mm_mul_pd(s, t1)));
+                _mm_storeu_pd(py.add(i), _mm_sub_pd(b, _mm_mul_pd(s, t2)));
+                _mm_storeu_pd(pw.add(i), _mm_sub_pd(d, _mm_mul_pd(s, t3)));
+            }
+            i += 2;
+        }
+        end
+    }
+
+    /// AVX2 (AVX suffices; no FMA so that results match the other paths).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    pub(super) unsafe fn reflect3_avx2(
+        x: &mut [f64],
+        y: &mut [f64],
+        w: &mut [f64],
+        c: [f64; 5],
+    ) -> usize {
+        let len = x.len().min(y.len()).min(w.len());
+        let end4 = len - len % 4;
+        let [v2, v3, t1, t2, t3] = c.map(|v| _mm256_set1_pd(v));
+        let (px, py, pw) = (x.as_mut_ptr(), y.as_mut_ptr(), w.as_mut_ptr());
+        let mut i = 0;
+        while i < end4 {
+            // SAFETY: i + 4 <= len <= the length of each slice, and the
+            // three slices are distinct (`&mut`).
+            unsafe {
+                let a = _mm256_loadu_pd(px.add(i));
+                let b = _mm256_loadu_pd(py.add(i));
+                let d = _mm256_loadu_pd(pw.add(i));
+                let s = _mm256_add_pd(_mm256_add_pd(a, _mm256_mul_pd(v2, b)), _mm256_mul_pd(v3, d));
+                _mm256_storeu_pd(px.add(i), _mm256_sub_pd(a, _mm256_mul_pd(s, t1)));
+                _mm256_storeu_pd(py.add(i), _mm256_sub_pd(b, _mm256_mul_pd(s, t2)));
+                _mm256_storeu_pd(pw.add(i), _mm256_sub_pd(d, _mm256_mul_pd(s, t3)));
+            }
+            i += 4;
+        }
+        let tail = len - end4;
+        if tail >= 2 {
+            let (a, b, d) = (&mut x[end4..], &mut y[end4..], &mut w[end4..]);
+            end4 + reflect3_sse2(a, b, d, c)
+        } else {
+            end4
+        }
+    }
+}
+
+/// Two-column version of [`right_reflect3`] (rare: once per sweep).
+#[inline(always)]
 fn right_reflect2(m: &mut [f64], n: usize, k: usize, rows: usize, v2: f64, t1: f64, t2: f64) {
-    let (left, right) = m.split_at_mut(n * (k + 1));
-    let c0 = &mut left[n * k..n * k + rows];
-    let c1 = &mut right[..rows];
-    for (x, y) in c0.iter_mut().zip(c1.iter_mut()) {
+    let (c0, c1) = m[n * k..].split_at_mut(n);
+    for (x, y) in c0[..rows].iter_mut().zip(&mut c1[..rows]) {
         let sum = *x + v2 * *y;
         *x -= sum * t1;
         *y -= sum * t2;
@@ -1133,14 +1569,15 @@ pub fn solve_lyapunov(a: MatRef<'_, f64>, q: MatRef<'_, f64>) -> Result<Mat<f64>
 pub fn spectral_abscissa(a: MatRef<'_, f64>) -> Result<f64, LyapunovError> {
     let n = a.nrows();
     check_shape("A", a.nrows(), a.ncols(), n)?;
-    if !all_finite(a) {
+    let mut solver = LyapunovSolver::new(n);
+    copy_in(n, &mut solver.h, a);
+    if !all_finite(&solver.h) {
         return Err(LyapunovError::NonFinite);
     }
     if n == 0 {
         return Ok(f64::NEG_INFINITY);
     }
-    let mut solver = LyapunovSolver::new(n);
-    Ok(solver.schur(a)?.max_real_part)
+    Ok(solver.schur_loaded()?.max_real_part)
 }
 
 /// Relative residual `‖A X + X Aᵀ + Q‖_F / (2 ‖A‖_F ‖X‖_F + ‖Q‖_F)`
@@ -1203,7 +1640,7 @@ mod tests {
     /// Eigenvalues read off the computed Schur form.
     fn schur_eigenvalues(solver: &LyapunovSolver) -> Vec<Complex<f64>> {
         let n = solver.n;
-        let r = |i: usize, j: usize| solver.rt[j + n * i];
+        let r = |i: usize, j: usize| solver.h[i + n * j];
         let mut out = Vec::new();
         for w in solver.blocks.windows(2) {
             let k = w[0];
@@ -1230,7 +1667,7 @@ mod tests {
         }
         let ab = Mat::from_fn(n, n, |i, j| a[(i, j)] * d[j] / d[i]);
         let u = to_mat(n, &solver.u);
-        let r = Mat::from_fn(n, n, |i, j| solver.rt[j + n * i]);
+        let r = Mat::from_fn(n, n, |i, j| solver.h[i + n * j]);
         for j in 0..n {
             for i in j + 2..n {
                 assert_eq!(r[(i, j)], 0.0);
@@ -1460,6 +1897,32 @@ mod tests {
     }
 
     #[test]
+    fn baseline_and_avx2_paths_agree_bitwise() {
+        let mut rng = Lcg(5);
+        for &n in &[1usize, 2, 3, 4, 5, 7, 8, 13, 14, 30] {
+            let mut a = random(n, &mut rng);
+            for i in 0..n {
+                a[(i, i)] -= n as f64;
+            }
+            let b = random(n, &mut rng);
+            let q = &b * b.transpose();
+            let mut base = LyapunovSolver::new(n);
+            base.avx2 = false;
+            let mut x0 = Mat::zeros(n, n);
+            base.solve(a.as_ref(), q.as_ref(), x0.as_mut()).unwrap();
+            let mut fast = LyapunovSolver::new(n);
+            let mut x1 = Mat::zeros(n, n);
+            fast.solve(a.as_ref(), q.as_ref(), x1.as_mut()).unwrap();
+            for j in 0..n {
+                for i in 0..n {
+                    assert_eq!(x0[(i, j)].to_bits(), x1[(i, j)].to_bits(), "n = {n}");
+                }
+            }
+            assert!(relative_residual(a.as_ref(), x0.as_ref(), q.as_ref()) < 1e-14);
+        }
+    }
+
+    #[test]
     fn small_solver_pivots() {
         let mut m = [[0.0; 4]; 4];
         m[0] = [0.0, 1.0, 0.0, 0.0];
@@ -1467,7 +1930,7 @@ mod tests {
         m[2] = [0.0, 0.0, 0.0, 2.0];
         m[3] = [0.0, 0.0, 3.0, 0.0];
         let mut b = [1.0, 2.0, 4.0, 6.0];
-        solve_small(&mut m, &mut b, 4);
+        solve_small(&mut m, &mut b);
         assert_eq!(b, [2.0, 1.0, 2.0, 2.0]);
     }
 }
