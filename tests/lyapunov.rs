@@ -696,3 +696,26 @@ fn solve_does_not_allocate() {
     // The counter itself works.
     assert!(count_allocations(|| drop(vec![1u8; 16])) >= 1);
 }
+
+/// Non-contiguous (transposed) views of `A`, `Q` and `X` take the indexed
+/// copy path and must give exactly the result of contiguous copies.
+#[test]
+fn strided_views_match_contiguous_copies() {
+    for n in [3usize, 9, 14] {
+        let (a, q) = regenopt::bench::random_stable(n, 3 + n as u64);
+        let at = a.transpose().to_owned();
+        let mut solver = LyapunovSolver::new(n);
+        let mut x1 = Mat::<f64>::zeros(n, n);
+        solver.solve(at.as_ref(), q.as_ref(), x1.as_mut()).unwrap();
+        let mut x2 = Mat::<f64>::zeros(n, n);
+        solver
+            .solve(a.transpose(), q.transpose(), x2.as_mut().transpose_mut())
+            .unwrap();
+        for j in 0..n {
+            for i in 0..n {
+                assert_eq!(x1[(i, j)].to_bits(), x2[(i, j)].to_bits(), "n = {n}");
+            }
+        }
+        assert!(relative_residual(at.as_ref(), x1.as_ref(), q.as_ref()) < 1e-14);
+    }
+}

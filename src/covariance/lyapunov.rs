@@ -714,6 +714,21 @@ fn mul_nn(n: usize, out: &mut [f64], a: &[f64], b: &[f64], upper: Option<usize>)
     }
 }
 
+/// `o = a x` for the `n × x.len()` column-major `a` (`o` of length `n`).
+#[inline(always)]
+fn mul_vec(n: usize, o: &mut [f64], a: &[f64], x: &[f64]) {
+    if n >= 8 {
+        mul_col_chunks::<8>(n, n, o, a, x);
+    } else if n >= 4 {
+        mul_col_chunks::<4>(n, n, o, a, x);
+    } else {
+        o.fill(0.0);
+        for (c, &xl) in a.chunks_exact(n).zip(x) {
+            axpy(o, xl, c);
+        }
+    }
+}
+
 /// Rows `0..rows` (rounded up to chunks of `R`, `R ≤ n`) of `o = a bj`.
 #[inline(always)]
 fn mul_col_chunks<const R: usize>(n: usize, rows: usize, o: &mut [f64], a: &[f64], bj: &[f64]) {
@@ -721,10 +736,10 @@ fn mul_col_chunks<const R: usize>(n: usize, rows: usize, o: &mut [f64], a: &[f64
     while r0 < rows {
         let start = r0.min(n - R);
         let mut acc = [0.0f64; R];
-        for (k, &bkj) in bj.iter().enumerate().take(n) {
-            let ak = &a[start + n * k..start + n * k + R];
-            for (s, &x) in acc.iter_mut().zip(ak) {
-                *s += x * bkj;
+        for (acol, &bkj) in a.chunks_exact(n).zip(bj) {
+            let ak: &[f64; R] = acol[start..start + R].try_into().unwrap();
+            for l in 0..R {
+                acc[l] += ak[l] * bkj;
             }
         }
         o[start..start + R].copy_from_slice(&acc);
@@ -969,10 +984,7 @@ fn hessenberg(n: usize, h: &mut [f64], tau: &mut [f64], w: &mut [f64]) {
         *alpha = 1.0;
         let v = &*col;
         // From the right on all rows: h[:, k+1..] ← h[:, k+1..] (I − τ v vᵀ).
-        w.fill(0.0);
-        for (c, &vl) in right.chunks_exact(n).zip(v) {
-            axpy(w, vl, c);
-        }
+        mul_vec(n, w, right, v);
         for (c, &vl) in right.chunks_exact_mut(n).zip(v) {
             axpy(c, -t * vl, w);
         }
@@ -1337,18 +1349,8 @@ fn francis_qr<const AVX2: bool>(n: usize, h: &mut [f64], z: &mut [f64]) -> Resul
                 if nr == 3 {
                     let v3 = v[2];
                     let t3 = t1 * v3;
-                    // From the left on rows k..k+2, columns k..n. Every
-                    // chunk starts at row k of a column and has at least
-                    // n − k ≥ 3 entries.
-                    for col in h[at(k, k)..].chunks_mut(n) {
-                        let [e0, e1, e2, ..] = col else {
-                            unreachable!()
-                        };
-                        let sum = *e0 + v2 * *e1 + v3 * *e2;
-                        *e0 -= sum * t1;
-                        *e1 -= sum * t2;
-                        *e2 -= sum * t3;
-                    }
+                    // From the left on rows k..k+2, columns k..n.
+                    left_reflect3(&mut h[at(k, k)..], n, v2, v3, t1, t2, t3);
                     // From the right on columns k..k+2, rows 0..=min(k+3, i).
                     let rows = (k + 3).min(i) + 1;
                     right_reflect3::<AVX2>(h, n, k, rows, v2, v3, t1, t2, t3);
@@ -1393,6 +1395,32 @@ fn francis_qr<const AVX2: bool>(n: usize, h: &mut [f64], z: &mut [f64]) -> Resul
             return Ok(());
         }
         i = l - 1;
+    }
+}
+
+/// `M[k..k+3, k..] ← (I − τ v vᵀ) M[k..k+3, k..]` with `v = [1, v2, v3]`,
+/// `t1 = τ`, `t2 = τ v2`, `t3 = τ v3`, for `m` = the column-major matrix
+/// (leading dimension `n`) from its entry `(k, k)` on, `k + 3 ≤ n`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn left_reflect3(m: &mut [f64], n: usize, v2: f64, v3: f64, t1: f64, t2: f64, t3: f64) {
+    // Every chunk starts at row k of a column and has at least n − k ≥ 3
+    // entries.
+    #[cfg(target_arch = "x86_64")]
+    let m = {
+        // SAFETY: SSE2 is part of the x86-64 baseline.
+        let done = unsafe { simd::left_reflect3_sse2(m, n, [v2, v3, t1, t2, t3]) };
+        let len = m.len();
+        &mut m[(n * done).min(len)..]
+    };
+    for col in m.chunks_mut(n) {
+        let [e0, e1, e2, ..] = col else {
+            unreachable!()
+        };
+        let sum = *e0 + v2 * *e1 + v3 * *e2;
+        *e0 -= sum * t1;
+        *e1 -= sum * t2;
+        *e2 -= sum * t3;
     }
 }
 
@@ -1499,6 +1527,43 @@ mod simd {
             i += 2;
         }
         end
+    }
+
+    /// [`super::left_reflect3`] on pairs of columns (one column per vector
+    /// lane); returns how many columns it did (all but the last one if
+    /// their number is odd).
+    #[target_feature(enable = "sse2")]
+    #[inline]
+    pub(super) fn left_reflect3_sse2(m: &mut [f64], n: usize, c: [f64; 5]) -> usize {
+        // Columns start at multiples of n; the last one has m.len() − n·(cols−1)
+        // ≥ 3 entries.
+        let cols = m.len().div_ceil(n);
+        assert!(n >= 3 && m.len() >= n * (cols - 1) + 3);
+        let pairs = cols / 2;
+        let [v2, v3, t1, t2, t3] = c.map(|v| _mm_set1_pd(v));
+        let p = m.as_mut_ptr();
+        for pair in 0..pairs {
+            // SAFETY: columns 2·pair and 2·pair + 1 < cols, and rows 0..3 of
+            // every column are inside `m` (asserted above).
+            unsafe {
+                let p0 = p.add(2 * pair * n);
+                let p1 = p0.add(n);
+                let a = _mm_loadh_pd(_mm_load_sd(p0), p1);
+                let b = _mm_loadh_pd(_mm_load_sd(p0.add(1)), p1.add(1));
+                let d = _mm_loadh_pd(_mm_load_sd(p0.add(2)), p1.add(2));
+                let s = _mm_add_pd(_mm_add_pd(a, _mm_mul_pd(v2, b)), _mm_mul_pd(v3, d));
+                let a = _mm_sub_pd(a, _mm_mul_pd(s, t1));
+                let b = _mm_sub_pd(b, _mm_mul_pd(s, t2));
+                let d = _mm_sub_pd(d, _mm_mul_pd(s, t3));
+                _mm_storel_pd(p0, a);
+                _mm_storeh_pd(p1, a);
+                _mm_storel_pd(p0.add(1), b);
+                _mm_storeh_pd(p1.add(1), b);
+                _mm_storel_pd(p0.add(2), d);
+                _mm_storeh_pd(p1.add(2), d);
+            }
+        }
+        2 * pairs
     }
 
     /// AVX2 (AVX suffices; no FMA so that results match the other paths).
