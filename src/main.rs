@@ -270,13 +270,13 @@ fn bench(quick: bool, points: usize) -> Result<(), String> {
         ))?;
     }
     say(String::new())?;
+    // Best of `repeat`, 1 thread and all threads interleaved, so that a
+    // burst of load from elsewhere on a noisy machine hits both alike.
+    let repeat = if quick { 1 } else { 3 };
     say(format!(
         "| sweep of {points} points (best of {repeat}) | 1 thread points/s | {all} threads points/s | scaling | {all} threads + CSV rows points/s |"
     ))?;
     say("|---|---:|---:|---:|---:|".into())?;
-    // Best of `repeat`, 1 thread and all threads interleaved, so that a
-    // burst of load from elsewhere on a noisy machine hits both alike.
-    let repeat = if quick { 1 } else { 3 };
     for case in cases() {
         let study = grid_study(&case, points);
         let (mut serial, mut parallel, mut with_csv) = (0.0f64, 0.0f64, 0.0f64);
@@ -293,7 +293,7 @@ fn bench(quick: bool, points: usize) -> Result<(), String> {
     }
     say(String::new())?;
     say(
-        "| general Lyapunov solve (faer Bartels-Stewart), 1 thread | solves/s | µs/solve |".into(),
+        "| general Lyapunov solve (Bartels-Stewart on faer matrices), 1 thread | solves/s | µs/solve |".into(),
     )?;
     say("|---|---:|---:|".into())?;
     for n in [4, 5, 8, 13, 14, 30, 60] {
