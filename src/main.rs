@@ -74,7 +74,7 @@ enum Command {
     },
     /// Measure throughput: design points/s (1 thread and all threads) and Lyapunov solves/s.
     Bench {
-        /// Shorter measurements (about 10 s in all instead of about 40 s).
+        /// Shorter measurements (about 10 s in all instead of about 90 s).
         #[arg(long)]
         quick: bool,
         /// Grid points of the sweep measurements.
