@@ -35,7 +35,7 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
         /// Evaluate only shard K of N (1 <= K <= N): a contiguous 1/N slice of the grid.
-        #[arg(long, value_name = "K/N")]
+        #[arg(long, value_name = "K/N", allow_hyphen_values = true)]
         shard: Option<String>,
         /// Finish an interrupted run in DIR.
         #[arg(long)]
