@@ -1,7 +1,7 @@
 //! CSV output of sweep results and the files of a run directory.
 //!
 //! Rows are formatted in parallel into byte buffers (floats as the shortest
-//! text that parses back to the same f64, via `ryu`; non-finite and absent
+//! text that parses back to the same f64, via `zmij`; non-finite and absent
 //! values empty) and appended to `points.csv.partial`; the file is renamed to
 //! `points.csv` only when complete, so a result file is never seen
 //! half-written.
@@ -36,7 +36,7 @@ pub fn header_line(study: &Study) -> Vec<u8> {
 /// Appends the shortest round-trip text of `v` (nothing if non-finite).
 pub fn push_f64(out: &mut Vec<u8>, v: f64) {
     if v.is_finite() {
-        out.extend_from_slice(ryu::Buffer::new().format_finite(v).as_bytes());
+        out.extend_from_slice(zmij::Buffer::new().format_finite(v).as_bytes());
     }
 }
 
@@ -164,4 +164,49 @@ pub fn copy_rows(src: &Path, header: &[u8], out: &mut impl Write) -> io::Result<
     }
     let mut rest = reader.take(u64::MAX);
     io::copy(&mut rest, out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::push_f64;
+
+    fn text(v: f64) -> String {
+        let mut out = Vec::new();
+        push_f64(&mut out, v);
+        String::from_utf8(out).unwrap()
+    }
+
+    #[test]
+    fn numbers_round_trip_and_non_finite_ones_are_empty() {
+        let mut state = 0x9e3779b97f4a7c15u64;
+        for k in 0..200_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            // Any bit pattern (subnormals, huge, tiny), then everyday magnitudes.
+            let v = if k % 2 == 0 {
+                f64::from_bits(state)
+            } else {
+                (state >> 11) as f64 / (1u64 << 53) as f64 * 10f64.powi(k % 25 - 12)
+            };
+            if !v.is_finite() {
+                continue;
+            }
+            let t = text(v);
+            assert_eq!(t.parse::<f64>().unwrap().to_bits(), v.to_bits(), "{t}");
+            // Shortest: Rust's own shortest representation has no more digits.
+            let digits = |s: &str| {
+                let mantissa = s.split(['e', 'E']).next().unwrap();
+                let d: String = mantissa.chars().filter(char::is_ascii_digit).collect();
+                d.trim_start_matches('0').trim_end_matches('0').len()
+            };
+            let std_text = format!("{v:e}");
+            assert!(digits(&t) <= digits(&std_text), "{t} vs {std_text}");
+        }
+        for v in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert_eq!(text(v), "");
+        }
+        assert_eq!(text(0.5), "0.5");
+        assert_eq!(text(-1.0), "-1.0");
+    }
 }

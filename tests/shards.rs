@@ -521,7 +521,10 @@ fn bad_shard_values_are_rejected_before_writing() {
     let s = write_study(tmp.path(), "study.toml", &small_study());
     let empty = tmp.path().join("empty");
     std::fs::create_dir(&empty).unwrap();
-    for (i, value) in ["0/4", "5/4", "abc", "3", "1/0", "-1/4"].into_iter().enumerate() {
+    for (i, value) in ["0/4", "5/4", "abc", "3", "1/0", "-1/4"]
+        .into_iter()
+        .enumerate()
+    {
         for out in [tmp.path().join(format!("out{i}")), empty.clone()] {
             let what = format!("--shard {value:?} --out {}", out.display());
             let o = run(&s, &out, &["--shard", value]);
