@@ -1,10 +1,11 @@
 //! The sweep engine: evaluates the grid points of a study in parallel and
 //! hands completed chunks, in grid order, to a sink. It knows no file format.
 
-use crate::response::{Evaluation, Evaluator};
-use crate::study::Study;
+use crate::response::{EvalOptions, Evaluation, Evaluator};
+use crate::study::{GridPoints, Study};
 use rayon::prelude::*;
 use std::ops::Range;
+use std::sync::Mutex;
 
 /// One evaluated grid point.
 #[derive(Debug, Clone, PartialEq)]
@@ -52,35 +53,86 @@ pub fn sweep<E: Send>(
 ) -> Result<SweepSummary, E> {
     let mut summary = SweepSummary::default();
     let chunk_size = chunk_size.max(1);
-    let chunk_at = |start: usize| {
-        (start < range.end)
-            .then(|| evaluate_chunk(study, start..(start + chunk_size).min(range.end)))
-    };
-    let mut current = chunk_at(range.start);
-    while let Some(chunk) = current {
-        let next_start = chunk.last().map_or(range.end, |r| r.index + 1);
-        let (written, next) = rayon::join(|| sink(&chunk), || chunk_at(next_start));
+    let chunk_range = |start: usize| start..(start + chunk_size).min(range.end);
+    let workers = Workers::new(study);
+    // Two buffers, reused: one is written while the other is filled, and
+    // no chunk pays for fresh pages.
+    let (mut current, mut next) = (Vec::new(), Vec::new());
+    workers.evaluate(chunk_range(range.start), &mut current);
+    while !current.is_empty() {
+        let next_start = current.last().map_or(range.end, |r| r.index + 1);
+        let (written, ()) = rayon::join(
+            || sink(&current),
+            || workers.evaluate(chunk_range(next_start), &mut next),
+        );
         written?;
-        summary.add(&chunk);
-        current = next;
+        summary.add(&current);
+        std::mem::swap(&mut current, &mut next);
     }
     Ok(summary)
 }
 
-/// Evaluates the points of `range` in parallel, in order.
-fn evaluate_chunk(study: &Study, range: Range<usize>) -> Vec<PointResult> {
-    let options = study.options;
-    let points = study.points();
-    range
-        .into_par_iter()
-        .map_init(
-            || Evaluator::with_options(options),
-            |ev, index| PointResult {
-                index,
-                evaluation: points.design(index).evaluate_with(ev),
+/// Points per parallel task: small enough that the threads finish a chunk
+/// together, large enough that taking the thread's evaluator is free.
+const BLOCK_POINTS: usize = 256;
+
+/// One [`Evaluator`] per thread of the current rayon pool, kept for the
+/// whole sweep so that the per-road precomputation is done once per thread.
+struct Workers<'a> {
+    points: GridPoints<'a>,
+    options: EvalOptions,
+    evaluators: Vec<Mutex<Evaluator>>,
+}
+
+impl<'a> Workers<'a> {
+    fn new(study: &'a Study) -> Self {
+        let options = study.options;
+        Workers {
+            points: study.points(),
+            options,
+            evaluators: (0..rayon::current_num_threads())
+                .map(|_| Mutex::new(Evaluator::with_options(options)))
+                .collect(),
+        }
+    }
+
+    /// Evaluates the points of `range` in parallel, in order, into `out`
+    /// (its allocation is reused).
+    fn evaluate(&self, range: Range<usize>, out: &mut Vec<PointResult>) {
+        // Every slot is overwritten below, in parallel: only a change of
+        // length (the first and the last chunk) costs a serial pass.
+        out.resize(
+            range.len(),
+            PointResult {
+                index: 0,
+                evaluation: Evaluation::Unstable,
             },
-        )
-        .collect()
+        );
+        out.par_chunks_mut(BLOCK_POINTS)
+            .enumerate()
+            .for_each(|(b, block)| {
+                let mut own = rayon::current_thread_index()
+                    .and_then(|i| self.evaluators.get(i))
+                    .and_then(|m| m.try_lock().ok());
+                // A thread of another pool gets an evaluator of its own.
+                let mut spare;
+                let ev = match own.as_deref_mut() {
+                    Some(ev) => ev,
+                    None => {
+                        spare = Evaluator::with_options(self.options);
+                        &mut spare
+                    }
+                };
+                let first = range.start + b * BLOCK_POINTS;
+                for (i, slot) in block.iter_mut().enumerate() {
+                    let index = first + i;
+                    *slot = PointResult {
+                        index,
+                        evaluation: self.points.design(index).evaluate_with(ev),
+                    };
+                }
+            });
+    }
 }
 
 /// The grid indices of shard `k` (1-based) of `n`: contiguous, in grid order,
