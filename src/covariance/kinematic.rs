@@ -59,20 +59,19 @@ impl KinematicQuarter {
         })
     }
 
+    /// The free entries `[a20, a22, a23, a30, a31, a32, a33]`.
+    fn entries(&self) -> [f64; 7] {
+        [
+            self.a20, self.a22, self.a23, self.a30, self.a31, self.a32, self.a33,
+        ]
+    }
+
     /// `det(sI − A) = s⁴ + c1 s³ + c2 s² + c3 s + c4`, as `[1, c1, c2, c3, c4]`.
     ///
     /// Eliminating `z = [z1, z2]` (`s z = K v`) leaves the 2×2 polynomial
     /// matrix `s² I − s A_vv − A_vz K` whose determinant this is.
     pub fn characteristic_polynomial(&self) -> [f64; 5] {
-        let Self {
-            a20,
-            a22,
-            a23,
-            a30,
-            a31,
-            a32,
-            a33,
-        } = *self;
+        let [a20, a22, a23, a30, a31, a32, a33] = self.entries();
         let t = a30 - a31;
         [
             1.0,
@@ -97,15 +96,7 @@ impl KinematicQuarter {
     /// (dividing by λ), so that no unknown is obtained as a small difference
     /// of large terms.
     pub fn shifted_solve(&self, lambda: f64, r: [f64; 4]) -> [f64; 4] {
-        let Self {
-            a20,
-            a22,
-            a23,
-            a30,
-            a31,
-            a32,
-            a33,
-        } = *self;
+        let [a20, a22, a23, a30, a31, a32, a33] = self.entries();
         let (d2, d3) = (a22 + lambda, a33 + lambda);
         if lambda.abs() <= self.frequency_scale() {
             let [x0, x1] = solve_array(
@@ -145,15 +136,7 @@ impl KinematicQuarter {
     /// poles stay within a few times the vehicle's frequency scale, where
     /// this elimination is accurate.
     pub fn sylvester_block(&self, m: [[f64; 2]; 2], r: [[f64; 4]; 2]) -> [[f64; 4]; 2] {
-        let Self {
-            a20,
-            a22,
-            a23,
-            a30,
-            a31,
-            a32,
-            a33,
-        } = *self;
+        let [a20, a22, a23, a30, a31, a32, a33] = self.entries();
         let mv = |v: [f64; 2]| {
             [
                 m[0][0] * v[0] + m[0][1] * v[1],
@@ -210,15 +193,7 @@ impl KinematicQuarter {
     /// then a 4×4 system for `u`, solved with row equilibration and partial
     /// pivoting.
     pub fn lyapunov(&self, s: &[f64; 16]) -> [f64; 16] {
-        let Self {
-            a20,
-            a22,
-            a23,
-            a30,
-            a31,
-            a32,
-            a33,
-        } = *self;
+        let [a20, a22, a23, a30, a31, a32, a33] = self.entries();
         let s = |i: usize, j: usize| s[i * 4 + j];
         let [p00, p01, p11, p30] = [0, 1, 2, 3].map(Affine::unknown);
         let p31 = Affine::constant(-0.5 * s(1, 1));
