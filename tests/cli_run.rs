@@ -6,6 +6,8 @@
 use regenopt::design::{Design, RoadLevel, RoadSpec};
 use regenopt::road::FilterFit;
 use regenopt::{actuator::Actuator, model::quarter::QuarterCar, Evaluation};
+mod common_run;
+use common_run::assert_success;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -35,15 +37,6 @@ fn run(study: &Path, out: &Path, extra: &[&str]) -> Output {
         .args(extra)
         .output()
         .expect("cannot start regenopt")
-}
-
-fn assert_success(o: &Output, what: &str) {
-    assert!(
-        o.status.success(),
-        "{what}: exit {:?}\nstderr: {}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stderr)
-    );
 }
 
 /// Splits a CSV without quoting (none of our fields need it) into rows.

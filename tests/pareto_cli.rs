@@ -47,9 +47,8 @@ self_powered = "power_mean >= 0"
 comfort = "a_w_rms <= 1.05 * baseline.a_w_rms"
 "#;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_regenopt"))
-}
+mod common_run;
+use common_run::{assert_refused as refused, bin, run, stderr_of, write_study as write_named};
 
 fn tmp() -> tempfile::TempDir {
     tempfile::tempdir().expect("temporary directory")
@@ -59,43 +58,13 @@ fn write_study(dir: &Path, text: &str) -> PathBuf {
     write_named(dir, "study.toml", text)
 }
 
-fn write_named(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-fn run(study: &Path, out: &Path, extra: &[&str]) -> Output {
-    bin()
-        .arg("run")
-        .arg(study)
-        .arg("--out")
-        .arg(out)
-        .arg("--quiet")
-        .args(extra)
-        .output()
-        .unwrap()
-}
-
+/// Asserts success; returns stderr (the summary lines).
 fn ok(o: &Output, what: &str) -> String {
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert!(o.status.success(), "{what} failed: {err}");
-    err
+    common_run::assert_success(o, what);
+    stderr_of(o)
 }
 
-/// Exit 2 with exactly one line `error: ...`; returns it.
-fn refused(o: &Output, what: &str) -> String {
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert_eq!(o.status.code(), Some(2), "{what}: {err}");
-    let line = err.trim_end_matches('\n');
-    assert!(
-        line.starts_with("error: ") && !line.contains('\n'),
-        "{what}: {err:?}"
-    );
-    line.to_string()
-}
-
-fn read(p: &Path) -> String {
+fn read_text(p: &Path) -> String {
     std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
@@ -149,7 +118,7 @@ fn weakly_better(a: &[f64], b: &[f64]) -> bool {
 }
 
 fn baseline_a_w(dir: &Path) -> String {
-    let text = read(&dir.join("pareto.toml"));
+    let text = read_text(&dir.join("pareto.toml"));
     let section = text.split("[baseline]").nth(1).expect("a [baseline] table");
     section
         .lines()
@@ -184,8 +153,8 @@ fn run_writes_the_exact_front_and_its_picture() {
     ] {
         assert!(err.contains(needle), "summary lacks {needle}: {err}");
     }
-    let points = Table::parse(&read(&out.join("points.csv")));
-    let front_text = read(&out.join("pareto.csv"));
+    let points = Table::parse(&read_text(&out.join("points.csv")));
+    let front_text = read_text(&out.join("pareto.csv"));
     let front = Table::parse(&front_text);
     assert_eq!(front.header, points.header, "same columns as points.csv");
     // Brute force over points.csv.
@@ -228,7 +197,7 @@ fn run_writes_the_exact_front_and_its_picture() {
     );
     assert!(err.contains(&summary_front), "{err}");
     // The picture: SVG text, both projections, axis labels with units, baseline.
-    let svg = read(&out.join("pareto.svg"));
+    let svg = read_text(&out.join("pareto.svg"));
     assert!(svg.starts_with("<svg"), "an SVG document");
     for needle in [
         "a_w_rms — Wk-weighted RMS body acceleration (m/s²)",
@@ -251,7 +220,7 @@ fn run_writes_the_exact_front_and_its_picture() {
     let other = dir.path().join("cli");
     std::fs::create_dir(&other).unwrap();
     let baseline = baseline_a_w(&out);
-    let o = bin()
+    let o = Command::new(bin())
         .arg("pareto")
         .arg(out.join("points.csv"))
         .args([
@@ -277,15 +246,15 @@ fn run_writes_the_exact_front_and_its_picture() {
     let err = ok(&o, "pareto");
     assert!(err.contains(&summary_front), "{err}");
     assert_eq!(
-        read(&other.join("front.csv")),
+        read_text(&other.join("front.csv")),
         front_text,
         "regenopt pareto = the run's pareto.csv"
     );
-    let svg = read(&other.join("front.svg"));
+    let svg = read_text(&other.join("front.svg"));
     assert!(svg.contains("power_mean — mean harvested power (W)"));
 
     // Objective order matters (the first sorts the file): comma lists work.
-    let o = bin()
+    let o = Command::new(bin())
         .arg("pareto")
         .arg(out.join("points.csv"))
         .args(["--max", "power_mean", "--min", "a_w_rms,tire_load_ratio"])
@@ -294,7 +263,7 @@ fn run_writes_the_exact_front_and_its_picture() {
         .output()
         .unwrap();
     ok(&o, "pareto by power");
-    let t = Table::parse(&read(&other.join("by_power.csv")));
+    let t = Table::parse(&read_text(&other.join("by_power.csv")));
     let powers: Vec<f64> = t
         .lines
         .iter()
@@ -323,7 +292,7 @@ fn shards_and_merge_write_the_same_front_as_a_single_run() {
         shards.push(d);
     }
     let merged = dir.path().join("merged");
-    let o = bin()
+    let o = Command::new(bin())
         .arg("merge")
         .args(shards.iter().rev())
         .arg("--out")
@@ -334,8 +303,8 @@ fn shards_and_merge_write_the_same_front_as_a_single_run() {
     assert!(err.contains("pareto front: "), "{err}");
     for f in ["points.csv", "pareto.csv", "pareto.svg", "pareto.toml"] {
         assert_eq!(
-            read(&merged.join(f)),
-            read(&single.join(f)),
+            read_text(&merged.join(f)),
+            read_text(&single.join(f)),
             "{f} differs after merge"
         );
     }
@@ -349,7 +318,7 @@ fn shards_and_merge_write_the_same_front_as_a_single_run() {
     let odd = dir.path().join("odd3");
     ok(&run(&other, &odd, &["--shard", "3/3"]), "odd shard");
     let out = dir.path().join("merged2");
-    let o = bin()
+    let o = Command::new(bin())
         .arg("merge")
         .arg(&shards[0])
         .arg(&shards[1])
@@ -372,8 +341,8 @@ fn refine_adds_feasible_off_grid_rows_that_dominate_grid_front_points() {
     let refined = dir.path().join("refined");
     let err = ok(&run(&study, &refined, &["--refine", "6"]), "run --refine");
     assert!(err.contains("refined 6 front points"), "{err}");
-    let grid_front = Table::parse(&read(&plain.join("pareto.csv")));
-    let t = Table::parse(&read(&refined.join("pareto.csv")));
+    let grid_front = Table::parse(&read_text(&plain.join("pareto.csv")));
+    let t = Table::parse(&read_text(&refined.join("pareto.csv")));
     assert_eq!(t.header.last().unwrap(), "refined");
     assert_eq!(
         &t.header[..t.header.len() - 1],
@@ -424,7 +393,7 @@ fn errors_are_one_line_and_write_nothing() {
     let points = out.join("points.csv");
     let target = dir.path().join("f.csv");
     let pareto = |args: &[&str]| {
-        bin()
+        Command::new(bin())
             .arg("pareto")
             .args(args)
             .arg("--out")
@@ -465,7 +434,7 @@ fn errors_are_one_line_and_write_nothing() {
         !target.exists() && !dir.path().join("f.svg").exists(),
         "nothing written"
     );
-    let o = bin()
+    let o = Command::new(bin())
         .arg("pareto")
         .arg(p)
         .args(["--min", "a_w_rms", "--out"])

@@ -1,8 +1,9 @@
-//! Helpers shared by `tests/resume.rs` and `tests/shards.rs`: study files in
-//! temporary directories, the real `regenopt` binary, the run manifest
-//! (`run.toml`) read as plain `key = value` lines, killing a run at a chosen
-//! moment, and byte comparisons that report the first difference instead of
-//! printing megabytes.
+//! Helpers shared by the command-line tests (`resume`, `shards`,
+//! `pareto_cli`, `cli_run`): study files in temporary directories, the real
+//! `regenopt` binary, the run manifest (`run.toml`) read as plain
+//! `key = value` lines, killing a run at a chosen moment, and byte
+//! comparisons that report the first difference instead of printing
+//! megabytes.
 
 #![allow(dead_code)]
 
