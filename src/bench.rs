@@ -2,7 +2,7 @@
 //! the benchmark cases are defined once, here.
 
 use crate::actuator::Actuator;
-use crate::covariance::lyapunov::LyapunovSolver;
+use crate::covariance::lyapunov::{LyapunovMethod, LyapunovPath, LyapunovSolver};
 use crate::design::{Design, RoadLevel, RoadSpec};
 use crate::engine::sweep;
 use crate::model::quarter::QuarterCar;
@@ -197,15 +197,21 @@ pub fn random_stable(n: usize, seed: u64) -> (Mat<f64>, Mat<f64>) {
     (a, q)
 }
 
-/// General Lyapunov solves per second at order n (one reused solver).
-pub fn lyapunov_rate(n: usize, budget: Duration) -> f64 {
+/// General Lyapunov solves per second at order n with `method` (one reused
+/// solver), and the path its solves took.
+pub fn lyapunov_rate(
+    n: usize,
+    method: LyapunovMethod,
+    budget: Duration,
+) -> (f64, Option<LyapunovPath>) {
     let (a, q) = random_stable(n, n as u64);
-    let mut solver = LyapunovSolver::new(n);
+    let mut solver = LyapunovSolver::with_method(n, method);
     let mut x = Mat::zeros(n, n);
-    rate(budget, |_| {
+    let r = rate(budget, |_| {
         solver
             .solve(a.as_ref(), q.as_ref(), x.as_mut())
             .expect("stable");
         black_box(&x);
-    })
+    });
+    (r, solver.last_path())
 }

@@ -292,13 +292,30 @@ fn bench(quick: bool, points: usize) -> Result<(), String> {
         ))?;
     }
     say(String::new())?;
-    say(
-        "| general Lyapunov solve (Bartels-Stewart on faer matrices), 1 thread | solves/s | µs/solve |".into(),
-    )?;
-    say("|---|---:|---:|".into())?;
+    say(format!(
+        "| general Lyapunov solve, 1 thread (best of {repeat}) | default solver µs/solve | path | Bartels–Stewart µs/solve | speed-up |"
+    ))?;
+    say("|---|---:|---|---:|---:|".into())?;
     for n in [4, 5, 8, 13, 14, 30, 60] {
-        let r = lyapunov_rate(n, budget);
-        say(format!("| n = {n} | {r:.0} | {:.2} |", 1e6 / r))?;
+        use regenopt::covariance::lyapunov::{LyapunovMethod, LyapunovPath};
+        let (mut auto, mut reference, mut path) = (0.0f64, 0.0f64, None);
+        // Interleaved, so that both see the same machine.
+        for _ in 0..repeat {
+            let (r, p) = lyapunov_rate(n, LyapunovMethod::Auto, budget / 2);
+            (auto, path) = (auto.max(r), p);
+            reference =
+                reference.max(lyapunov_rate(n, LyapunovMethod::BartelsStewart, budget / 2).0);
+        }
+        let path = match path {
+            Some(LyapunovPath::SignIteration) => "sign iteration",
+            _ => "Bartels–Stewart",
+        };
+        say(format!(
+            "| n = {n} | {:.2} | {path} | {:.2} | {:.2}x |",
+            1e6 / auto,
+            1e6 / reference,
+            auto / reference
+        ))?;
     }
     say(String::new())?;
     say(format!(

@@ -3,7 +3,9 @@
 //!
 //! Independent checks: the residual (computed in plain loops, in the
 //! original coordinates), the vectorised Kronecker system solved by faer's
-//! dense LU, and the closed-form energy balance of a quarter car.
+//! dense LU, the closed-form energy balance of a quarter car, and the two
+//! methods of the solver (sign iteration, Bartels–Stewart) against each
+//! other.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -14,7 +16,8 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;
 use regenopt::covariance::lyapunov::{
-    relative_residual, solve_lyapunov, spectral_abscissa, LyapunovError, LyapunovSolver,
+    relative_residual, solve_lyapunov, spectral_abscissa, LyapunovError, LyapunovMethod,
+    LyapunovPath, LyapunovSolver, STABILITY_TOLERANCE,
 };
 
 // ---------------------------------------------------------------------------
@@ -717,5 +720,164 @@ fn strided_views_match_contiguous_copies() {
             }
         }
         assert!(relative_residual(at.as_ref(), x1.as_ref(), q.as_ref()) < 1e-14);
+    }
+}
+
+// ---------------------------------------------------------------------------
+// The sign-iteration fast path and its fallback to Bartels–Stewart.
+
+/// Solves with `method`; returns the result and the path taken.
+fn solve_with(
+    method: LyapunovMethod,
+    a: &Mat<f64>,
+    q: &Mat<f64>,
+) -> (Result<Mat<f64>, LyapunovError>, Option<LyapunovPath>) {
+    let n = a.nrows();
+    let mut solver = LyapunovSolver::with_method(n, method);
+    let mut x = Mat::zeros(n, n);
+    let result = solver.solve(a.as_ref(), q.as_ref(), x.as_mut()).map(|()| x);
+    (result, solver.last_path())
+}
+
+/// `Z diag(blocks) Zᵀ` for a random orthogonal `Z`, where each block is a
+/// real eigenvalue `(re, 0)` or the 2×2 block of `re ± i·im`.
+fn with_spectrum(rng: &mut StdRng, spectrum: &[(f64, f64)]) -> Mat<f64> {
+    let n: usize = spectrum
+        .iter()
+        .map(|&(_, im)| if im == 0.0 { 1 } else { 2 })
+        .sum();
+    let mut t = Mat::<f64>::zeros(n, n);
+    let mut i = 0;
+    for &(re, im) in spectrum {
+        t[(i, i)] = re;
+        if im != 0.0 {
+            t[(i + 1, i + 1)] = re;
+            t[(i, i + 1)] = im;
+            t[(i + 1, i)] = -im;
+            i += 2;
+        } else {
+            i += 1;
+        }
+    }
+    let z = random_orthogonal(rng, n);
+    &z * &t * z.transpose()
+}
+
+#[test]
+fn sign_iteration_is_taken_and_agrees_with_bartels_stewart() {
+    let mut rng = StdRng::seed_from_u64(0x5eed_0101);
+    let mut cases: Vec<(String, Mat<f64>, Mat<f64>)> = Vec::new();
+    for &n in &SIZES {
+        let a = gershgorin_stable(&mut rng, n);
+        let q = gram(&normal_mat(&mut rng, n, 2.min(n)));
+        cases.push((format!("gershgorin n={n}"), a, q));
+        let a0 = nonnormal_stable(&mut rng, n, 1.0);
+        let a = badly_scaled(&mut rng, &a0, 3.0);
+        let q = gram(&normal_mat(&mut rng, n, n));
+        cases.push((format!("badly scaled n={n}"), a, q));
+    }
+    for &n in &[4usize, 5, 8, 13, 14, 30, 60] {
+        let (a, q) = regenopt::bench::random_stable(n, n as u64);
+        cases.push((format!("benchmark n={n}"), a, q));
+    }
+    for &c in &[200.0, 1500.0, 40_000.0] {
+        let (a, q) = quarter_car(c);
+        cases.push((format!("quarter car c={c}"), a, q));
+    }
+    for (name, a, q) in &cases {
+        let (fast, path) = solve_with(LyapunovMethod::Auto, a, q);
+        let fast = fast.unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(path, Some(LyapunovPath::SignIteration), "{name}");
+        let (reference, path) = solve_with(LyapunovMethod::BartelsStewart, a, q);
+        assert_eq!(path, Some(LyapunovPath::BartelsStewart), "{name}");
+        let reference = reference.unwrap();
+        let d = rel_diff(fast.as_ref(), reference.as_ref());
+        assert!(d <= 1e-12, "{name}: sign vs Bartels–Stewart {d:e}");
+        let res = relative_residual(a.as_ref(), fast.as_ref(), q.as_ref());
+        assert!(res <= 1e-13, "{name}: residual {res:e}");
+        assert_symmetric(fast.as_ref());
+    }
+}
+
+#[test]
+fn sign_iteration_matches_kronecker_reference() {
+    let mut rng = StdRng::seed_from_u64(0x5eed_0102);
+    for n in 1..=8 {
+        let a = gershgorin_stable(&mut rng, n);
+        let q = gram(&normal_mat(&mut rng, n, n));
+        let (x, path) = solve_with(LyapunovMethod::Auto, &a, &q);
+        assert_eq!(path, Some(LyapunovPath::SignIteration), "n={n}");
+        let xr = kronecker_solution(a.as_ref(), q.as_ref());
+        let d = rel_diff(x.unwrap().as_ref(), xr.as_ref());
+        assert!(d <= 1e-12, "n={n}: {d:e}");
+    }
+}
+
+#[test]
+fn doubtful_systems_fall_back_to_bartels_stewart() {
+    let mut rng = StdRng::seed_from_u64(0x5eed_0103);
+    let spectra: [(&str, Vec<(f64, f64)>); 4] = [
+        // α = −1e-9·ω: stable for Bartels–Stewart, but tr(X_I)·‖A‖ ~ 1e9.
+        (
+            "lightly damped pair",
+            vec![(-1e-9, 1.0), (-0.5, 0.0), (-2.0, 3.0), (-1.0, 0.0)],
+        ),
+        // A tiny real eigenvalue next to O(1) ones.
+        (
+            "tiny eigenvalue",
+            vec![(-1e-10, 0.0), (-1.0, 2.0), (-3.0, 0.0)],
+        ),
+        // One unstable eigenvalue.
+        ("unstable", vec![(0.3, 0.0), (-1.0, 2.0), (-2.0, 0.0)]),
+        // An unstable pair.
+        ("unstable pair", vec![(0.1, 5.0), (-1.0, 0.0), (-4.0, 1.0)]),
+    ];
+    for (name, spectrum) in &spectra {
+        let a = with_spectrum(&mut rng, spectrum);
+        let n = a.nrows();
+        let q = gram(&normal_mat(&mut rng, n, n));
+        let (auto, path) = solve_with(LyapunovMethod::Auto, &a, &q);
+        let (reference, _) = solve_with(LyapunovMethod::BartelsStewart, &a, &q);
+        match (auto, reference) {
+            (Ok(x), Ok(xr)) => {
+                assert_eq!(path, Some(LyapunovPath::BartelsStewart), "{name}");
+                // The same method on the same data: the same bits.
+                assert_eq!(rel_diff(x.as_ref(), xr.as_ref()), 0.0, "{name}");
+            }
+            (Err(e), Err(er)) => {
+                assert_eq!(e, er, "{name}");
+                assert!(matches!(e, LyapunovError::NotStable { .. }), "{name}: {e}");
+            }
+            (auto, reference) => panic!("{name}: {auto:?} vs {reference:?}"),
+        }
+    }
+}
+
+#[test]
+fn stability_margin_is_the_same_on_both_paths() {
+    // An eigenvalue pair at −ratio·STABILITY_TOLERANCE·‖A‖_F ± i, around
+    // the tolerance: the fast path must never accept it (Bartels–Stewart
+    // decides), whichever way the verdict goes.
+    let mut rng = StdRng::seed_from_u64(0x5eed_0104);
+    let q = gram(&normal_mat(&mut rng, 5, 5));
+    for &ratio in &[0.1, 0.5, 2.0, 10.0, 1e3] {
+        let z_rng = rng.clone();
+        let spectrum = |re: f64| [(re, 1.0), (-1.0, 0.0), (-2.0, 0.5)];
+        let norm = fro(with_spectrum(&mut z_rng.clone(), &spectrum(0.0)).as_ref());
+        let a = with_spectrum(
+            &mut z_rng.clone(),
+            &spectrum(-ratio * STABILITY_TOLERANCE * norm),
+        );
+        let (auto, path) = solve_with(LyapunovMethod::Auto, &a, &q);
+        let (reference, _) = solve_with(LyapunovMethod::BartelsStewart, &a, &q);
+        match (auto, reference) {
+            (Ok(_), Ok(_)) => {
+                assert_eq!(path, Some(LyapunovPath::BartelsStewart), "ratio {ratio}")
+            }
+            (Err(e), Err(er)) => assert_eq!(e, er, "ratio {ratio}"),
+            (auto, reference) => panic!("ratio {ratio}: {auto:?} vs {reference:?}"),
+        }
+        rng = z_rng;
+        let _: f64 = rng.random();
     }
 }

@@ -11,6 +11,21 @@
 //!
 //! # Method
 //!
+//! Two methods share the balancing step. [`LyapunovMethod::Auto`] (the
+//! default) first tries the scaled Newton iteration for the matrix sign
+//! function on the balanced equation (dense, vectorisable loops: one
+//! Gauss–Jordan inversion and a few matrix products per step, about 5
+//! steps). Its result is accepted only with a certificate: convergence of
+//! the iterates to `−I`, a bound on `tr(X_I) · ‖A_b‖_F` (where
+//! `A X_I + X_I Aᵀ + I = 0`) that proves a stability margin far inside
+//! [`STABILITY_TOLERANCE`] and keeps the fast path to well-conditioned
+//! equations, and a relative residual of at most 1e-13 (see the private
+//! `sign_iteration` module for the details). Anything else (an unstable,
+//! marginal or ill-conditioned `A`) falls back to Bartels–Stewart, which
+//! also gives the stability verdict. [`LyapunovSolver::last_path`] tells
+//! which one produced a solution. [`LyapunovMethod::BartelsStewart`] skips
+//! the fast path.
+//!
 //! Bartels–Stewart on a real Schur form, entirely in real arithmetic:
 //!
 //! 1. **Balancing.** `A_b = D⁻¹ A D` with `D` a diagonal of powers of two
@@ -45,18 +60,44 @@
 //! 5. `X = D U Y Uᵀ D`, of which only the upper triangle is computed and
 //!    then mirrored (exactly symmetric).
 //!
-//! The stages are compiled twice, for the x86-64 baseline (SSE2) and with
-//! AVX2, and the AVX2 version is used when the CPU has it (detected once
-//! in [`LyapunovSolver::new`]). FMA is not used and no reduction depends on
-//! the vector width, so both give bit-identical results.
+//! The stages are compiled three times, for the x86-64 baseline (SSE2),
+//! with AVX2 and with AVX-512F, and the best version the CPU has is used
+//! (detected once in [`LyapunovSolver::new`]). FMA is not used and no
+//! reduction depends on the vector width, so all give bit-identical
+//! results.
 //!
 //! No eigendecomposition is used at any point, so (near-)defective `A`
-//! (critically damped modes) is handled with full backward stability.
+//! (critically damped modes) is handled without loss: the sign function is
+//! defined and its Newton iteration converges for defective `A` too.
 //!
 //! Nothing here spawns threads, and [`LyapunovSolver::solve`] works entirely
 //! in workspace allocated by [`LyapunovSolver::new`].
 
 use faer::{Mat, MatMut, MatRef};
+
+use super::sign_iteration::{self, SignWorkspace};
+use super::Simd;
+
+/// Which method [`LyapunovSolver::solve`] uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LyapunovMethod {
+    /// The scaled Newton sign iteration where it certifies its own
+    /// accuracy (well-conditioned, clearly stable `A`, small residual),
+    /// Bartels–Stewart otherwise. See the module documentation.
+    #[default]
+    Auto,
+    /// Always Bartels–Stewart on the real Schur form.
+    BartelsStewart,
+}
+
+/// Which method produced the last solution of a [`LyapunovSolver`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LyapunovPath {
+    /// The sign iteration's result was accepted.
+    SignIteration,
+    /// Bartels–Stewart (by choice, or because the sign iteration declined).
+    BartelsStewart,
+}
 
 /// Relative stability margin used by [`LyapunovSolver::solve`].
 ///
@@ -117,11 +158,17 @@ pub struct LyapunovSolver {
     scale: Vec<f64>,
     /// Start index of every diagonal block of `R` (plus `n` as sentinel).
     blocks: Vec<usize>,
-    /// Whether the CPU supports AVX2 (detected once in `new`): the same
-    /// code is then compiled with 256-bit vectors. No FMA is enabled, and
-    /// no reduction depends on the vector width, so both paths give
-    /// bit-identical results.
-    avx2: bool,
+    /// Workspace of the sign-iteration fast path.
+    sign: SignWorkspace,
+    /// Method used by `solve`.
+    method: LyapunovMethod,
+    /// Path of the last successful solve.
+    last_path: Option<LyapunovPath>,
+    /// Instruction-set level (detected once in `new`): the same code is
+    /// compiled for the baseline, AVX2 and AVX-512F. No FMA is enabled, and
+    /// no reduction depends on the vector width, so all give bit-identical
+    /// results.
+    simd: Simd,
 }
 
 impl std::fmt::Debug for LyapunovSolver {
@@ -139,19 +186,14 @@ struct SchurInfo {
     norm_balanced: f64,
 }
 
-#[cfg(target_arch = "x86_64")]
-fn detect_avx2() -> bool {
-    std::arch::is_x86_feature_detected!("avx2")
-}
-
-#[cfg(not(target_arch = "x86_64"))]
-fn detect_avx2() -> bool {
-    false
-}
-
 impl LyapunovSolver {
-    /// Allocates a solver for `n × n` systems.
+    /// Allocates a solver for `n × n` systems ([`LyapunovMethod::Auto`]).
     pub fn new(n: usize) -> Self {
+        Self::with_method(n, LyapunovMethod::Auto)
+    }
+
+    /// Allocates a solver for `n × n` systems using `method`.
+    pub fn with_method(n: usize, method: LyapunovMethod) -> Self {
         Self {
             n,
             h: vec![0.0; n * n],
@@ -163,13 +205,22 @@ impl LyapunovSolver {
             wv: vec![0.0; n],
             scale: vec![1.0; n],
             blocks: Vec::with_capacity(n + 1),
-            avx2: detect_avx2(),
+            sign: SignWorkspace::new(n),
+            method,
+            last_path: None,
+            simd: Simd::detect(),
         }
     }
 
     /// Dimension `n` the solver was built for.
     pub fn dim(&self) -> usize {
         self.n
+    }
+
+    /// Which method produced the last successful solve (`None` before the
+    /// first one, and for `n = 0`).
+    pub fn last_path(&self) -> Option<LyapunovPath> {
+        self.last_path
     }
 
     /// Solves `A X + X Aᵀ + Q = 0` into `x` (`n × n`).
@@ -208,7 +259,25 @@ impl LyapunovSolver {
     /// The solve once `A` is in `self.h` and `Q` in `self.y` (both finite,
     /// `n >= 1`).
     fn solve_loaded(&mut self, x: MatMut<'_, f64>) -> Result<(), LyapunovError> {
-        let info = self.schur_loaded()?;
+        let n = self.n;
+        let norm_balanced = balance_stage(self.simd, n, &mut self.h, &mut self.scale);
+        if self.method == LyapunovMethod::Auto
+            && sign_iteration::solve_balanced(
+                self.simd,
+                &mut self.sign,
+                &self.h,
+                &self.y,
+                &self.scale,
+                norm_balanced,
+                &mut self.w,
+            )
+            .is_ok()
+        {
+            write_unbalanced(n, &self.w, &self.scale, x);
+            self.last_path = Some(LyapunovPath::SignIteration);
+            return Ok(());
+        }
+        let info = self.schur_balanced(norm_balanced)?;
         // Written so that a NaN abscissa is rejected too.
         let threshold = -STABILITY_TOLERANCE * info.norm_balanced;
         if info.max_real_part.partial_cmp(&threshold) != Some(std::cmp::Ordering::Less) {
@@ -217,6 +286,7 @@ impl LyapunovSolver {
             });
         }
         self.solve_from_schur(x);
+        self.last_path = Some(LyapunovPath::BartelsStewart);
         Ok(())
     }
 
@@ -231,17 +301,22 @@ impl LyapunovSolver {
 
     /// [`Self::schur`] with `A` already copied into `self.h`.
     fn schur_loaded(&mut self) -> Result<SchurInfo, LyapunovError> {
+        let norm_balanced = balance_stage(self.simd, self.n, &mut self.h, &mut self.scale);
+        self.schur_balanced(norm_balanced)
+    }
+
+    /// [`Self::schur_loaded`] with `self.h` already balanced.
+    fn schur_balanced(&mut self, norm_balanced: f64) -> Result<SchurInfo, LyapunovError> {
         let n = self.n;
-        let norm_balanced = reduce_stage(
-            self.avx2,
+        hessenberg_stage(
+            self.simd,
             n,
             &mut self.h,
-            &mut self.scale,
             &mut self.tau,
             &mut self.wv,
             &mut self.u,
         );
-        francis_stage(self.avx2, n, &mut self.h, &mut self.u)
+        francis_stage(self.simd, n, &mut self.h, &mut self.u)
             .map_err(|()| LyapunovError::NoConvergence)?;
 
         // Zero everything below the quasi-triangular structure.
@@ -294,7 +369,7 @@ impl LyapunovSolver {
     /// and `Q` in `self.y`.
     fn solve_from_schur(&mut self, x: MatMut<'_, f64>) {
         transform_solve_stage(
-            self.avx2,
+            self.simd,
             self.n,
             &self.h,
             &self.u,
@@ -308,57 +383,19 @@ impl LyapunovSolver {
     }
 }
 
-/// Defines `fn $name(avx2: bool, args…)` running `body` compiled either for
-/// the baseline target or, when `avx2` is true, with AVX2 enabled (the same
-/// source; everything the body calls is `#[inline(always)]`, so it is all
-/// compiled for the chosen instruction set). No FMA is enabled, and no
-/// reduction depends on the vector width, so both give bit-identical
-/// results.
-macro_rules! multiversioned {
-    ($(#[$meta:meta])* fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? $body:block) => {
-        $(#[$meta])*
-        #[allow(clippy::too_many_arguments)]
-        fn $name(avx2: bool, $($arg: $ty),*) $(-> $ret)? {
-            #[inline(always)]
-            fn imp<const AVX2: bool>($($arg: $ty),*) $(-> $ret)? $body
-            #[inline(never)]
-            fn imp_baseline($($arg: $ty),*) $(-> $ret)? {
-                imp::<false>($($arg),*)
-            }
-            #[cfg(target_arch = "x86_64")]
-            #[target_feature(enable = "avx2")]
-            #[inline(never)]
-            fn imp_avx2($($arg: $ty),*) $(-> $ret)? {
-                imp::<true>($($arg),*)
-            }
-            #[cfg(target_arch = "x86_64")]
-            if avx2 {
-                // SAFETY: `avx2` is only true when AVX2 support was
-                // detected at run time (`LyapunovSolver::new`).
-                return unsafe { imp_avx2($($arg),*) };
-            }
-            let _ = avx2;
-            imp_baseline($($arg),*)
-        }
-    };
+multiversioned! {
+    /// Balancing; returns `‖A_b‖_F`.
+    fn balance_stage(n: usize, h: &mut [f64], scale: &mut [f64]) -> f64 {
+        balance(n, h, scale);
+        norm2(h)
+    }
 }
 
 multiversioned! {
-    /// Balancing, Hessenberg reduction and its orthogonal factor (into
-    /// `u`); returns `‖A_b‖_F`.
-    fn reduce_stage(
-        n: usize,
-        h: &mut [f64],
-        scale: &mut [f64],
-        tau: &mut [f64],
-        wv: &mut [f64],
-        u: &mut [f64],
-    ) -> f64 {
-        balance(n, h, scale);
-        let norm_balanced = norm2(h);
+    /// Hessenberg reduction and its orthogonal factor (into `u`).
+    fn hessenberg_stage(n: usize, h: &mut [f64], tau: &mut [f64], wv: &mut [f64], u: &mut [f64]) {
         hessenberg(n, h, tau, wv);
         form_hessenberg_q(n, h, tau, u);
-        norm_balanced
     }
 }
 
@@ -398,7 +435,7 @@ fn transform_solve(
     ut: &mut [f64],
     y: &mut [f64],
     w: &mut [f64],
-    mut x: MatMut<'_, f64>,
+    x: MatMut<'_, f64>,
 ) {
     // w = Q_b = D⁻¹ sym(Q) D⁻¹ (exactly symmetric).
     for j in 0..n {
@@ -418,8 +455,13 @@ fn transform_solve(
     // X_b = (U Y) Uᵀ, upper triangle only.
     mul_nn(n, y, u, w, None);
     mul_nn(n, w, y, ut, Some(1));
-    // X = D X_b D, exactly symmetric.
-    let w = &*w;
+    write_unbalanced(n, w, scale, x);
+}
+
+/// `x = D X_b D` (exactly symmetric) from the upper triangle of `X_b` in
+/// `w` (column-major, leading dimension `n`).
+#[inline(always)]
+fn write_unbalanced(n: usize, w: &[f64], scale: &[f64], mut x: MatMut<'_, f64>) {
     for j in 0..n {
         let value = |i: usize| {
             let v = if i <= j { w[i + n * j] } else { w[j + n * i] };
@@ -1962,7 +2004,7 @@ mod tests {
     }
 
     #[test]
-    fn baseline_and_avx2_paths_agree_bitwise() {
+    fn all_instruction_set_levels_agree_bitwise() {
         let mut rng = Lcg(5);
         for &n in &[1usize, 2, 3, 4, 5, 7, 8, 13, 14, 30] {
             let mut a = random(n, &mut rng);
@@ -1971,19 +2013,34 @@ mod tests {
             }
             let b = random(n, &mut rng);
             let q = &b * b.transpose();
-            let mut base = LyapunovSolver::new(n);
-            base.avx2 = false;
-            let mut x0 = Mat::zeros(n, n);
-            base.solve(a.as_ref(), q.as_ref(), x0.as_mut()).unwrap();
-            let mut fast = LyapunovSolver::new(n);
-            let mut x1 = Mat::zeros(n, n);
-            fast.solve(a.as_ref(), q.as_ref(), x1.as_mut()).unwrap();
-            for j in 0..n {
-                for i in 0..n {
-                    assert_eq!(x0[(i, j)].to_bits(), x1[(i, j)].to_bits(), "n = {n}");
+            for method in [LyapunovMethod::Auto, LyapunovMethod::BartelsStewart] {
+                let solve_at = |simd: Simd| {
+                    let mut solver = LyapunovSolver::with_method(n, method);
+                    solver.simd = simd;
+                    let mut x = Mat::zeros(n, n);
+                    solver.solve(a.as_ref(), q.as_ref(), x.as_mut()).unwrap();
+                    x
+                };
+                let x0 = solve_at(Simd::Baseline);
+                let levels: &[Simd] = match Simd::detect() {
+                    Simd::Avx512 => &[Simd::Avx2, Simd::Avx512],
+                    Simd::Avx2 => &[Simd::Avx2],
+                    Simd::Baseline => &[],
+                };
+                for &level in levels {
+                    let x1 = solve_at(level);
+                    for j in 0..n {
+                        for i in 0..n {
+                            assert_eq!(
+                                x0[(i, j)].to_bits(),
+                                x1[(i, j)].to_bits(),
+                                "n = {n}, {method:?}, {level:?}"
+                            );
+                        }
+                    }
                 }
+                assert!(relative_residual(a.as_ref(), x0.as_ref(), q.as_ref()) < 1e-14);
             }
-            assert!(relative_residual(a.as_ref(), x0.as_ref(), q.as_ref()) < 1e-14);
         }
     }
 

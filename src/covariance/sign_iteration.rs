@@ -1,0 +1,689 @@
+//! Lyapunov solve by the scaled Newton iteration for the matrix sign
+//! function: the fast path of [`super::lyapunov::LyapunovSolver`].
+//!
+//! For Hurwitz `A`, the block matrix `Z = [A, Q; 0, −Aᵀ]` has
+//! `sign(Z) = [−I, 2X; 0, I]`, where `A X + X Aᵀ + Q = 0` (Roberts 1971).
+//! Newton's iteration `Z ← (Z/c + c Z⁻¹)/2` keeps the block structure and
+//! reads, on the blocks,
+//!
+//! ```text
+//! A ← (A/c + c A⁻¹)/2,        Q ← (Q/c + c A⁻¹ Q A⁻ᵀ)/2,
+//! ```
+//!
+//! so that `A_k → −I` and `Q_k → 2X`, quadratically once close. `c =
+//! |det A_k|^{1/n}` (determinant scaling, Byers 1987) until
+//! `‖A_k + I‖_F ≤ 1e-2`, then `c = 1` so that the final convergence stays
+//! quadratic (Higham, *Functions of Matrices*, §5.5). A step costs one
+//! Gauss–Jordan inversion and two matrix products, all dense vectorisable
+//! loops; once `E = A_k + I` is small the inversion is replaced by the
+//! Neumann series `A_k⁻¹ = −(I + E + E² + …)`, cut where the rest is below
+//! rounding. A well-conditioned n = 14 system takes three inversions, one
+//! series step and one last step.
+//!
+//! The iteration is only trusted where it is as good as Bartels–Stewart.
+//! While scaling is on it carries a second right-hand side, `P_0 = I`,
+//! whose limit is `2 X_I` with `A X_I + X_I Aᵀ + I = 0` (once scaling is
+//! off, each step leaves `P` within `O(‖A_k + I‖)` of that limit, closer
+//! than the bound below needs). For Hurwitz `A`, `‖X_I‖₂ ≥ 1/(2|α(A)|)`
+//! (`α` the spectral abscissa), and `‖X_I‖` bounds the norm of the inverse
+//! Lyapunov operator from below. A solution is accepted only if
+//!
+//! 1. every inversion had a nonzero, finite pivot and `A_k` reached `−I`
+//!    within [`MAX_ITERATIONS`] steps (so `A` has no eigenvalue in the
+//!    closed right half plane; iterates that settle elsewhere are declined
+//!    at once);
+//! 2. `tr(X_I) · ‖A_b‖_F ≤` [`CONDITION_LIMIT`], which implies
+//!    `α(A) ≤ −‖A_b‖_F / (2 · CONDITION_LIMIT)`, far inside the stability
+//!    margin of [`super::lyapunov::STABILITY_TOLERANCE`], and keeps the
+//!    fast path to well-conditioned equations;
+//! 3. its relative residual `‖A X + X Aᵀ + Q‖_F / (2‖A‖_F‖X‖_F + ‖Q‖_F)`
+//!    (balanced coordinates) is at most [`RESIDUAL_LIMIT`].
+//!
+//! Otherwise the caller falls back to Bartels–Stewart, which also gives
+//! the exact stability verdict.
+//!
+//! Storage: all matrices are column-major with a leading dimension `ld`,
+//! `n` rounded up to a multiple of 4, the padding rows kept at zero, so
+//! that every column is a whole number of vectors.
+
+/// Iteration cap: with determinant scaling, the problems the certificate
+/// accepts converge in 5–10 steps; needing more means eigenvalues close to
+/// the imaginary axis, which Bartels–Stewart handles better.
+pub(super) const MAX_ITERATIONS: usize = 16;
+
+/// Largest accepted `tr(X_I) · ‖A_b‖_F` (see the module documentation).
+pub(super) const CONDITION_LIMIT: f64 = 1e8;
+
+/// Largest accepted relative residual of the solution.
+pub(super) const RESIDUAL_LIMIT: f64 = 1e-13;
+
+/// `‖A_k + I‖_F` below which scaling is switched off.
+const UNSCALED_BELOW: f64 = 1e-2;
+
+/// `‖A_k + I‖_F` at the start of a step below which that step is the last:
+/// the error of the iterates is squared by each step, so it leaves them at
+/// rounding level. `A_k⁻¹` is then `−(I + E)` with `E = A_k + I`, to
+/// `O(‖E‖²)`, below rounding.
+const LAST_STEP_BELOW: f64 = 1e-8;
+
+/// `‖A_{k+1} − A_k‖_F` below which the iterates count as settled: a sign
+/// iterate that moves this little is within about as much of its limit,
+/// an involution `S`; `‖S + I‖_F ≥ 2` unless `S = −I`.
+const SETTLED_STEP: f64 = 1e-6;
+
+/// `‖A_k + I‖_F` below which `A_k⁻¹ = −(I + E + E²) + O(‖E‖³)` (one
+/// product) replaces the inversion: `O(‖E‖³)` is then below rounding.
+const SERIES_BELOW: f64 = 4e-6;
+
+/// Why the sign iteration declined to give a solution.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Declined {
+    /// An iterate had a zero or non-finite pivot.
+    Singular,
+    /// `A_k` did not reach `−I` within [`MAX_ITERATIONS`] steps.
+    NoConvergence,
+    /// `A_k` settled on a sign other than `−I`: `A` has an eigenvalue in
+    /// the right half plane.
+    RightHalfPlane,
+    /// `tr(X_I) · ‖A_b‖_F` exceeded [`CONDITION_LIMIT`].
+    IllConditioned,
+    /// The relative residual exceeded [`RESIDUAL_LIMIT`].
+    Residual,
+}
+
+/// Workspace of the sign iteration for `n × n` systems.
+#[derive(Clone)]
+pub(super) struct SignWorkspace {
+    n: usize,
+    /// Leading dimension: `n` rounded up to a multiple of 4.
+    ld: usize,
+    /// `A_b`.
+    a0: Vec<f64>,
+    /// `Q_b`.
+    q0: Vec<f64>,
+    /// The iterate `A_k`.
+    a: Vec<f64>,
+    /// `A_k⁻¹`.
+    inv: Vec<f64>,
+    /// `A_k⁻¹ R A_k⁻ᵀ` for one block `R`.
+    y: Vec<f64>,
+    /// `[Q_k | P_k]`, `ld × 2n`.
+    rhs: Vec<f64>,
+    /// `A_k⁻¹ [Q_k | P_k]`, `ld × 2n`; later `A_b X_b`.
+    w: Vec<f64>,
+    /// Scratch of the inversion (pivot row and mask), `2 ld`.
+    col: Vec<f64>,
+    /// Row interchanges of the inversion.
+    perm: Vec<usize>,
+}
+
+impl SignWorkspace {
+    pub(super) fn new(n: usize) -> Self {
+        let ld = n.next_multiple_of(4);
+        Self {
+            n,
+            ld,
+            a0: vec![0.0; ld * n],
+            q0: vec![0.0; ld * n],
+            a: vec![0.0; ld * n],
+            inv: vec![0.0; ld * n],
+            y: vec![0.0; ld * n],
+            rhs: vec![0.0; ld * 2 * n],
+            w: vec![0.0; ld * 2 * n],
+            col: vec![0.0; 2 * ld],
+            perm: vec![0; n],
+        }
+    }
+}
+
+multiversioned! {
+    /// Solves `A_b X_b + X_b A_bᵀ + Q_b = 0` by the sign iteration, where
+    /// `a_b` is the balanced `A_b` (`n × n`, leading dimension `n`),
+    /// `Q_b = D⁻¹ sym(Q) D⁻¹` with `q` the raw `Q` and `scale` the diagonal
+    /// of `D`, and `norm_a = ‖A_b‖_F`. On success the upper triangle of
+    /// `x_b` (leading dimension `n`) holds `X_b`; on `Err`, `x_b` is
+    /// untouched.
+    pub(super) fn solve_balanced(
+        ws: &mut SignWorkspace,
+        a_b: &[f64],
+        q: &[f64],
+        scale: &[f64],
+        norm_a: f64,
+        x_b: &mut [f64],
+    ) -> Result<(), Declined> {
+        load(ws, a_b, q, scale);
+        iterate(ws)?;
+        accept(ws, norm_a)?;
+        let (n, ld) = (ws.n, ws.ld);
+        for j in 0..n {
+            for i in 0..=j {
+                x_b[i + n * j] = 0.5 * ws.rhs[i + ld * j];
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Fills `a0`, `a`, `q0` and `rhs = [Q_b | I]`.
+#[inline(always)]
+fn load(ws: &mut SignWorkspace, a_b: &[f64], q: &[f64], scale: &[f64]) {
+    let (n, ld) = (ws.n, ws.ld);
+    for j in 0..n {
+        ws.a0[ld * j..ld * j + n].copy_from_slice(&a_b[n * j..n * (j + 1)]);
+        for i in 0..=j {
+            let v = 0.5 * (q[i + n * j] + q[j + n * i]) / (scale[i] * scale[j]);
+            ws.q0[i + ld * j] = v;
+            ws.q0[j + ld * i] = v;
+        }
+    }
+    ws.a.copy_from_slice(&ws.a0);
+    let (qk, pk) = ws.rhs.split_at_mut(ld * n);
+    qk.copy_from_slice(&ws.q0);
+    pk.fill(0.0);
+    for i in 0..n {
+        pk[i + ld * i] = 1.0;
+    }
+}
+
+/// Runs the Newton iteration on `a` and `rhs` until `a = −I` to rounding.
+///
+/// `P` is only carried while scaling is on: from then on each step leaves
+/// it within `O(‖A_k + I‖_F)` (relative) of its limit, already far closer
+/// than the certificate needs. The last step, taken once
+/// `‖A_k + I‖_F ≤ LAST_STEP_BELOW`, uses `A_k⁻¹ = −(2I + A_k) + O(‖A_k + I‖²)`
+/// instead of an inversion: the neglected term is below rounding.
+#[inline(always)]
+fn iterate(ws: &mut SignWorkspace) -> Result<(), Declined> {
+    let mut distance = f64::INFINITY;
+    for _ in 0..MAX_ITERATIONS {
+        if distance <= LAST_STEP_BELOW {
+            inverse_near_minus_identity(ws, false);
+            update_rhs(ws, 1.0, 1);
+            return Ok(());
+        }
+        if distance <= SERIES_BELOW {
+            inverse_near_minus_identity(ws, true);
+            update_rhs(ws, 1.0, 1);
+            distance = update_a(ws, 1.0).0;
+            continue;
+        }
+        ws.inv.copy_from_slice(&ws.a);
+        let log2_det = invert_in_place(ws.n, ws.ld, &mut ws.inv, &mut ws.perm, &mut ws.col)
+            .ok_or(Declined::Singular)?;
+        let step;
+        if distance > UNSCALED_BELOW {
+            let c = (log2_det / ws.n as f64).exp2();
+            update_rhs(ws, c, 2);
+            (distance, step) = update_a(ws, c);
+        } else {
+            update_rhs(ws, 1.0, 1);
+            (distance, step) = update_a(ws, 1.0);
+        }
+        if !distance.is_finite() {
+            return Err(Declined::Singular);
+        }
+        // Converged, but not to −I (whose distance would be tiny).
+        if step <= SETTLED_STEP && distance > 0.5 {
+            return Err(Declined::RightHalfPlane);
+        }
+    }
+    Err(Declined::NoConvergence)
+}
+
+/// `inv = −(I + E)`, or `−(I + E + E²)` with `second_order`, where
+/// `E = A_k + I`: the Neumann series of `A_k⁻¹ = −(I − E)⁻¹`.
+#[inline(always)]
+fn inverse_near_minus_identity(ws: &mut SignWorkspace, second_order: bool) {
+    let (n, ld) = (ws.n, ws.ld);
+    // inv = E.
+    for (j, (ij, aj)) in ws
+        .inv
+        .chunks_exact_mut(ld)
+        .zip(ws.a.chunks_exact(ld))
+        .enumerate()
+    {
+        ij.copy_from_slice(aj);
+        ij[j] += 1.0;
+    }
+    if second_order {
+        // y = E², then inv = −(I + E + E²).
+        product(ld, n, n, &mut ws.y, &ws.inv, &ws.inv, 1, ld);
+        for (v, &e2) in ws.inv.iter_mut().zip(&ws.y) {
+            *v = -(*v + e2);
+        }
+    } else {
+        for v in ws.inv.iter_mut() {
+            *v = -*v;
+        }
+    }
+    for j in 0..n {
+        ws.inv[j + ld * j] -= 1.0;
+    }
+}
+
+/// `R ← (R/c + c A⁻¹ R A⁻ᵀ)/2` for the first `blocks` (1 or 2) of
+/// `[Q | P]`. The blocks stay symmetric only to rounding; [`accept`]
+/// symmetrises the result.
+#[inline(always)]
+fn update_rhs(ws: &mut SignWorkspace, c: f64, blocks: usize) {
+    let (n, ld) = (ws.n, ws.ld);
+    let block = ld * n;
+    // W = A⁻¹ [Q | P]: W[:, j] = Σ_k A⁻¹[:, k] R[k, j].
+    product(ld, n, n * blocks, &mut ws.w, &ws.inv, &ws.rhs, 1, ld);
+    let (old_weight, new_weight) = (0.5 / c, 0.5 * c);
+    for (wb, rb) in ws.w[..block * blocks]
+        .chunks_exact(block)
+        .zip(ws.rhs.chunks_exact_mut(block))
+    {
+        // Y = W A⁻ᵀ: Y[:, j] = Σ_k W[:, k] A⁻¹[j, k].
+        product(ld, n, n, &mut ws.y, wb, &ws.inv, ld, 1);
+        for (r, y) in rb.chunks_exact_mut(4).zip(ws.y.chunks_exact(4)) {
+            for l in 0..4 {
+                r[l] = r[l] * old_weight + y[l] * new_weight;
+            }
+        }
+    }
+}
+
+/// `A ← (A/c + c A⁻¹)/2`; returns `‖A + I‖_F` and the size of the step,
+/// `‖A_new − A_old‖_F`.
+#[inline(always)]
+fn update_a(ws: &mut SignWorkspace, c: f64) -> (f64, f64) {
+    let n = ws.n;
+    let (old_weight, new_weight) = (0.5 / c, 0.5 * c);
+    let (mut distance2, mut step2) = (0.0, 0.0);
+    for (j, (aj, ij)) in
+        ws.a.chunks_exact_mut(ws.ld)
+            .zip(ws.inv.chunks_exact(ws.ld))
+            .enumerate()
+    {
+        for (i, (a, &v)) in aj[..n].iter_mut().zip(&ij[..n]).enumerate() {
+            let new = *a * old_weight + v * new_weight;
+            let d = if i == j { new + 1.0 } else { new };
+            distance2 += d * d;
+            step2 += (new - *a) * (new - *a);
+            *a = new;
+        }
+    }
+    (distance2.sqrt(), step2.sqrt())
+}
+
+/// Checks the conditioning bound and the residual of `X_b = Q_∞ / 2`.
+#[inline(always)]
+fn accept(ws: &mut SignWorkspace, norm_a: f64) -> Result<(), Declined> {
+    let (n, ld) = (ws.n, ws.ld);
+    // Q_∞ exactly symmetric, from its upper triangle.
+    for j in 0..n {
+        for i in 0..j {
+            ws.rhs[j + ld * i] = ws.rhs[i + ld * j];
+        }
+    }
+    let (xq, xp) = ws.rhs.split_at(ld * n);
+    // tr(X_I) = tr(P_∞)/2.
+    let trace_xi: f64 = (0..n).map(|i| 0.5 * xp[i + ld * i]).sum();
+    // Written so that NaN is declined too.
+    if (trace_xi * norm_a).partial_cmp(&CONDITION_LIMIT) != Some(std::cmp::Ordering::Less) {
+        return Err(Declined::IllConditioned);
+    }
+    // M = A_b Q_∞ = 2 A_b X_b, then R = (M + Mᵀ)/2 + Q_b.
+    product(ld, n, n, &mut ws.w, &ws.a0, xq, 1, ld);
+    let (mut r2, mut x2, mut q2) = (0.0, 0.0, 0.0);
+    for j in 0..n {
+        for i in 0..n {
+            let r = 0.5 * (ws.w[i + ld * j] + ws.w[j + ld * i]) + ws.q0[i + ld * j];
+            let x = 0.5 * xq[i + ld * j];
+            let qv = ws.q0[i + ld * j];
+            r2 += r * r;
+            x2 += x * x;
+            q2 += qv * qv;
+        }
+    }
+    let denominator = 2.0 * norm_a * x2.sqrt() + q2.sqrt();
+    let residual = r2.sqrt();
+    if residual <= RESIDUAL_LIMIT * denominator {
+        Ok(())
+    } else {
+        Err(Declined::Residual)
+    }
+}
+
+/// `out[:, j] = Σ_{k<n} a[:, k] · b[k·ks + j·js]` for `j < m`: the product
+/// of the `ld × n` column-major `a` with an `n × m` matrix read from `b`
+/// with strides `ks` (rows) and `js` (columns), so that both `a B` and
+/// `a Bᵀ` are one call. `ld` is a multiple of 4.
+///
+/// Leading dimensions up to 16 (n ≤ 16) have a fixed-size kernel that does
+/// two columns at a time with all accumulators in registers: enough
+/// independent additions to hide their latency.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn product(
+    ld: usize,
+    n: usize,
+    m: usize,
+    out: &mut [f64],
+    a: &[f64],
+    b: &[f64],
+    ks: usize,
+    js: usize,
+) {
+    match ld {
+        4 => product_fixed::<4>(n, m, out, a, b, ks, js),
+        8 => product_fixed::<8>(n, m, out, a, b, ks, js),
+        12 => product_fixed::<12>(n, m, out, a, b, ks, js),
+        16 => product_fixed::<16>(n, m, out, a, b, ks, js),
+        _ => {
+            for j in 0..m {
+                let bj = |k: usize| b[k * ks + j * js];
+                product_column_by(ld, n, &mut out[ld * j..ld * (j + 1)], a, bj);
+            }
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn product_fixed<const LD: usize>(
+    n: usize,
+    m: usize,
+    out: &mut [f64],
+    a: &[f64],
+    b: &[f64],
+    ks: usize,
+    js: usize,
+) {
+    let columns = &a.as_chunks::<LD>().0[..n];
+    let outs = &mut out.as_chunks_mut::<LD>().0[..m];
+    let gather = |j: usize| {
+        let mut x = [0.0f64; LD];
+        for (k, v) in x[..n].iter_mut().enumerate() {
+            *v = b[k * ks + j * js];
+        }
+        x
+    };
+    let mut pairs = outs.chunks_exact_mut(2);
+    for (p, pair) in (&mut pairs).enumerate() {
+        let (x0, x1) = (gather(2 * p), gather(2 * p + 1));
+        let mut acc0 = [0.0f64; LD];
+        let mut acc1 = [0.0f64; LD];
+        for (column, (&b0, &b1)) in columns.iter().zip(x0.iter().zip(&x1)) {
+            for l in 0..LD {
+                acc0[l] += column[l] * b0;
+                acc1[l] += column[l] * b1;
+            }
+        }
+        pair[0] = acc0;
+        pair[1] = acc1;
+    }
+    if let [last] = pairs.into_remainder() {
+        let x = gather(m - 1);
+        let mut acc = [0.0f64; LD];
+        for (column, &bk) in columns.iter().zip(&x) {
+            for l in 0..LD {
+                acc[l] += column[l] * bk;
+            }
+        }
+        *last = acc;
+    }
+}
+
+/// `out[..ld] = Σ_{k<n} a[:, k] · b(k)` in register-sized row blocks.
+#[inline(always)]
+fn product_column_by(ld: usize, n: usize, out: &mut [f64], a: &[f64], b: impl Fn(usize) -> f64) {
+    let mut r0 = 0;
+    while r0 + 16 <= ld {
+        product_block::<16>(ld, n, r0, out, a, &b);
+        r0 += 16;
+    }
+    if r0 + 8 <= ld {
+        product_block::<8>(ld, n, r0, out, a, &b);
+        r0 += 8;
+    }
+    if r0 + 4 <= ld {
+        product_block::<4>(ld, n, r0, out, a, &b);
+    }
+}
+
+#[inline(always)]
+fn product_block<const R: usize>(
+    ld: usize,
+    n: usize,
+    r0: usize,
+    out: &mut [f64],
+    a: &[f64],
+    b: &impl Fn(usize) -> f64,
+) {
+    let mut acc = [0.0f64; R];
+    for (k, column) in a.chunks_exact(ld).take(n).enumerate() {
+        let bk = b(k);
+        let column: &[f64; R] = column[r0..r0 + R].try_into().unwrap();
+        for (s, &v) in acc.iter_mut().zip(column) {
+            *s += v * bk;
+        }
+    }
+    out[r0..r0 + R].copy_from_slice(&acc);
+}
+
+/// Inverts the `n × n` column-major `m` (leading dimension `ld`, padding
+/// rows zero) in place by Gauss–Jordan elimination with partial pivoting;
+/// returns `log₂|det m|`, or `None` at a zero, subnormal or non-finite
+/// pivot.
+///
+/// The elimination runs on `mᵀ`, whose rows are the contiguous columns of
+/// `m`: Gauss–Jordan on `mᵀ` leaves `m⁻ᵀ` in row-major order, which is
+/// `m⁻¹` in column-major order. Row interchanges of `mᵀ` are undone as
+/// column interchanges at the end. `scratch` has length `2 ld`.
+#[inline(always)]
+fn invert_in_place(
+    n: usize,
+    ld: usize,
+    m: &mut [f64],
+    perm: &mut [usize],
+    scratch: &mut [f64],
+) -> Option<f64> {
+    let (row, keep) = scratch.split_at_mut(ld);
+    let mut mantissa = 1.0f64;
+    let mut exponent = 0i64;
+    for k in 0..n {
+        let (p, best) = pivot(n, ld, k, m);
+        if best < f64::MIN_POSITIVE || !best.is_finite() {
+            return None;
+        }
+        perm[k] = p;
+        if p != k {
+            let (head, tail) = m.split_at_mut(ld * p);
+            head[ld * k..ld * (k + 1)].swap_with_slice(&mut tail[..ld]);
+        }
+        let (frac, exp) = split_binary(best);
+        mantissa *= frac;
+        exponent += exp;
+        if mantissa >= 2.0 {
+            let (frac, exp) = split_binary(mantissa);
+            mantissa = frac;
+            exponent += exp;
+        }
+        // Pivot row k scaled, its pivot entry replaced by 1/pivot.
+        let inv_pivot = 1.0 / m[k + ld * k];
+        for (r, v) in row.iter_mut().zip(&mut m[ld * k..ld * (k + 1)]) {
+            *v *= inv_pivot;
+            *r = *v;
+        }
+        m[k + ld * k] = inv_pivot;
+        row[k] = inv_pivot;
+        // The update of entry k (an identity column being eliminated) is
+        // folded into the vector loop by a 0/1 mask instead of a separate
+        // scalar store: a vector load of a just-stored scalar stalls on
+        // store forwarding, and per-lane conditions are not vectorised.
+        match ld {
+            4 => eliminate_fixed::<4>(k, m, row),
+            8 => eliminate_fixed::<8>(k, m, row),
+            12 => eliminate_fixed::<12>(k, m, row),
+            16 => eliminate_fixed::<16>(k, m, row),
+            _ => eliminate(ld, k, m, row, keep),
+        }
+    }
+    for k in (0..n).rev() {
+        let p = perm[k];
+        if p != k {
+            for ri in m.chunks_exact_mut(ld) {
+                ri.swap(k, p);
+            }
+        }
+    }
+    Some(exponent as f64 + mantissa.log2())
+}
+
+/// Pivot of step `k`: the first `i ≥ k` with the largest `|mᵀ[i][k]| =
+/// |m[k + ld i]|`, and that magnitude. Two interleaved searches (even and
+/// odd offsets) halve the dependency chain of the comparisons.
+#[inline(always)]
+fn pivot(n: usize, ld: usize, k: usize, m: &[f64]) -> (usize, f64) {
+    let entry = |i: usize| m[k + ld * i].abs();
+    let (mut p0, mut b0) = (k, entry(k));
+    let (mut p1, mut b1) = (k, -1.0);
+    let mut i = k + 1;
+    while i + 1 < n {
+        let (v1, v0) = (entry(i), entry(i + 1));
+        if v1 > b1 {
+            (p1, b1) = (i, v1);
+        }
+        if v0 > b0 {
+            (p0, b0) = (i + 1, v0);
+        }
+        i += 2;
+    }
+    if i < n {
+        let v1 = entry(i);
+        if v1 > b1 {
+            (p1, b1) = (i, v1);
+        }
+    }
+    // Ties go to the smaller index, as in a single left-to-right search.
+    if b1 > b0 || (b1 == b0 && p1 < p0) {
+        (p1, b1)
+    } else {
+        (p0, b0)
+    }
+}
+
+/// Subtracts `f = mᵀ[i][k]` times the pivot row `row` from every row `i ≠ k`
+/// of `mᵀ` (the contiguous columns of `m`), entry `k` becoming `−f·row[k]`
+/// (the elimination of an identity column).
+#[inline(always)]
+fn eliminate(ld: usize, k: usize, m: &mut [f64], row: &[f64], keep: &mut [f64]) {
+    keep.fill(1.0);
+    keep[k] = 0.0;
+    for (i, ri) in m.chunks_exact_mut(ld).enumerate() {
+        let f = ri[k];
+        if i == k || f == 0.0 {
+            continue;
+        }
+        for (v, (r, keep)) in ri
+            .chunks_exact_mut(4)
+            .zip(row.chunks_exact(4).zip(keep.chunks_exact(4)))
+        {
+            for l in 0..4 {
+                v[l] = v[l] * keep[l] - f * r[l];
+            }
+        }
+    }
+}
+
+/// [`eliminate`] for a fixed leading dimension.
+#[inline(always)]
+fn eliminate_fixed<const LD: usize>(k: usize, m: &mut [f64], row: &[f64]) {
+    // By value: the compiler then vectorises the update without having to
+    // prove that `row` and `m` do not overlap.
+    let row: [f64; LD] = row[..LD].try_into().unwrap();
+    let mut keep = [1.0f64; LD];
+    keep[k] = 0.0;
+    let (rows, _) = m.as_chunks_mut::<LD>();
+    for (i, ri) in rows.iter_mut().enumerate() {
+        let f = ri[k];
+        if i == k || f == 0.0 {
+            continue;
+        }
+        for l in 0..LD {
+            ri[l] = ri[l] * keep[l] - f * row[l];
+        }
+    }
+}
+
+/// `x = f · 2^e` with `f ∈ [1, 2)`, for a positive normal `x`.
+#[inline(always)]
+fn split_binary(x: f64) -> (f64, i64) {
+    let bits = x.to_bits();
+    let exp = ((bits >> 52) & 0x7ff) as i64 - 1023;
+    let frac = f64::from_bits((bits & !(0x7ffu64 << 52)) | (1023u64 << 52));
+    (frac, exp)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn split_binary_cases() {
+        assert_eq!(split_binary(1.0), (1.0, 0));
+        assert_eq!(split_binary(3.0), (1.5, 1));
+        assert_eq!(split_binary(0.375), (1.5, -2));
+        assert_eq!(split_binary(f64::MIN_POSITIVE), (1.0, -1022));
+    }
+
+    #[test]
+    fn gauss_jordan_inverse_and_determinant() {
+        // A 5 × 5 matrix whose first pivot must be exchanged.
+        let n = 5;
+        let ld = 8;
+        let a = |i: usize, j: usize| {
+            if i == j && i == 0 {
+                0.0
+            } else {
+                ((i * 7 + j * 3) % 11) as f64 - 5.0 + if i == j { 9.0 } else { 0.0 }
+            }
+        };
+        let mut m = vec![0.0; ld * n];
+        for j in 0..n {
+            for i in 0..n {
+                m[i + ld * j] = a(i, j);
+            }
+        }
+        let mut perm = vec![0; n];
+        let mut row = vec![0.0; 2 * ld];
+        let log2_det = invert_in_place(n, ld, &mut m, &mut perm, &mut row).unwrap();
+        // A · A⁻¹ = I.
+        for j in 0..n {
+            for i in 0..n {
+                let s: f64 = (0..n).map(|k| a(i, k) * m[k + ld * j]).sum();
+                let e = if i == j { 1.0 } else { 0.0 };
+                assert!((s - e).abs() < 1e-13, "({i},{j}): {s}");
+            }
+            for i in n..ld {
+                assert_eq!(m[i + ld * j], 0.0, "padding must stay zero");
+            }
+        }
+        // Determinant from faer's LU.
+        let am = faer::Mat::from_fn(n, n, a);
+        let det = am.determinant();
+        assert!(
+            (log2_det - det.abs().log2()).abs() < 1e-12,
+            "{log2_det} vs {det}"
+        );
+    }
+
+    #[test]
+    fn singular_matrix_is_declined() {
+        // Row 1 is zero, so the second pivot is exactly zero.
+        let n = 3;
+        let ld = 4;
+        let mut m = vec![0.0; ld * n];
+        for j in 0..n {
+            for i in [0, 2] {
+                m[i + ld * j] = (i + 1) as f64 * (j + 2) as f64 + if i == j { 1.0 } else { 0.0 };
+            }
+        }
+        let mut perm = vec![0; n];
+        let mut row = vec![0.0; 2 * ld];
+        assert!(invert_in_place(n, ld, &mut m, &mut perm, &mut row).is_none());
+    }
+}
