@@ -1,6 +1,9 @@
 //! The structured per-point kernel (what `regenopt run` uses) against the
-//! general route: one dense faer Bartels–Stewart solve of the whole
-//! augmented system, over the whole domain a study grid can reach.
+//! general route: one dense Lyapunov solve of the whole augmented system
+//! (the certified sign iteration, else Bartels–Stewart), over the whole
+//! domain a study grid can reach. The two share no code beyond the system
+//! matrices. (With Bartels–Stewart alone, the fitted roads agreed only to
+//! 1.5e-9 at worst; on this path they agree to about 2e-13.)
 
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -90,7 +93,7 @@ fn compare(d: &Design, tol: f64) -> f64 {
 fn white_road_kernel_matches_general_solver() {
     let mut rng = StdRng::seed_from_u64(11);
     let worst = (0..400)
-        .map(|_| compare(&random_design(&mut rng, 2.0, 0.0), 1e-9))
+        .map(|_| compare(&random_design(&mut rng, 2.0, 0.0), 1e-11))
         .fold(0.0, f64::max);
     println!("white road: worst relative difference {worst:.2e}");
 }
@@ -101,7 +104,7 @@ fn fitted_and_cutoff_roads_kernel_matches_general_solver() {
     let mut worst: f64 = 0.0;
     for (w, nc) in [(2.1, 0.0), (2.5, 0.0), (1.8, 0.0), (2.0, 0.01), (2.1, 0.02)] {
         for _ in 0..40 {
-            worst = worst.max(compare(&random_design(&mut rng, w, nc), 1e-8));
+            worst = worst.max(compare(&random_design(&mut rng, w, nc), 1e-11));
         }
     }
     println!("fitted roads: worst relative difference {worst:.2e}");
@@ -116,7 +119,7 @@ fn extreme_damping_sweep_kernel_matches_general_solver() {
     d.actuator.skyhook_gain = 0.0;
     for i in 0..=40 {
         d.vehicle.passive_damping = 200.0 * 200f64.powf(i as f64 / 40.0);
-        compare(&d, 1e-9);
+        compare(&d, 1e-11);
     }
 }
 

@@ -817,15 +817,17 @@ fn sign_iteration_matches_kronecker_reference() {
 fn doubtful_systems_fall_back_to_bartels_stewart() {
     let mut rng = StdRng::seed_from_u64(0x5eed_0103);
     let spectra: [(&str, Vec<(f64, f64)>); 4] = [
-        // α = −1e-9·ω: stable for Bartels–Stewart, but tr(X_I)·‖A‖ ~ 1e9.
+        // α = −1e-11: stable for Bartels–Stewart (its margin is
+        // 1e-12·‖A_b‖_F ≈ 5e-12 here), but tr(X_I)·‖A_b‖_F ≥ 2e11, beyond
+        // the fast path's limit.
         (
             "lightly damped pair",
-            vec![(-1e-9, 1.0), (-0.5, 0.0), (-2.0, 3.0), (-1.0, 0.0)],
+            vec![(-1e-11, 1.0), (-0.5, 0.0), (-2.0, 3.0), (-1.0, 0.0)],
         ),
-        // A tiny real eigenvalue next to O(1) ones.
+        // The same with a tiny real eigenvalue next to O(1) ones.
         (
             "tiny eigenvalue",
-            vec![(-1e-10, 0.0), (-1.0, 2.0), (-3.0, 0.0)],
+            vec![(-1e-11, 0.0), (-1.0, 2.0), (-3.0, 0.0)],
         ),
         // One unstable eigenvalue.
         ("unstable", vec![(0.3, 0.0), (-1.0, 2.0), (-2.0, 0.0)]),

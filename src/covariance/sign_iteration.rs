@@ -51,8 +51,13 @@
 /// the imaginary axis, which Bartels–Stewart handles better.
 pub(super) const MAX_ITERATIONS: usize = 16;
 
-/// Largest accepted `tr(X_I) · ‖A_b‖_F` (see the module documentation).
-pub(super) const CONDITION_LIMIT: f64 = 1e8;
+/// Largest accepted `tr(X_I) · ‖A_b‖_F` (see the module documentation):
+/// `α(A) ≤ −5e-12 ‖A_b‖_F`, five times the stability margin. The residual
+/// test guards the accuracy. Quarter cars on fitted w ≠ 2 roads (filter
+/// poles over eight decades) reach 4e7–1e10 here, and their outputs agree
+/// with the structured kernel to about 1e-15 on this path (Bartels–Stewart:
+/// about 1e-13).
+pub(super) const CONDITION_LIMIT: f64 = 1e11;
 
 /// Largest accepted relative residual of the solution.
 pub(super) const RESIDUAL_LIMIT: f64 = 1e-13;
@@ -105,6 +110,8 @@ pub(super) struct SignWorkspace {
     a: Vec<f64>,
     /// `A_k⁻¹`.
     inv: Vec<f64>,
+    /// `A_k⁻ᵀ`.
+    inv_t: Vec<f64>,
     /// `A_k⁻¹ R A_k⁻ᵀ` for one block `R`.
     y: Vec<f64>,
     /// `[Q_k | P_k]`, `ld × 2n`.
@@ -127,6 +134,7 @@ impl SignWorkspace {
             q0: vec![0.0; ld * n],
             a: vec![0.0; ld * n],
             inv: vec![0.0; ld * n],
+            inv_t: vec![0.0; ld * n],
             y: vec![0.0; ld * n],
             rhs: vec![0.0; ld * 2 * n],
             w: vec![0.0; ld * 2 * n],
@@ -247,7 +255,7 @@ fn inverse_near_minus_identity(ws: &mut SignWorkspace, second_order: bool) {
     }
     if second_order {
         // y = E², then inv = −(I + E + E²).
-        product(ld, n, n, &mut ws.y, &ws.inv, &ws.inv, 1, ld);
+        product(ld, n, n, &mut ws.y, &ws.inv, &ws.inv);
         for (v, &e2) in ws.inv.iter_mut().zip(&ws.y) {
             *v = -(*v + e2);
         }
@@ -268,15 +276,16 @@ fn inverse_near_minus_identity(ws: &mut SignWorkspace, second_order: bool) {
 fn update_rhs(ws: &mut SignWorkspace, c: f64, blocks: usize) {
     let (n, ld) = (ws.n, ws.ld);
     let block = ld * n;
-    // W = A⁻¹ [Q | P]: W[:, j] = Σ_k A⁻¹[:, k] R[k, j].
-    product(ld, n, n * blocks, &mut ws.w, &ws.inv, &ws.rhs, 1, ld);
+    // W = A⁻¹ [Q | P].
+    product(ld, n, n * blocks, &mut ws.w, &ws.inv, &ws.rhs);
+    transpose(n, ld, &mut ws.inv_t, &ws.inv);
     let (old_weight, new_weight) = (0.5 / c, 0.5 * c);
     for (wb, rb) in ws.w[..block * blocks]
         .chunks_exact(block)
         .zip(ws.rhs.chunks_exact_mut(block))
     {
-        // Y = W A⁻ᵀ: Y[:, j] = Σ_k W[:, k] A⁻¹[j, k].
-        product(ld, n, n, &mut ws.y, wb, &ws.inv, ld, 1);
+        // Y = W A⁻ᵀ.
+        product(ld, n, n, &mut ws.y, wb, &ws.inv_t);
         for (r, y) in rb.chunks_exact_mut(4).zip(ws.y.chunks_exact(4)) {
             for l in 0..4 {
                 r[l] = r[l] * old_weight + y[l] * new_weight;
@@ -289,23 +298,22 @@ fn update_rhs(ws: &mut SignWorkspace, c: f64, blocks: usize) {
 /// `‖A_new − A_old‖_F`.
 #[inline(always)]
 fn update_a(ws: &mut SignWorkspace, c: f64) -> (f64, f64) {
-    let n = ws.n;
     let (old_weight, new_weight) = (0.5 / c, 0.5 * c);
-    let (mut distance2, mut step2) = (0.0, 0.0);
-    for (j, (aj, ij)) in
-        ws.a.chunks_exact_mut(ws.ld)
-            .zip(ws.inv.chunks_exact(ws.ld))
-            .enumerate()
-    {
-        for (i, (a, &v)) in aj[..n].iter_mut().zip(&ij[..n]).enumerate() {
-            let new = *a * old_weight + v * new_weight;
-            let d = if i == j { new + 1.0 } else { new };
-            distance2 += d * d;
-            step2 += (new - *a) * (new - *a);
-            *a = new;
+    // Four-lane partial sums in a fixed order: the same at every vector
+    // width. ‖A + I‖² = Σ a² + Σ_j (2 a_jj + 1).
+    let (mut square, mut step) = ([0.0f64; 4], [0.0f64; 4]);
+    for (a, v) in ws.a.chunks_exact_mut(4).zip(ws.inv.chunks_exact(4)) {
+        for l in 0..4 {
+            let new = a[l] * old_weight + v[l] * new_weight;
+            square[l] += new * new;
+            step[l] += (new - a[l]) * (new - a[l]);
+            a[l] = new;
         }
     }
-    (distance2.sqrt(), step2.sqrt())
+    let diagonal: f64 = (0..ws.n).map(|j| 2.0 * ws.a[j + ws.ld * j] + 1.0).sum();
+    let distance2 = (square[0] + square[1]) + (square[2] + square[3]) + diagonal;
+    let step2 = (step[0] + step[1]) + (step[2] + step[3]);
+    (distance2.max(0.0).sqrt(), step2.sqrt())
 }
 
 /// Checks the conditioning bound and the residual of `X_b = Q_∞ / 2`.
@@ -325,19 +333,18 @@ fn accept(ws: &mut SignWorkspace, norm_a: f64) -> Result<(), Declined> {
     if (trace_xi * norm_a).partial_cmp(&CONDITION_LIMIT) != Some(std::cmp::Ordering::Less) {
         return Err(Declined::IllConditioned);
     }
-    // M = A_b Q_∞ = 2 A_b X_b, then R = (M + Mᵀ)/2 + Q_b.
-    product(ld, n, n, &mut ws.w, &ws.a0, xq, 1, ld);
-    let (mut r2, mut x2, mut q2) = (0.0, 0.0, 0.0);
+    // M = A_b Q_∞ = 2 A_b X_b, then R = (M + Mᵀ)/2 + Q_b (symmetric: the
+    // strict upper triangle counts twice).
+    product(ld, n, n, &mut ws.w, &ws.a0, xq);
+    let mut r2 = 0.0;
     for j in 0..n {
-        for i in 0..n {
+        for i in 0..=j {
             let r = 0.5 * (ws.w[i + ld * j] + ws.w[j + ld * i]) + ws.q0[i + ld * j];
-            let x = 0.5 * xq[i + ld * j];
-            let qv = ws.q0[i + ld * j];
-            r2 += r * r;
-            x2 += x * x;
-            q2 += qv * qv;
+            r2 += if i == j { r * r } else { 2.0 * r * r };
         }
     }
+    let x2 = 0.25 * sum_of_squares(xq);
+    let q2 = sum_of_squares(&ws.q0);
     let denominator = 2.0 * norm_a * x2.sqrt() + q2.sqrt();
     let residual = r2.sqrt();
     if residual <= RESIDUAL_LIMIT * denominator {
@@ -347,66 +354,52 @@ fn accept(ws: &mut SignWorkspace, norm_a: f64) -> Result<(), Declined> {
     }
 }
 
-/// `out[:, j] = Σ_{k<n} a[:, k] · b[k·ks + j·js]` for `j < m`: the product
-/// of the `ld × n` column-major `a` with an `n × m` matrix read from `b`
-/// with strides `ks` (rows) and `js` (columns), so that both `a B` and
-/// `a Bᵀ` are one call. `ld` is a multiple of 4.
+/// `Σ x²` with four-lane partial sums in a fixed order (the same at every
+/// vector width); `x.len()` is a multiple of 4.
+#[inline(always)]
+fn sum_of_squares(x: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    for c in x.chunks_exact(4) {
+        for l in 0..4 {
+            acc[l] += c[l] * c[l];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3])
+}
+
+/// `out[:, j] = Σ_{k<n} a[:, k] · b[k, j]` for `j < m`: the product of the
+/// `ld × n` column-major `a` with the `n × m` top of the column-major `b`
+/// (all with leading dimension `ld`, a multiple of 4).
 ///
 /// Leading dimensions up to 16 (n ≤ 16) have a fixed-size kernel that does
 /// two columns at a time with all accumulators in registers: enough
 /// independent additions to hide their latency.
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn product(
-    ld: usize,
-    n: usize,
-    m: usize,
-    out: &mut [f64],
-    a: &[f64],
-    b: &[f64],
-    ks: usize,
-    js: usize,
-) {
+fn product(ld: usize, n: usize, m: usize, out: &mut [f64], a: &[f64], b: &[f64]) {
     match ld {
-        4 => product_fixed::<4>(n, m, out, a, b, ks, js),
-        8 => product_fixed::<8>(n, m, out, a, b, ks, js),
-        12 => product_fixed::<12>(n, m, out, a, b, ks, js),
-        16 => product_fixed::<16>(n, m, out, a, b, ks, js),
+        4 => product_fixed::<4>(n, m, out, a, b),
+        8 => product_fixed::<8>(n, m, out, a, b),
+        12 => product_fixed::<12>(n, m, out, a, b),
+        16 => product_fixed::<16>(n, m, out, a, b),
         _ => {
-            for j in 0..m {
-                let bj = |k: usize| b[k * ks + j * js];
-                product_column_by(ld, n, &mut out[ld * j..ld * (j + 1)], a, bj);
+            for (oj, bj) in out.chunks_exact_mut(ld).zip(b.chunks_exact(ld)).take(m) {
+                product_column(ld, n, oj, a, &bj[..n]);
             }
         }
     }
 }
 
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn product_fixed<const LD: usize>(
-    n: usize,
-    m: usize,
-    out: &mut [f64],
-    a: &[f64],
-    b: &[f64],
-    ks: usize,
-    js: usize,
-) {
+fn product_fixed<const LD: usize>(n: usize, m: usize, out: &mut [f64], a: &[f64], b: &[f64]) {
     let columns = &a.as_chunks::<LD>().0[..n];
     let outs = &mut out.as_chunks_mut::<LD>().0[..m];
-    let gather = |j: usize| {
-        let mut x = [0.0f64; LD];
-        for (k, v) in x[..n].iter_mut().enumerate() {
-            *v = b[k * ks + j * js];
-        }
-        x
-    };
+    let bs = &b.as_chunks::<LD>().0[..m];
     let mut pairs = outs.chunks_exact_mut(2);
-    for (p, pair) in (&mut pairs).enumerate() {
-        let (x0, x1) = (gather(2 * p), gather(2 * p + 1));
+    let mut b_pairs = bs.chunks_exact(2);
+    for (pair, bp) in (&mut pairs).zip(&mut b_pairs) {
         let mut acc0 = [0.0f64; LD];
         let mut acc1 = [0.0f64; LD];
-        for (column, (&b0, &b1)) in columns.iter().zip(x0.iter().zip(&x1)) {
+        for (column, (&b0, &b1)) in columns.iter().zip(bp[0].iter().zip(&bp[1])) {
             for l in 0..LD {
                 acc0[l] += column[l] * b0;
                 acc1[l] += column[l] * b1;
@@ -415,10 +408,9 @@ fn product_fixed<const LD: usize>(
         pair[0] = acc0;
         pair[1] = acc1;
     }
-    if let [last] = pairs.into_remainder() {
-        let x = gather(m - 1);
+    if let ([last], [bl]) = (pairs.into_remainder(), b_pairs.remainder()) {
         let mut acc = [0.0f64; LD];
-        for (column, &bk) in columns.iter().zip(&x) {
+        for (column, &bk) in columns.iter().zip(bl) {
             for l in 0..LD {
                 acc[l] += column[l] * bk;
             }
@@ -427,20 +419,30 @@ fn product_fixed<const LD: usize>(
     }
 }
 
-/// `out[..ld] = Σ_{k<n} a[:, k] · b(k)` in register-sized row blocks.
+/// `out = mᵀ` for `n × n` matrices with leading dimension `ld`.
 #[inline(always)]
-fn product_column_by(ld: usize, n: usize, out: &mut [f64], a: &[f64], b: impl Fn(usize) -> f64) {
+fn transpose(n: usize, ld: usize, out: &mut [f64], m: &[f64]) {
+    for (j, column) in m.chunks_exact(ld).take(n).enumerate() {
+        for (o, &v) in out[j..].iter_mut().step_by(ld).zip(&column[..n]) {
+            *o = v;
+        }
+    }
+}
+
+/// `out[..ld] = Σ_{k<n} a[:, k] · b[k]` in register-sized row blocks.
+#[inline(always)]
+fn product_column(ld: usize, n: usize, out: &mut [f64], a: &[f64], b: &[f64]) {
     let mut r0 = 0;
     while r0 + 16 <= ld {
-        product_block::<16>(ld, n, r0, out, a, &b);
+        product_block::<16>(ld, n, r0, out, a, b);
         r0 += 16;
     }
     if r0 + 8 <= ld {
-        product_block::<8>(ld, n, r0, out, a, &b);
+        product_block::<8>(ld, n, r0, out, a, b);
         r0 += 8;
     }
     if r0 + 4 <= ld {
-        product_block::<4>(ld, n, r0, out, a, &b);
+        product_block::<4>(ld, n, r0, out, a, b);
     }
 }
 
@@ -451,11 +453,10 @@ fn product_block<const R: usize>(
     r0: usize,
     out: &mut [f64],
     a: &[f64],
-    b: &impl Fn(usize) -> f64,
+    b: &[f64],
 ) {
     let mut acc = [0.0f64; R];
-    for (k, column) in a.chunks_exact(ld).take(n).enumerate() {
-        let bk = b(k);
+    for (column, &bk) in a.chunks_exact(ld).take(n).zip(b) {
         let column: &[f64; R] = column[r0..r0 + R].try_into().unwrap();
         for (s, &v) in acc.iter_mut().zip(column) {
             *s += v * bk;
