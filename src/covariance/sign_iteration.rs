@@ -11,14 +11,16 @@
 //! ```
 //!
 //! so that `A_k → −I` and `Q_k → 2X`, quadratically once close. `c =
-//! |det A_k|^{1/n}` (determinant scaling, Byers 1987) until
+//! (‖A_k‖_F / ‖A_k⁻¹‖_F)^{1/2}` (Frobenius-norm scaling) until
 //! `‖A_k + I‖_F ≤ 1e-2`, then `c = 1` so that the final convergence stays
-//! quadratic (Higham, *Functions of Matrices*, §5.5). A step costs one
-//! Gauss–Jordan inversion and two matrix products, all dense vectorisable
-//! loops; once `E = A_k + I` is small the inversion is replaced by the
-//! Neumann series `A_k⁻¹ = −(I + E + E² + …)`, cut where the rest is below
-//! rounding. A well-conditioned n = 14 system takes three inversions, one
-//! series step and one last step.
+//! quadratic (Higham, *Functions of Matrices*, §5.5; on a quarter car with
+//! a fitted road, poles over eight decades, it saved two of nine
+//! inversions against determinant scaling). A step costs one Gauss–Jordan
+//! inversion and two matrix products, all dense vectorisable loops; once
+//! `E = A_k + I` is small the inversion is replaced by the Neumann series
+//! `A_k⁻¹ = −(I + E + E² + …)`, cut where the rest is below rounding. The
+//! n = 14 benchmark system takes three inversions, one series step and one
+//! last step.
 //!
 //! The iteration is only trusted where it is as good as Bartels–Stewart.
 //! While scaling is on it carries a second right-hand side, `P_0 = I`,
@@ -46,7 +48,7 @@
 //! `n` rounded up to a multiple of 4, the padding rows kept at zero, so
 //! that every column is a whole number of vectors.
 
-/// Iteration cap: with determinant scaling, the problems the certificate
+/// Iteration cap: with norm scaling, the problems the certificate
 /// accepts converge in 5–10 steps; needing more means eigenvalues close to
 /// the imaginary axis, which Bartels–Stewart handles better.
 pub(super) const MAX_ITERATIONS: usize = 16;
@@ -112,6 +114,8 @@ pub(super) struct SignWorkspace {
     inv: Vec<f64>,
     /// `A_k⁻ᵀ`.
     inv_t: Vec<f64>,
+    /// The identity (padded like the others).
+    identity: Vec<f64>,
     /// `A_k⁻¹ R A_k⁻ᵀ` for one block `R`.
     y: Vec<f64>,
     /// `[Q_k | P_k]`, `ld × 2n`.
@@ -135,6 +139,9 @@ impl SignWorkspace {
             a: vec![0.0; ld * n],
             inv: vec![0.0; ld * n],
             inv_t: vec![0.0; ld * n],
+            identity: (0..ld * n)
+                .map(|k| if k % ld == k / ld { 1.0 } else { 0.0 })
+                .collect(),
             y: vec![0.0; ld * n],
             rhs: vec![0.0; ld * 2 * n],
             w: vec![0.0; ld * 2 * n],
@@ -216,11 +223,15 @@ fn iterate(ws: &mut SignWorkspace) -> Result<(), Declined> {
             continue;
         }
         ws.inv.copy_from_slice(&ws.a);
-        let log2_det = invert_in_place(ws.n, ws.ld, &mut ws.inv, &mut ws.perm, &mut ws.col)
-            .ok_or(Declined::Singular)?;
+        if !invert_in_place(ws.n, ws.ld, &mut ws.inv, &mut ws.perm, &mut ws.col) {
+            return Err(Declined::Singular);
+        }
         let step;
         if distance > UNSCALED_BELOW {
-            let c = (log2_det / ws.n as f64).exp2();
+            // Frobenius-norm scaling: A/c and c A⁻¹ of equal norm.
+            let c = (sum_of_squares(&ws.a) / sum_of_squares(&ws.inv))
+                .sqrt()
+                .sqrt();
             update_rhs(ws, c, 2);
             (distance, step) = update_a(ws, c);
         } else {
@@ -300,20 +311,20 @@ fn update_rhs(ws: &mut SignWorkspace, c: f64, blocks: usize) {
 fn update_a(ws: &mut SignWorkspace, c: f64) -> (f64, f64) {
     let (old_weight, new_weight) = (0.5 / c, 0.5 * c);
     // Four-lane partial sums in a fixed order: the same at every vector
-    // width. ‖A + I‖² = Σ a² + Σ_j (2 a_jj + 1).
-    let (mut square, mut step) = ([0.0f64; 4], [0.0f64; 4]);
-    for (a, v) in ws.a.chunks_exact_mut(4).zip(ws.inv.chunks_exact(4)) {
+    // width.
+    let (mut distance, mut step) = ([0.0f64; 4], [0.0f64; 4]);
+    let chunks = ws.a.chunks_exact_mut(4).zip(ws.inv.chunks_exact(4));
+    for ((a, v), e) in chunks.zip(ws.identity.chunks_exact(4)) {
         for l in 0..4 {
             let new = a[l] * old_weight + v[l] * new_weight;
-            square[l] += new * new;
+            let d = new + e[l];
+            distance[l] += d * d;
             step[l] += (new - a[l]) * (new - a[l]);
             a[l] = new;
         }
     }
-    let diagonal: f64 = (0..ws.n).map(|j| 2.0 * ws.a[j + ws.ld * j] + 1.0).sum();
-    let distance2 = (square[0] + square[1]) + (square[2] + square[3]) + diagonal;
-    let step2 = (step[0] + step[1]) + (step[2] + step[3]);
-    (distance2.max(0.0).sqrt(), step2.sqrt())
+    let sum = |s: [f64; 4]| ((s[0] + s[1]) + (s[2] + s[3])).sqrt();
+    (sum(distance), sum(step))
 }
 
 /// Checks the conditioning bound and the residual of `X_b = Q_∞ / 2`.
@@ -382,10 +393,63 @@ fn product(ld: usize, n: usize, m: usize, out: &mut [f64], a: &[f64], b: &[f64])
         12 => product_fixed::<12>(n, m, out, a, b),
         16 => product_fixed::<16>(n, m, out, a, b),
         _ => {
-            for (oj, bj) in out.chunks_exact_mut(ld).zip(b.chunks_exact(ld)).take(m) {
-                product_column(ld, n, oj, a, &bj[..n]);
+            // Row blocks of 16, then 8 and 4, each over all columns.
+            let mut r0 = 0;
+            while r0 + 16 <= ld {
+                product_rows::<16>(ld, r0, n, m, out, a, b);
+                r0 += 16;
+            }
+            if r0 + 8 <= ld {
+                product_rows::<8>(ld, r0, n, m, out, a, b);
+                r0 += 8;
+            }
+            if r0 + 4 <= ld {
+                product_rows::<4>(ld, r0, n, m, out, a, b);
             }
         }
+    }
+}
+
+/// Rows `r0..r0 + R` of [`product`], two columns at a time.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn product_rows<const R: usize>(
+    ld: usize,
+    r0: usize,
+    n: usize,
+    m: usize,
+    out: &mut [f64],
+    a: &[f64],
+    b: &[f64],
+) {
+    let rows = |column: &[f64]| -> [f64; R] { column[r0..r0 + R].try_into().unwrap() };
+    let columns = a.chunks_exact(ld).take(n);
+    let mut j = 0;
+    while j + 2 <= m {
+        let (b0, b1) = (&b[ld * j..ld * j + n], &b[ld * (j + 1)..ld * (j + 1) + n]);
+        let mut acc0 = [0.0f64; R];
+        let mut acc1 = [0.0f64; R];
+        for (column, (&x0, &x1)) in columns.clone().zip(b0.iter().zip(b1)) {
+            let c = rows(column);
+            for l in 0..R {
+                acc0[l] += c[l] * x0;
+                acc1[l] += c[l] * x1;
+            }
+        }
+        out[ld * j + r0..ld * j + r0 + R].copy_from_slice(&acc0);
+        out[ld * (j + 1) + r0..ld * (j + 1) + r0 + R].copy_from_slice(&acc1);
+        j += 2;
+    }
+    if j < m {
+        let bj = &b[ld * j..ld * j + n];
+        let mut acc = [0.0f64; R];
+        for (column, &x) in columns.zip(bj) {
+            let c = rows(column);
+            for l in 0..R {
+                acc[l] += c[l] * x;
+            }
+        }
+        out[ld * j + r0..ld * j + r0 + R].copy_from_slice(&acc);
     }
 }
 
@@ -429,46 +493,10 @@ fn transpose(n: usize, ld: usize, out: &mut [f64], m: &[f64]) {
     }
 }
 
-/// `out[..ld] = Σ_{k<n} a[:, k] · b[k]` in register-sized row blocks.
-#[inline(always)]
-fn product_column(ld: usize, n: usize, out: &mut [f64], a: &[f64], b: &[f64]) {
-    let mut r0 = 0;
-    while r0 + 16 <= ld {
-        product_block::<16>(ld, n, r0, out, a, b);
-        r0 += 16;
-    }
-    if r0 + 8 <= ld {
-        product_block::<8>(ld, n, r0, out, a, b);
-        r0 += 8;
-    }
-    if r0 + 4 <= ld {
-        product_block::<4>(ld, n, r0, out, a, b);
-    }
-}
-
-#[inline(always)]
-fn product_block<const R: usize>(
-    ld: usize,
-    n: usize,
-    r0: usize,
-    out: &mut [f64],
-    a: &[f64],
-    b: &[f64],
-) {
-    let mut acc = [0.0f64; R];
-    for (column, &bk) in a.chunks_exact(ld).take(n).zip(b) {
-        let column: &[f64; R] = column[r0..r0 + R].try_into().unwrap();
-        for (s, &v) in acc.iter_mut().zip(column) {
-            *s += v * bk;
-        }
-    }
-    out[r0..r0 + R].copy_from_slice(&acc);
-}
-
 /// Inverts the `n × n` column-major `m` (leading dimension `ld`, padding
 /// rows zero) in place by Gauss–Jordan elimination with partial pivoting;
-/// returns `log₂|det m|`, or `None` at a zero, subnormal or non-finite
-/// pivot.
+/// returns `false` (leaving `m` garbage) at a zero, subnormal or
+/// non-finite pivot.
 ///
 /// The elimination runs on `mᵀ`, whose rows are the contiguous columns of
 /// `m`: Gauss–Jordan on `mᵀ` leaves `m⁻ᵀ` in row-major order, which is
@@ -481,27 +509,17 @@ fn invert_in_place(
     m: &mut [f64],
     perm: &mut [usize],
     scratch: &mut [f64],
-) -> Option<f64> {
+) -> bool {
     let (row, keep) = scratch.split_at_mut(ld);
-    let mut mantissa = 1.0f64;
-    let mut exponent = 0i64;
     for k in 0..n {
         let (p, best) = pivot(n, ld, k, m);
         if best < f64::MIN_POSITIVE || !best.is_finite() {
-            return None;
+            return false;
         }
         perm[k] = p;
         if p != k {
             let (head, tail) = m.split_at_mut(ld * p);
             head[ld * k..ld * (k + 1)].swap_with_slice(&mut tail[..ld]);
-        }
-        let (frac, exp) = split_binary(best);
-        mantissa *= frac;
-        exponent += exp;
-        if mantissa >= 2.0 {
-            let (frac, exp) = split_binary(mantissa);
-            mantissa = frac;
-            exponent += exp;
         }
         // Pivot row k scaled, its pivot entry replaced by 1/pivot.
         let inv_pivot = 1.0 / m[k + ld * k];
@@ -531,7 +549,7 @@ fn invert_in_place(
             }
         }
     }
-    Some(exponent as f64 + mantissa.log2())
+    true
 }
 
 /// Pivot of step `k`: the first `i ≥ k` with the largest `|mᵀ[i][k]| =
@@ -610,29 +628,12 @@ fn eliminate_fixed<const LD: usize>(k: usize, m: &mut [f64], row: &[f64]) {
     }
 }
 
-/// `x = f · 2^e` with `f ∈ [1, 2)`, for a positive normal `x`.
-#[inline(always)]
-fn split_binary(x: f64) -> (f64, i64) {
-    let bits = x.to_bits();
-    let exp = ((bits >> 52) & 0x7ff) as i64 - 1023;
-    let frac = f64::from_bits((bits & !(0x7ffu64 << 52)) | (1023u64 << 52));
-    (frac, exp)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
-    fn split_binary_cases() {
-        assert_eq!(split_binary(1.0), (1.0, 0));
-        assert_eq!(split_binary(3.0), (1.5, 1));
-        assert_eq!(split_binary(0.375), (1.5, -2));
-        assert_eq!(split_binary(f64::MIN_POSITIVE), (1.0, -1022));
-    }
-
-    #[test]
-    fn gauss_jordan_inverse_and_determinant() {
+    fn gauss_jordan_inverse() {
         // A 5 × 5 matrix whose first pivot must be exchanged.
         let n = 5;
         let ld = 8;
@@ -651,7 +652,7 @@ mod tests {
         }
         let mut perm = vec![0; n];
         let mut row = vec![0.0; 2 * ld];
-        let log2_det = invert_in_place(n, ld, &mut m, &mut perm, &mut row).unwrap();
+        assert!(invert_in_place(n, ld, &mut m, &mut perm, &mut row));
         // A · A⁻¹ = I.
         for j in 0..n {
             for i in 0..n {
@@ -663,13 +664,6 @@ mod tests {
                 assert_eq!(m[i + ld * j], 0.0, "padding must stay zero");
             }
         }
-        // Determinant from faer's LU.
-        let am = faer::Mat::from_fn(n, n, a);
-        let det = am.determinant();
-        assert!(
-            (log2_det - det.abs().log2()).abs() < 1e-12,
-            "{log2_det} vs {det}"
-        );
     }
 
     #[test]
@@ -685,6 +679,6 @@ mod tests {
         }
         let mut perm = vec![0; n];
         let mut row = vec![0.0; 2 * ld];
-        assert!(invert_in_place(n, ld, &mut m, &mut perm, &mut row).is_none());
+        assert!(!invert_in_place(n, ld, &mut m, &mut perm, &mut row));
     }
 }
