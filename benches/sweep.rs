@@ -1,6 +1,7 @@
 //! Criterion benches of one design point (white road and fitted w = 2.1
 //! road, with and without Wk): the structured kernel `regenopt run` uses and
-//! the general faer route as the baseline measured in the same run.
+//! the general dense route (`Design::evaluate_reference`) as the baseline
+//! measured in the same run.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use regenopt::bench::cases;

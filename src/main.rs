@@ -259,7 +259,7 @@ fn bench(quick: bool, points: usize) -> Result<(), String> {
 ",
         env!("CARGO_PKG_VERSION")
     ))?;
-    say("| one design point, 1 thread | kernel points/s | general faer points/s (baseline) | speed-up |".into())?;
+    say("| one design point, 1 thread | kernel points/s | general dense route points/s (baseline) | speed-up |".into())?;
     say("|---|---:|---:|---:|".into())?;
     for case in cases() {
         let (fast, general) = single_point_rates(&case, budget);

@@ -56,9 +56,9 @@ pub(super) const MAX_ITERATIONS: usize = 16;
 /// Largest accepted `tr(X_I) · ‖A_b‖_F` (see the module documentation):
 /// `α(A) ≤ −5e-12 ‖A_b‖_F`, five times the stability margin. The residual
 /// test guards the accuracy. Quarter cars on fitted w ≠ 2 roads (filter
-/// poles over eight decades) reach 4e7–1e10 here, and their outputs agree
-/// with the structured kernel to about 1e-15 on this path (Bartels–Stewart:
-/// about 1e-13).
+/// poles over eight decades) reach 4e7–1e10 here, and on this path their
+/// outputs agree with the structured kernel to 2e-13 at worst over the test
+/// domain (Bartels–Stewart: 1.5e-9).
 pub(super) const CONDITION_LIMIT: f64 = 1e11;
 
 /// Largest accepted relative residual of the solution.
