@@ -453,6 +453,9 @@ fn product_rows<const R: usize>(
     }
 }
 
+/// [`product`] for `ld = LD ≤ 16`. The same as `product_rows::<LD>` from
+/// row 0, but on whole-column arrays, with no bounds check per `k`:
+/// measured 4 % fewer instructions per n = 14 solve (callgrind).
 #[inline(always)]
 fn product_fixed<const LD: usize>(n: usize, m: usize, out: &mut [f64], a: &[f64], b: &[f64]) {
     let columns = &a.as_chunks::<LD>().0[..n];
