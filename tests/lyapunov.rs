@@ -763,6 +763,24 @@ fn with_spectrum(rng: &mut StdRng, spectrum: &[(f64, f64)]) -> Mat<f64> {
     &z * &t * z.transpose()
 }
 
+/// The default solver must hand `a` to Bartels–Stewart: the same bits as
+/// Bartels–Stewart alone, or the same error.
+fn assert_decided_by_bartels_stewart(a: &Mat<f64>, q: &Mat<f64>, what: &str) {
+    let (auto, path) = solve_with(LyapunovMethod::Auto, a, q);
+    let (reference, _) = solve_with(LyapunovMethod::BartelsStewart, a, q);
+    match (auto, reference) {
+        (Ok(x), Ok(xr)) => {
+            assert_eq!(path, Some(LyapunovPath::BartelsStewart), "{what}");
+            assert_eq!(rel_diff(x.as_ref(), xr.as_ref()), 0.0, "{what}");
+        }
+        (Err(e), Err(er)) => {
+            assert_eq!(e, er, "{what}");
+            assert!(matches!(e, LyapunovError::NotStable { .. }), "{what}: {e}");
+        }
+        (auto, reference) => panic!("{what}: {auto:?} vs {reference:?}"),
+    }
+}
+
 #[test]
 fn sign_iteration_is_taken_and_agrees_with_bartels_stewart() {
     let mut rng = StdRng::seed_from_u64(0x5eed_0101);
@@ -838,20 +856,7 @@ fn doubtful_systems_fall_back_to_bartels_stewart() {
         let a = with_spectrum(&mut rng, spectrum);
         let n = a.nrows();
         let q = gram(&normal_mat(&mut rng, n, n));
-        let (auto, path) = solve_with(LyapunovMethod::Auto, &a, &q);
-        let (reference, _) = solve_with(LyapunovMethod::BartelsStewart, &a, &q);
-        match (auto, reference) {
-            (Ok(x), Ok(xr)) => {
-                assert_eq!(path, Some(LyapunovPath::BartelsStewart), "{name}");
-                // The same method on the same data: the same bits.
-                assert_eq!(rel_diff(x.as_ref(), xr.as_ref()), 0.0, "{name}");
-            }
-            (Err(e), Err(er)) => {
-                assert_eq!(e, er, "{name}");
-                assert!(matches!(e, LyapunovError::NotStable { .. }), "{name}: {e}");
-            }
-            (auto, reference) => panic!("{name}: {auto:?} vs {reference:?}"),
-        }
+        assert_decided_by_bartels_stewart(&a, &q, name);
     }
 }
 
@@ -862,24 +867,13 @@ fn stability_margin_is_the_same_on_both_paths() {
     // decides), whichever way the verdict goes.
     let mut rng = StdRng::seed_from_u64(0x5eed_0104);
     let q = gram(&normal_mat(&mut rng, 5, 5));
-    for &ratio in &[0.1, 0.5, 2.0, 10.0, 1e3] {
-        let z_rng = rng.clone();
-        let spectrum = |re: f64| [(re, 1.0), (-1.0, 0.0), (-2.0, 0.5)];
-        let norm = fro(with_spectrum(&mut z_rng.clone(), &spectrum(0.0)).as_ref());
-        let a = with_spectrum(
-            &mut z_rng.clone(),
-            &spectrum(-ratio * STABILITY_TOLERANCE * norm),
-        );
-        let (auto, path) = solve_with(LyapunovMethod::Auto, &a, &q);
-        let (reference, _) = solve_with(LyapunovMethod::BartelsStewart, &a, &q);
-        match (auto, reference) {
-            (Ok(_), Ok(_)) => {
-                assert_eq!(path, Some(LyapunovPath::BartelsStewart), "ratio {ratio}")
-            }
-            (Err(e), Err(er)) => assert_eq!(e, er, "ratio {ratio}"),
-            (auto, reference) => panic!("ratio {ratio}: {auto:?} vs {reference:?}"),
-        }
-        rng = z_rng;
-        let _: f64 = rng.random();
+    let spectrum = |re: f64| [(re, 1.0), (-1.0, 0.0), (-2.0, 0.5)];
+    for (k, &ratio) in [0.1, 0.5, 2.0, 10.0, 1e3].iter().enumerate() {
+        // The same orthogonal basis for the probe and the system.
+        let basis =
+            |spectrum: &[(f64, f64)]| with_spectrum(&mut StdRng::seed_from_u64(k as u64), spectrum);
+        let norm = fro(basis(&spectrum(0.0)).as_ref());
+        let a = basis(&spectrum(-ratio * STABILITY_TOLERANCE * norm));
+        assert_decided_by_bartels_stewart(&a, &q, &format!("ratio {ratio}"));
     }
 }

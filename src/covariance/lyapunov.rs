@@ -437,14 +437,7 @@ fn transform_solve(
     w: &mut [f64],
     x: MatMut<'_, f64>,
 ) {
-    // w = Q_b = D⁻¹ sym(Q) D⁻¹ (exactly symmetric).
-    for j in 0..n {
-        for i in 0..=j {
-            let v = 0.5 * (y[i + n * j] + y[j + n * i]) / (scale[i] * scale[j]);
-            w[i + n * j] = v;
-            w[j + n * i] = v;
-        }
-    }
+    balanced_rhs(n, n, y, scale, w);
     transpose(n, ut, u);
     // w = Uᵀ (Q_b U), upper triangle and first subdiagonal only (what the
     // back substitution reads).
@@ -456,6 +449,20 @@ fn transform_solve(
     mul_nn(n, y, u, w, None);
     mul_nn(n, w, y, ut, Some(1));
     write_unbalanced(n, w, scale, x);
+}
+
+/// `out = Q_b = D⁻¹ sym(Q) D⁻¹` (exactly symmetric) for the `n × n` `q`
+/// (leading dimension `n`), `out` with leading dimension `ld`: the
+/// right-hand side of the balanced equation, for both methods.
+#[inline(always)]
+pub(super) fn balanced_rhs(n: usize, ld: usize, q: &[f64], scale: &[f64], out: &mut [f64]) {
+    for j in 0..n {
+        for i in 0..=j {
+            let v = 0.5 * (q[i + n * j] + q[j + n * i]) / (scale[i] * scale[j]);
+            out[i + ld * j] = v;
+            out[j + ld * i] = v;
+        }
+    }
 }
 
 /// `x = D X_b D` (exactly symmetric) from the upper triangle of `X_b` in

@@ -48,6 +48,8 @@
 //! `n` rounded up to a multiple of 4, the padding rows kept at zero, so
 //! that every column is a whole number of vectors.
 
+use super::lyapunov::balanced_rhs;
+
 /// Iteration cap: with norm scaling, the problems the certificate
 /// accepts converge in 5–10 steps; needing more means eigenvalues close to
 /// the imaginary axis, which Bartels–Stewart handles better.
@@ -185,19 +187,12 @@ fn load(ws: &mut SignWorkspace, a_b: &[f64], q: &[f64], scale: &[f64]) {
     let (n, ld) = (ws.n, ws.ld);
     for j in 0..n {
         ws.a0[ld * j..ld * j + n].copy_from_slice(&a_b[n * j..n * (j + 1)]);
-        for i in 0..=j {
-            let v = 0.5 * (q[i + n * j] + q[j + n * i]) / (scale[i] * scale[j]);
-            ws.q0[i + ld * j] = v;
-            ws.q0[j + ld * i] = v;
-        }
     }
+    balanced_rhs(n, ld, q, scale, &mut ws.q0);
     ws.a.copy_from_slice(&ws.a0);
     let (qk, pk) = ws.rhs.split_at_mut(ld * n);
     qk.copy_from_slice(&ws.q0);
-    pk.fill(0.0);
-    for i in 0..n {
-        pk[i + ld * i] = 1.0;
-    }
+    pk.copy_from_slice(&ws.identity);
 }
 
 /// Runs the Newton iteration on `a` and `rhs` until `a = −I` to rounding.
@@ -254,29 +249,20 @@ fn iterate(ws: &mut SignWorkspace) -> Result<(), Declined> {
 #[inline(always)]
 fn inverse_near_minus_identity(ws: &mut SignWorkspace, second_order: bool) {
     let (n, ld) = (ws.n, ws.ld);
-    // inv = E.
-    for (j, (ij, aj)) in ws
-        .inv
-        .chunks_exact_mut(ld)
-        .zip(ws.a.chunks_exact(ld))
-        .enumerate()
-    {
-        ij.copy_from_slice(aj);
-        ij[j] += 1.0;
+    // inv = E = A_k + I.
+    for ((v, &a), &e) in ws.inv.iter_mut().zip(&ws.a).zip(&ws.identity) {
+        *v = a + e;
     }
     if second_order {
-        // y = E², then inv = −(I + E + E²).
+        // y = E², then inv = E + E².
         product(ld, n, n, &mut ws.y, &ws.inv, &ws.inv);
         for (v, &e2) in ws.inv.iter_mut().zip(&ws.y) {
-            *v = -(*v + e2);
-        }
-    } else {
-        for v in ws.inv.iter_mut() {
-            *v = -*v;
+            *v += e2;
         }
     }
-    for j in 0..n {
-        ws.inv[j + ld * j] -= 1.0;
+    // inv = −(I + inv).
+    for (v, &e) in ws.inv.iter_mut().zip(&ws.identity) {
+        *v = -(*v + e);
     }
 }
 
