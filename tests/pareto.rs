@@ -622,6 +622,26 @@ fn refined_designs_are_feasible_and_dominate_or_equal_their_start() {
     let before: Vec<u64> = result.rows.iter().map(|r| r.id).collect();
     let stats = apply_refinements(&mut result, &sel, &refinements);
     assert_eq!(stats.improved, improved);
+    // Every start says why its search ended, with argmin's reason.
+    let reasons = ["Solver converged", "Maximum number of iterations reached"];
+    for r in &refinements {
+        let prefix = if r.row.is_some() {
+            "improved (Nelder-Mead: "
+        } else {
+            "no feasible improvement (Nelder-Mead: "
+        };
+        let reason = r
+            .stop
+            .strip_prefix(prefix)
+            .unwrap_or_else(|| panic!("{}", r.stop));
+        assert!(
+            reasons.iter().any(|w| reason == format!("{w})")),
+            "{}",
+            r.stop
+        );
+    }
+    let unimproved: usize = stats.unimproved.iter().map(|(_, n)| n).sum();
+    assert_eq!(unimproved, stats.starts - stats.improved);
     assert!(result.refined_column);
     // Grid rows left on the front were on it before.
     for r in result.rows.iter().filter(|r| !r.refined) {

@@ -79,5 +79,4 @@ macro_rules! multiversioned {
 
 pub mod kinematic;
 pub mod lyapunov;
-mod sign_iteration;
 pub mod structured;

@@ -1,5 +1,5 @@
 //! Lyapunov solve by the scaled Newton iteration for the matrix sign
-//! function: the fast path of [`super::lyapunov::LyapunovSolver`].
+//! function: the fast path of [`super::LyapunovSolver`].
 //!
 //! For Hurwitz `A`, the block matrix `Z = [A, Q; 0, −Aᵀ]` has
 //! `sign(Z) = [−I, 2X; 0, I]`, where `A X + X Aᵀ + Q = 0` (Roberts 1971).
@@ -36,7 +36,7 @@
 //!    at once);
 //! 2. `tr(X_I) · ‖A_b‖_F ≤` [`CONDITION_LIMIT`], which implies
 //!    `α(A) ≤ −‖A_b‖_F / (2 · CONDITION_LIMIT)`, far inside the stability
-//!    margin of [`super::lyapunov::STABILITY_TOLERANCE`], and keeps the
+//!    margin of [`super::STABILITY_TOLERANCE`], and keeps the
 //!    fast path to well-conditioned equations;
 //! 3. its relative residual `‖A X + X Aᵀ + Q‖_F / (2‖A‖_F‖X‖_F + ‖Q‖_F)`
 //!    (balanced coordinates) is at most [`RESIDUAL_LIMIT`].
@@ -48,7 +48,7 @@
 //! `n` rounded up to a multiple of 4, the padding rows kept at zero, so
 //! that every column is a whole number of vectors.
 
-use super::lyapunov::balanced_rhs;
+use super::balance::balanced_rhs;
 
 /// Iteration cap: with norm scaling, the problems the certificate
 /// accepts converge in 5–10 steps; needing more means eigenvalues close to

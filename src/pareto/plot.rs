@@ -8,8 +8,12 @@
 //! baseline design is a red cross, and, for inputs of fewer than 10⁵ rows,
 //! every feasible row is drawn faintly behind the front.
 
+use super::front_csv::{FrontResult, FrontRow};
+use super::selection::Selection;
+use super::summary::short;
+
 use crate::design::PARAMETERS;
-use crate::pareto::{short, FrontResult, FrontRow, Selection};
+
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

@@ -1,0 +1,129 @@
+//! Writing fronts: `regenopt pareto`, the front of a run directory and
+//! the selection that shards share.
+
+use super::front_csv::{front_of_csv, read_header, FrontOptions, FrontResult};
+use super::objective::Sense;
+use super::refine::{apply_refinements, refine_front};
+use super::selection::{Selection, SELECTION_FILE};
+use super::summary::FrontSummary;
+
+use crate::output::write_atomic;
+use crate::study::Study;
+use std::path::{Path, PathBuf};
+
+/// The picture's path for a front written to `csv`: its `.svg` sibling.
+pub fn svg_path_for(csv: &Path) -> PathBuf {
+    csv.with_extension("svg")
+}
+
+/// Writes `result` as `csv` and its picture as the `.svg` beside it, each
+/// atomically (a `.partial` file renamed).
+pub fn write_front(
+    result: &FrontResult,
+    selection: &Selection,
+    csv: &Path,
+    title: &str,
+) -> Result<Vec<PathBuf>, String> {
+    let svg = svg_path_for(csv);
+    if svg == csv {
+        return Err(format!(
+            "{}: the front's CSV must not end in .svg (the picture is written beside it)",
+            csv.display()
+        ));
+    }
+    let picture = super::plot::front_svg(result, selection, title)?;
+    write_atomic(csv, &result.to_csv()).map_err(|e| format!("{}: {e}", csv.display()))?;
+    write_atomic(&svg, picture.as_bytes()).map_err(|e| format!("{}: {e}", svg.display()))?;
+    Ok(vec![csv.to_path_buf(), svg])
+}
+
+/// `regenopt pareto INPUT --min/--max ... --where ... --out FILE`: writes
+/// FILE (the front rows) and FILE with extension `.svg`. Nothing is written
+/// on error.
+pub fn pareto_command(
+    input: &Path,
+    objectives: &[(String, Sense)],
+    wheres: &[String],
+    out: &Path,
+) -> Result<FrontSummary, String> {
+    let header = read_header(input)?;
+    let selection = Selection::for_csv(&header, objectives, wheres)?;
+    if svg_path_for(out) == out {
+        return Err(format!(
+            "--out {}: give the CSV's path (the picture goes to the .svg beside it)",
+            out.display()
+        ));
+    }
+    let result = front_of_csv(input, &selection, &FrontOptions::default())?;
+    let title = format!("Pareto front of {}", input.display());
+    let files = write_front(&result, &selection, out, &title)?;
+    let mut summary = FrontSummary::new(&result, &selection);
+    summary.files = files;
+    Ok(summary)
+}
+
+/// The front of a finished run directory: reads `DIR/points.csv`, refines
+/// `refine.1` points if asked (needs the study), and writes `DIR/pareto.toml`,
+/// `DIR/pareto.csv` and `DIR/pareto.svg`.
+pub fn run_front(
+    dir: &Path,
+    selection: &Selection,
+    title: &str,
+    refine: Option<(&Study, usize)>,
+) -> Result<FrontSummary, String> {
+    let points = dir.join("points.csv");
+    let mut result = front_of_csv(&points, selection, &FrontOptions::default())?;
+    let mut stats = None;
+    if let Some((study, k)) = refine {
+        let refinements = refine_front(study, selection, &result, k);
+        stats = Some(apply_refinements(&mut result, selection, &refinements));
+    }
+    let toml_path = dir.join(SELECTION_FILE);
+    write_atomic(&toml_path, selection.to_toml().as_bytes())
+        .map_err(|e| format!("{}: {e}", toml_path.display()))?;
+    let files = write_front(&result, selection, &dir.join("pareto.csv"), title)?;
+    let mut summary = FrontSummary::new(&result, selection);
+    summary.files = files;
+    summary.refine = stats;
+    Ok(summary)
+}
+
+/// The selection the shard directories share (their `pareto.toml`), if
+/// they have one. Errors if some have it and some do not, or they differ.
+pub fn shard_selection(dirs: &[PathBuf]) -> Result<Option<Selection>, String> {
+    let mut found: Option<(String, &PathBuf)> = None;
+    let mut without: Option<&PathBuf> = None;
+    for dir in dirs {
+        let path = dir.join(SELECTION_FILE);
+        if !path.exists() {
+            without = Some(dir);
+            continue;
+        }
+        let text =
+            std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        match &found {
+            None => found = Some((text, dir)),
+            Some((t, d)) if *t != text => {
+                return Err(format!(
+                    "{} and {} select different Pareto fronts ({SELECTION_FILE} differs): were they run from the same study file?",
+                    d.display(),
+                    dir.display()
+                ))
+            }
+            _ => {}
+        }
+    }
+    match (found, without) {
+        (None, _) => Ok(None),
+        (Some((_, d)), Some(w)) => Err(format!(
+            "{} has a Pareto front ({SELECTION_FILE}) but {} has none: were they run from the same study file?",
+            d.display(),
+            w.display()
+        )),
+        (Some((text, d)), None) => Selection::from_toml(
+            &text,
+            &d.join(SELECTION_FILE).display().to_string(),
+        )
+        .map(Some),
+    }
+}
