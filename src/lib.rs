@@ -10,6 +10,7 @@
 pub mod actuator;
 pub mod bandlimited;
 pub mod bench;
+pub mod cluster;
 pub mod covariance;
 pub mod design;
 pub mod engine;

@@ -1,7 +1,7 @@
 //! `regenopt` command line: parses arguments, calls the library, reports
 //! errors as one line on stderr with a non-zero exit code.
 
-use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
+use clap::{Args, CommandFactory, FromArgMatches, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use regenopt::pareto::{pareto_command, Sense};
 use regenopt::run::{merge_with_front, parse_shard, run_study_with, RunSettings};
@@ -81,6 +81,8 @@ enum Command {
         #[arg(long, default_value_t = 1_000_000)]
         points: usize,
     },
+    /// Write (with --submit, submit) a Slurm job array of the study's shards and a merge job after it.
+    Slurm(SlurmArgs),
     /// Combine the complete shard directories of one study into one result.
     Merge {
         /// Shard run directories (any order).
@@ -90,6 +92,31 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+}
+
+/// `regenopt slurm` (README "Running on a cluster").
+#[derive(Args)]
+struct SlurmArgs {
+    /// Study file (TOML).
+    study: PathBuf,
+    /// Number of shards N: array tasks 1..=N, each running shard K/N.
+    #[arg(long)]
+    shards: usize,
+    /// Result directory: DIR/shard-K per task, DIR/points.csv after the merge, scripts in DIR/slurm.
+    #[arg(long)]
+    out: PathBuf,
+    /// Slurm partition (default: the cluster's default).
+    #[arg(long)]
+    partition: Option<String>,
+    /// Time limit per job, in Slurm's format (e.g. 30, 2:00:00, 1-00:00).
+    #[arg(long)]
+    time: Option<String>,
+    /// CPUs (and threads) per array task.
+    #[arg(long, default_value_t = 1)]
+    cpus_per_task: usize,
+    /// Submit with sbatch; re-running submits only the shards not yet complete.
+    #[arg(long)]
+    submit: bool,
 }
 
 fn main() -> ExitCode {
@@ -148,6 +175,23 @@ fn main() -> ExitCode {
         }
         Command::Schedule { study, out } => schedule(&study, &out),
         Command::Bench { quick, points } => bench(quick, points),
+        Command::Slurm(a) => {
+            use regenopt::cluster::{command::slurm_command, slurm};
+            let resources = slurm::Resources {
+                partition: a.partition,
+                time: a.time,
+                cpus_per_task: a.cpus_per_task,
+            };
+            let (study, shards, out, submit) = (a.study, a.shards, a.out, a.submit);
+            slurm_command(&slurm::SlurmRequest {
+                study,
+                shards,
+                out,
+                resources,
+                submit,
+            })
+            .map(|note| eprintln!("{note}"))
+        }
         Command::Merge { dirs, out } => merge_with_front(&dirs, &out)
             .map(|report| {
                 eprintln!(

@@ -80,6 +80,11 @@ impl Manifest {
     }
 }
 
+/// The manifest (`run.toml`) of the run directory `dir`, if it has one.
+pub fn read_manifest(dir: &Path) -> Result<Option<Manifest>, RunError> {
+    Manifest::read(dir)
+}
+
 /// A run failure, with a message for the user.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunError(pub String);
