@@ -1,7 +1,7 @@
 //! `regenopt` command line: parses arguments, calls the library, reports
 //! errors as one line on stderr with a non-zero exit code.
 
-use clap::{Args, CommandFactory, FromArgMatches, Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use regenopt::pareto::{pareto_command, Sense};
 use regenopt::run::{merge_with_front, parse_shard, run_study_with, RunSettings};
@@ -95,7 +95,7 @@ enum Command {
 }
 
 /// `regenopt slurm` (README "Running on a cluster").
-#[derive(Args)]
+#[derive(clap::Args)]
 struct SlurmArgs {
     /// Study file (TOML).
     study: PathBuf,
