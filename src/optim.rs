@@ -2,7 +2,7 @@
 //! closures as argmin cost functions, Brent minimisation and root finding,
 //! and Nelder–Mead, which reports why argmin stopped.
 
-use argmin::core::{CostFunction, Executor, State};
+use argmin::core::{CostFunction, Executor, IterState, Solver, State};
 use argmin::solver::brent::{BrentOpt, BrentRoot};
 use argmin::solver::neldermead::NelderMead;
 
@@ -35,14 +35,7 @@ pub(crate) fn minimize_1d(
     hi: f64,
 ) -> Result<f64, String> {
     let solver = BrentOpt::new(lo, hi).set_tolerance(f64::EPSILON.sqrt(), 1e-10);
-    let res = Executor::new(Cost1(f), solver)
-        .configure(|s| s.max_iters(500))
-        .run()
-        .map_err(|e| e.to_string())?;
-    res.state()
-        .get_best_param()
-        .copied()
-        .ok_or_else(|| "Brent minimiser returned no point".into())
+    run_scalar(Cost1(f), solver, "Brent minimiser")
 }
 
 /// Brent's root finder (argmin) on `[lo, hi]` (a sign change), to 1e-12.
@@ -51,15 +44,23 @@ pub(crate) fn root_1d(
     lo: f64,
     hi: f64,
 ) -> Result<f64, String> {
-    let solver = BrentRoot::new(lo, hi, 1e-12);
-    let res = Executor::new(Cost1(f), solver)
+    run_scalar(Cost1(f), BrentRoot::new(lo, hi, 1e-12), "Brent root finder")
+}
+
+/// Runs a scalar argmin solver for at most 500 iterations; its best point.
+fn run_scalar<C, S>(cost: C, solver: S, what: &str) -> Result<f64, String>
+where
+    C: CostFunction<Param = f64, Output = f64>,
+    S: Solver<C, IterState<f64, (), (), (), (), f64>>,
+{
+    let res = Executor::new(cost, solver)
         .configure(|s| s.max_iters(500))
         .run()
         .map_err(|e| e.to_string())?;
     res.state()
         .get_best_param()
         .copied()
-        .ok_or_else(|| "Brent root finder returned no point".into())
+        .ok_or_else(|| format!("{what} returned no point"))
 }
 
 /// The best point Nelder–Mead found and why it stopped.
