@@ -110,6 +110,42 @@ fn close(a: f64, b: f64, rel: f64) -> bool {
     (a - b).abs() <= rel * a.abs().max(b.abs()).max(1e-300)
 }
 
+/// Position of column `name` in `header`.
+fn column(header: &[String], name: &str) -> usize {
+    header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name} in {header:?}"))
+}
+
+/// The header starts with the grid keys and `stable`, and holds the output
+/// columns in their documented order (other columns may sit between).
+fn assert_points_header(header: &[String], grid_keys: &[&str]) {
+    let mut want = grid_keys.to_vec();
+    want.push("stable");
+    assert_eq!(&header[..want.len()], want.as_slice(), "{header:?}");
+    let at: Vec<usize> = OUTPUT_COLUMNS[1..]
+        .iter()
+        .map(|c| column(header, c))
+        .collect();
+    assert!(at.windows(2).all(|w| w[0] < w[1]), "{header:?}");
+}
+
+/// The CSV row's outputs are the library's f64 values exactly (the numbers
+/// round-trip): `d` evaluated by the library, compared bit for bit.
+fn assert_outputs_are_the_library_values(header: &[String], row: &[String], d: &Design, cx: &str) {
+    let Evaluation::Stable(o) = d.evaluate() else {
+        panic!("{cx}: library says not stable")
+    };
+    for (name, want) in OUTPUT_COLUMNS[1..].iter().zip(o.values()) {
+        let got = float_field(&row[column(header, name)], &format!("{cx}, {name}"));
+        assert!(
+            got.to_bits() == want.to_bits(),
+            "{cx}: {name} = {got:e} in CSV, library gives {want:e}"
+        );
+    }
+}
+
 /// The quickstart's base design, written here from the study file's values.
 fn quickstart_base() -> Design {
     Design {
@@ -180,14 +216,16 @@ fn quickstart_run_contract() {
 
     let text = String::from_utf8(bytes1).expect("points.csv is not UTF-8");
     let (header, rows) = parse_csv(&text);
-    let mut want_header = vec![
-        "actuator.motor_constant",
-        "actuator.load_resistance",
-        "actuator.skyhook_gain",
-    ];
-    want_header.extend(OUTPUT_COLUMNS);
-    assert_eq!(header, want_header);
+    assert_points_header(
+        &header,
+        &[
+            "actuator.motor_constant",
+            "actuator.load_resistance",
+            "actuator.skyhook_gain",
+        ],
+    );
     assert_eq!(rows.len(), 3 * 40 * 7, "one row per grid point");
+    let stable = column(&header, "stable");
 
     let base = quickstart_base();
     let mut index = 0;
@@ -203,10 +241,10 @@ fn quickstart_run_contract() {
                     close(g[0], ka, 1e-12) && close(g[1], r, 1e-12) && close(g[2], c, 1e-12),
                     "{cx}: grid values {g:?}, expected [{ka}, {r}, {c}] (nested-loop order, last key fastest)"
                 );
-                assert_eq!(row[3], "true", "{cx}: quickstart point not stable");
-                let outputs: Vec<f64> = (4..row.len())
-                    .map(|col| float_field(&row[col], &format!("{cx}, {}", header[col])))
-                    .collect();
+                assert_eq!(row[stable], "true", "{cx}: quickstart point not stable");
+                for name in &OUTPUT_COLUMNS[1..] {
+                    float_field(&row[column(&header, name)], &format!("{cx}, {name}"));
+                }
                 // The row's outputs belong to the row's grid values: compare a
                 // sample of rows with the library evaluated at those values.
                 if (i + j + k) % 11 == 0 {
@@ -214,16 +252,7 @@ fn quickstart_run_contract() {
                     d.actuator.motor_constant = g[0];
                     d.actuator.load_resistance = g[1];
                     d.actuator.skyhook_gain = g[2];
-                    let Evaluation::Stable(o) = d.evaluate() else {
-                        panic!("{cx}: library says not stable")
-                    };
-                    for (n, (&got, want)) in outputs.iter().zip(o.values()).enumerate() {
-                        assert!(
-                            close(got, want, 1e-12),
-                            "{cx}: {} = {got} in CSV, library gives {want}",
-                            OUTPUT_COLUMNS[n + 1]
-                        );
-                    }
+                    assert_outputs_are_the_library_values(&header, row, &d, &cx);
                 }
                 index += 1;
             }
@@ -385,11 +414,12 @@ fn invalid_values_in_every_swept_parameter_do_not_crash_the_run() {
 
 #[test]
 fn multi_chunk_grid_is_in_grid_order() {
-    // More points than one output chunk (8192 in src/main.rs), evaluated in
-    // parallel: rows from several chunks must still come out in grid order,
-    // each with its own outputs. (Thread-count independence is checked on
-    // the quickstart; one 2-thread run keeps this test short.)
-    let (n1, n2, n3) = (21, 20, 20);
+    // More points than two output chunks (`regenopt::run::CHUNK_POINTS`),
+    // evaluated in parallel: rows from several chunks must still come out in
+    // grid order, each with its own outputs. (Thread-count independence is
+    // checked in tests/determinism.rs; one 2-thread run keeps this short.)
+    let chunk = regenopt::run::CHUNK_POINTS;
+    let (n1, n2, n3) = (42, 20, 40);
     let study_text = SMALL.replace(
         "\"actuator.load_resistance\" = [10.0, 35.0]",
         &format!(
@@ -410,7 +440,8 @@ fn multi_chunk_grid_is_in_grid_order() {
     let text = std::fs::read_to_string(out.join("points.csv")).unwrap();
     let (header, rows) = parse_csv(&text);
     assert_eq!(rows.len(), n1 * n2 * n3);
-    assert!(rows.len() > 8192);
+    assert!(rows.len() > 2 * chunk);
+    let stable = column(&header, "stable");
     let a = expected_range(200.0, 400.0, n1, false);
     let b = expected_range(2.0, 400.0, n2, true);
     let c = expected_range(0.0, 1900.0, n3, false);
@@ -427,25 +458,18 @@ fn multi_chunk_grid_is_in_grid_order() {
                     close(g[0], x, 1e-12) && close(g[1], y, 1e-12) && close(g[2], z, 1e-12),
                     "{cx}: grid values {g:?}, expected [{x}, {y}, {z}]"
                 );
-                assert_eq!(row[3], "true", "{cx}");
-                // Rows around the chunk boundary and a sparse sample elsewhere
-                // carry the outputs of their own grid point.
-                if (8180..8200).contains(&index) || index % 397 == 0 {
+                assert_eq!(row[stable], "true", "{cx}");
+                // Rows around the chunk boundaries and a sparse sample
+                // elsewhere carry the outputs of their own grid point.
+                let near_boundary = [chunk, 2 * chunk]
+                    .iter()
+                    .any(|b| index + 10 >= *b && index < b + 10);
+                if near_boundary || index % 797 == 0 {
                     let mut d = base;
                     d.vehicle.sprung_mass = g[0];
                     d.actuator.load_resistance = g[1];
                     d.actuator.skyhook_gain = g[2];
-                    let Evaluation::Stable(o) = d.evaluate() else {
-                        panic!("{cx}: library says not stable")
-                    };
-                    for (n, want) in o.values().iter().enumerate() {
-                        let got = float_field(&row[4 + n], &format!("{cx}, {}", header[4 + n]));
-                        assert!(
-                            close(got, *want, 1e-12),
-                            "{cx}: {} = {got} in CSV, library gives {want}",
-                            header[4 + n]
-                        );
-                    }
+                    assert_outputs_are_the_library_values(&header, row, &d, &cx);
                 }
                 index += 1;
             }
@@ -490,4 +514,120 @@ fn unweighted_study_leaves_a_w_rms_empty() {
         );
         assert!(!fields[col + 1].is_empty(), "other outputs present: {line}");
     }
+}
+
+/// What a grid point of [`counted_study`] is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Kind {
+    Stable,
+    Unstable,
+    Invalid,
+}
+
+/// 18 points: sprung mass 280 / −5 (invalid) / 300, load resistance 10 /
+/// 35 / −1 (invalid), damping multiplier 1 / 0 (no damping at all: the
+/// undamped car is unstable). The kinds in grid order follow from these
+/// rules, not from a run.
+fn counted_study() -> (String, Vec<Kind>) {
+    let text = SMALL.replace(
+        "\"actuator.load_resistance\" = [10.0, 35.0]",
+        concat!(
+            "\"vehicle.sprung_mass\" = [280.0, -5.0, 300.0]\n",
+            "\"actuator.load_resistance\" = [10.0, 35.0, -1.0]\n",
+            "\"actuator.damping_multiplier\" = [1.0, 0.0]",
+        ),
+    );
+    let mut kinds = Vec::new();
+    for m in [280.0, -5.0, 300.0] {
+        for r in [10.0, 35.0, -1.0] {
+            for n in [1.0, 0.0] {
+                kinds.push(if m <= 0.0 || r < 0.0 {
+                    Kind::Invalid
+                } else if n == 0.0 {
+                    Kind::Unstable
+                } else {
+                    Kind::Stable
+                });
+            }
+        }
+    }
+    (text, kinds)
+}
+
+/// (points, unstable, invalid) of `kinds`.
+fn tally(kinds: &[Kind]) -> (usize, usize, usize) {
+    let count = |k: Kind| kinds.iter().filter(|&&x| x == k).count();
+    (kinds.len(), count(Kind::Unstable), count(Kind::Invalid))
+}
+
+/// The numbers of the end-of-run summary line
+/// `NAME: P points evaluated[, R resumed] (U unstable, I invalid) in ...`.
+fn summary_counts(stderr: &str) -> (usize, Option<usize>, usize, usize) {
+    let line = stderr
+        .lines()
+        .find(|l| l.starts_with("small: "))
+        .unwrap_or_else(|| panic!("no summary line in {stderr:?}"));
+    let number_before = |marker: &str| -> Option<usize> {
+        let head = &line[..line.find(marker)?];
+        let digits = head.rsplit([' ', '(']).next()?;
+        Some(digits.parse().expect("a count"))
+    };
+    (
+        number_before(" points evaluated").expect("points"),
+        number_before(" resumed"),
+        number_before(" unstable").expect("unstable"),
+        number_before(" invalid").expect("invalid"),
+    )
+}
+
+#[test]
+fn end_of_run_summary_counts_points_unstable_and_invalid() {
+    let (text, kinds) = counted_study();
+    let (points, unstable, invalid) = tally(&kinds);
+    assert_eq!((points, unstable, invalid), (18, 4, 10), "the rules above");
+    let dir = tempfile::tempdir().unwrap();
+    let study = dir.path().join("counted.toml");
+    std::fs::write(&study, &text).unwrap();
+    let out = dir.path().join("out");
+    let o = run(&study, &out, &["--quiet"]);
+    assert_success(&o, "counted study");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(summary_counts(&stderr), (points, None, unstable, invalid));
+    // The file agrees: exactly the unstable and invalid points are
+    // stable = false rows.
+    let csv = std::fs::read_to_string(out.join("points.csv")).unwrap();
+    let (header, rows) = parse_csv(&csv);
+    let stable = column(&header, "stable");
+    for (row, kind) in rows.iter().zip(&kinds) {
+        assert_eq!(row[stable] == "true", *kind == Kind::Stable, "{row:?}");
+    }
+
+    // Resumed after 7 committed rows (the state a kill after a commit
+    // leaves): the summary counts only the 11 points this run evaluated.
+    let committed = 7;
+    let resumed = dir.path().join("resumed");
+    std::fs::create_dir(&resumed).unwrap();
+    let keep: usize = csv.lines().take(1 + committed).map(|l| l.len() + 1).sum();
+    std::fs::write(resumed.join("points.csv.partial"), &csv.as_bytes()[..keep]).unwrap();
+    let manifest: String = std::fs::read_to_string(out.join("run.toml"))
+        .unwrap()
+        .lines()
+        .map(|l| match l.split_once(" = ").map(|(k, _)| k) {
+            Some("rows_done") => format!("rows_done = {committed}\n"),
+            Some("bytes_done") => format!("bytes_done = {keep}\n"),
+            Some("complete") => "complete = false\n".to_string(),
+            _ => format!("{l}\n"),
+        })
+        .collect();
+    std::fs::write(resumed.join("run.toml"), manifest).unwrap();
+    let o = run(&study, &resumed, &["--quiet", "--resume"]);
+    assert_success(&o, "resumed counted study");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let (p, u, i) = tally(&kinds[committed..]);
+    assert_eq!(summary_counts(&stderr), (p, Some(committed), u, i));
+    assert_eq!(
+        std::fs::read_to_string(resumed.join("points.csv")).unwrap(),
+        csv,
+        "the resumed run's points.csv"
+    );
 }

@@ -290,6 +290,11 @@ fn reference_outputs(d: &Design, band: [f64; 2]) -> Outputs {
     }
 }
 
+/// What the README claims for the band-limited outputs against this
+/// quadrature (relative; `power_mean` relative to `force_rms · rel_vel_rms`,
+/// since it can pass through zero under skyhook).
+const BAND_LIMITED_TOLERANCE: f64 = 1e-13;
+
 #[test]
 fn band_limited_outputs_match_adaptive_quadrature() {
     let smooth = study(SMOOTH_HIGHWAY).base;
@@ -347,7 +352,7 @@ fn band_limited_outputs_match_adaptive_quadrature() {
             let err = (g - w).abs() / scale;
             worst = worst.max(err);
             assert!(
-                err <= 1e-8,
+                err <= BAND_LIMITED_TOLERANCE,
                 "{name} on {band:?} Hz (R = {}, c_sky = {}): {g} vs {w} (rel {err:.1e})",
                 d.actuator.load_resistance,
                 d.actuator.skyhook_gain
@@ -638,7 +643,7 @@ fn qp_without_smoothing_or_rate_limit_returns_the_band_optima() {
         let r = p.solve().unwrap();
         for i in 0..n {
             assert!(
-                (r.x[i] - p.target[i]).abs() <= 1e-9,
+                (r.x[i] - p.target[i]).abs() <= KKT_POLISH_TOLERANCE,
                 "band {i}: {} vs {}",
                 r.x[i],
                 p.target[i]
@@ -666,6 +671,7 @@ fn qp_without_smoothing_or_rate_limit_returns_the_band_optima() {
 fn rate_limited_qp_is_feasible_and_the_true_minimiser() {
     let mut rng = Lcg(2024);
     let mut active_seen = 0;
+    let mut worst: f64 = 0.0;
     for trial in 0..12 {
         let n = 3 + trial % 3;
         let smoothing = [0.0, 0.01, 0.3][trial % 3];
@@ -684,30 +690,45 @@ fn rate_limited_qp_is_feasible_and_the_true_minimiser() {
         };
         let d = p.max_step.unwrap();
         for i in 0..n {
-            assert!(r.x[i] >= p.lower[i] - 1e-8 && r.x[i] <= p.upper[i] + 1e-8);
+            let tol = KKT_POLISH_TOLERANCE;
+            assert!(r.x[i] >= p.lower[i] - tol && r.x[i] <= p.upper[i] + tol);
         }
         for i in 0..n - 1 {
             let step = (r.x[i + 1] - r.x[i]).abs();
-            assert!(step <= d * p.spacing[i] + 1e-8, "step {step} > {d}");
+            assert!(
+                step <= d * p.spacing[i] + KKT_POLISH_TOLERANCE,
+                "step {step} > {d}"
+            );
             if step > d * p.spacing[i] - 1e-6 {
                 active_seen += 1;
             }
         }
         let exact = brute_force(&p);
+        // The interior-point point is polished by an exact solve of its
+        // active set's KKT system: agreement to rounding, not to the
+        // solver's 1e-10 tolerance.
+        assert!(r.polished, "trial {trial}: the KKT polish was not taken");
         for (i, (x, e)) in r.x.iter().zip(&exact).enumerate() {
+            worst = worst.max((x - e).abs());
             assert!(
-                (x - e).abs() <= 1e-6,
+                (x - e).abs() <= KKT_POLISH_TOLERANCE,
                 "trial {trial}, band {i}: {x} vs brute force {e}"
             );
         }
-        assert!(r.objective <= p.objective(&exact) + 1e-9);
+        let best = p.objective(&exact);
+        assert!(r.objective <= best + 1e-12 * (1.0 + best.abs()));
         assert_eq!(r.status.to_string(), "Solved");
     }
     assert!(
         active_seen >= 3,
         "the rate limit should bind in several trials"
     );
+    println!("worst |x - brute force| in ln R: {worst:.1e}");
 }
+
+/// Absolute agreement in ln R of the polished QP point with the exact
+/// active-set minimiser (both solve the same KKT system; ln R is O(1)).
+const KKT_POLISH_TOLERANCE: f64 = 1e-12;
 
 #[test]
 fn an_unreachable_rate_limit_is_a_clear_error() {
