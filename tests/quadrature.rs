@@ -310,22 +310,94 @@ fn gauss_kronrod_rule_integrates_polynomials_exactly() {
     assert!(rel(q.value[0], exact) < 1e-11, "{} vs {exact}", q.value[0]);
 }
 
+/// ISO 2631-1:1997 Table 3, column Wk: the weighting factor × 1000 at the
+/// nominal centre frequency of every one-third-octave band from 0.1 to
+/// 400 Hz (band numbers −10 … 26). Three significant figures, as printed.
+const ISO_2631_WK_TABLE: [(f64, f64); 37] = [
+    (0.1, 31.2),
+    (0.125, 48.6),
+    (0.16, 79.0),
+    (0.2, 121.0),
+    (0.25, 182.0),
+    (0.315, 263.0),
+    (0.4, 352.0),
+    (0.5, 418.0),
+    (0.63, 459.0),
+    (0.8, 477.0),
+    (1.0, 482.0),
+    (1.25, 484.0),
+    (1.6, 494.0),
+    (2.0, 531.0),
+    (2.5, 631.0),
+    (3.15, 804.0),
+    (4.0, 967.0),
+    (5.0, 1039.0),
+    (6.3, 1054.0),
+    (8.0, 1036.0),
+    (10.0, 988.0),
+    (12.5, 902.0),
+    (16.0, 768.0),
+    (20.0, 636.0),
+    (25.0, 513.0),
+    (31.5, 405.0),
+    (40.0, 314.0),
+    (50.0, 246.0),
+    (63.0, 186.0),
+    (80.0, 132.0),
+    (100.0, 88.7),
+    (125.0, 54.0),
+    (160.0, 28.5),
+    (200.0, 15.2),
+    (250.0, 7.90),
+    (315.0, 3.98),
+    (400.0, 1.95),
+];
+
+/// Worst difference of `wk_x1000` from the table, in units of each entry's
+/// last printed digit (the entries have three significant figures).
+fn worst_table_digits(wk_x1000: impl Fn(f64) -> f64) -> (f64, f64) {
+    ISO_2631_WK_TABLE
+        .iter()
+        .map(|&(f, t)| {
+            let unit = 10f64.powf(t.log10().floor() - 2.0);
+            ((wk_x1000(f) - t).abs() / unit, f)
+        })
+        .fold((0.0, 0.0), |a, b| if b.0 > a.0 { b } else { a })
+}
+
+/// The table's own rounding: half a unit of the last digit, except that
+/// the printed 1.25 Hz and 16 Hz entries are 0.55 and 0.70 units from the
+/// section formulas (the standard's rounding, not ours): 0.75 units.
+const TABLE_DIGITS: f64 = 0.75;
+
 #[test]
-fn wk_reference_matches_iso_2631_table() {
-    // ISO 2631-1 table values of |Wk|, to ~1 %.
-    let table = [(1.0, 0.482), (5.0, 1.039), (6.3, 1.054), (16.0, 0.768)];
-    for (f, v) in table {
-        let w = support::wk(f);
-        println!("|Wk({f} Hz)| = {w:.4} (table {v})");
-        assert!(rel(w, v) < 0.01, "|Wk({f})| = {w}, table {v}");
+fn wk_matches_the_whole_iso_2631_table() {
+    let lib = regenopt::weighting::wk_filter();
+    let library = |f: f64| 1000.0 * lib.frequency_response(2.0 * std::f64::consts::PI * f).norm();
+    let reference = |f: f64| 1000.0 * support::wk(f);
+    for (name, digits) in [
+        ("library wk_filter", worst_table_digits(library)),
+        ("reference section formulas", worst_table_digits(reference)),
+    ] {
+        println!(
+            "{name}: worst {:.2} units of the table's last digit (at {} Hz)",
+            digits.0, digits.1
+        );
+        assert!(
+            digits.0 <= TABLE_DIGITS,
+            "{name}: |Wk({} Hz)| is {:.2} units of the last digit off ISO 2631-1 Table 3",
+            digits.1,
+            digits.0
+        );
+    }
+    // DESIGN.md's check values are entries of the same table.
+    for (f, v) in [(1.0, 482.0), (5.0, 1039.0), (6.3, 1054.0), (16.0, 768.0)] {
+        assert!(ISO_2631_WK_TABLE.contains(&(f, v)), "{f} Hz");
     }
     // The DESIGN.md step convention (DC gain (f5/f6)²) is the one that
     // matches; the unit-DC-gain variant would be a factor up to (f6/f5)² off.
-    let off = table
-        .iter()
-        .filter(|(f, v)| rel(support::wk_with(*f, StepConvention::UnitDc).norm(), *v) > 0.1)
-        .count();
-    assert_eq!(off, table.len());
+    let unit_dc = |f: f64| 1000.0 * support::wk_with(f, StepConvention::UnitDc).norm();
+    assert!(worst_table_digits(unit_dc).0 > 100.0);
 }
 
 #[test]
