@@ -530,7 +530,7 @@ fn study_selection_round_trips_through_pareto_toml() {
 }
 
 #[test]
-fn refined_designs_are_feasible_and_dominate_or_equal_their_start() {
+fn refined_designs_are_feasible_off_grid_and_strictly_dominate_their_start() {
     let study = Study::from_toml(&format!("{STUDY}{OBJECTIVES}"), "s.toml").unwrap();
     let sel = Selection::from_study(&study).unwrap().unwrap();
     let axes = refine_axes(&study);
@@ -583,14 +583,18 @@ fn refined_designs_are_feasible_and_dominate_or_equal_their_start() {
         let Some(row) = &r.row else { continue };
         improved += 1;
         assert!(row.refined);
-        // Dominates or equals its start, objective by objective.
+        // Strictly dominates its start: no worse in every objective, better
+        // in at least one (an equal point would be a duplicate).
+        let mut strictly_better = 0;
         for (j, sense) in senses.iter().enumerate().take(3) {
             let (new, old) = (row.objectives[j], r.start_objectives[j]);
             match sense {
                 Sense::Minimize => assert!(new <= old, "objective {j}: {new} > {old}"),
                 Sense::Maximize => assert!(new >= old, "objective {j}: {new} < {old}"),
             }
+            strictly_better += usize::from(new != old);
         }
+        assert!(strictly_better >= 1, "refined row equals its start");
         // Feasible, and its outputs are those of its design re-evaluated.
         let v = |name: &str| result.value(row, name).unwrap();
         assert!(v("tire_load_ratio") <= 0.333);
@@ -609,6 +613,12 @@ fn refined_designs_are_feasible_and_dominate_or_equal_their_start() {
             );
             d.set(&a.key, x);
         }
+        // Off the grid: not every coordinate is one of its axis's values.
+        let on_grid = axes.iter().all(|a| {
+            let k = study.axes.iter().position(|g| g.key == a.key).unwrap();
+            (0..study.point_count()).any(|i| study.grid_values(i)[k] == v(&a.key))
+        });
+        assert!(!on_grid, "refined row is a grid point");
         let Evaluation::Stable(o) = d.evaluate() else {
             panic!("refined design unstable")
         };

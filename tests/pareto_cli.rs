@@ -117,6 +117,27 @@ fn weakly_better(a: &[f64], b: &[f64]) -> bool {
     a.iter().zip(b).all(|(x, y)| x <= y)
 }
 
+/// `a` dominates `b` (minimisation form): no worse in every objective and
+/// strictly better in one.
+fn dominates(a: &[f64], b: &[f64]) -> bool {
+    weakly_better(a, b) && a.iter().zip(b).any(|(x, y)| x < y)
+}
+
+/// The grid columns of a row, as text (the values `points.csv` wrote).
+fn grid_point(t: &Table, line: &str) -> Vec<String> {
+    let fields: Vec<&str> = line.split(',').collect();
+    GRID_KEYS
+        .iter()
+        .map(|k| fields[t.col(k)].to_string())
+        .collect()
+}
+
+const GRID_KEYS: [&str; 3] = [
+    "actuator.motor_constant",
+    "actuator.load_resistance",
+    "actuator.skyhook_gain",
+];
+
 fn baseline_a_w(dir: &Path) -> String {
     let text = read_text(&dir.join("pareto.toml"));
     let section = text.split("[baseline]").nth(1).expect("a [baseline] table");
@@ -349,6 +370,14 @@ fn refine_adds_feasible_off_grid_rows_that_dominate_grid_front_points() {
         grid_front.header.as_slice()
     );
     let b: f64 = baseline_a_w(&plain).parse().unwrap();
+    let points = Table::parse(&read_text(&plain.join("points.csv")));
+    let grid: std::collections::HashSet<Vec<String>> =
+        points.lines.iter().map(|l| grid_point(&points, l)).collect();
+    let kept_grid_rows: Vec<&str> = t
+        .lines
+        .iter()
+        .filter_map(|l| l.strip_suffix(",false"))
+        .collect();
     let mut n_refined = 0;
     for line in &t.lines {
         let (row, flag) = line.rsplit_once(',').unwrap();
@@ -363,15 +392,26 @@ fn refine_adds_feasible_off_grid_rows_that_dominate_grid_front_points() {
                     feasible(&grid_front, row, b),
                     "refined row infeasible: {row}"
                 );
+                // It strictly dominates a grid front point (its start),
+                // which has left the front.
                 let f = minform(&grid_front, row);
+                let dominated: Vec<&String> = grid_front
+                    .lines
+                    .iter()
+                    .filter(|l| dominates(&f, &minform(&grid_front, l)))
+                    .collect();
                 assert!(
-                    grid_front
-                        .lines
-                        .iter()
-                        .any(|l| weakly_better(&f, &minform(&grid_front, l))),
-                    "a refined row dominates or equals a grid front point: {row}"
+                    !dominated.is_empty(),
+                    "a refined row strictly dominates a grid front point: {row}"
                 );
+                for l in dominated {
+                    assert!(!kept_grid_rows.contains(&l.as_str()), "{l} kept");
+                }
                 // Off the grid, inside its box.
+                assert!(
+                    !grid.contains(&grid_point(&grid_front, row)),
+                    "a refined row is a grid point: {row}"
+                );
                 let x = grid_front.num(row, "actuator.load_resistance").unwrap();
                 assert!((5.0..=200.0).contains(&x));
             }
