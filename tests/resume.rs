@@ -586,3 +586,37 @@ fn resume_of_another_shard_is_refused() {
         "resumed shard 1/4",
     );
 }
+
+#[test]
+fn kill_before_run_toml_existed_leaves_nothing_to_resume() {
+    // README: "A task killed within its first milliseconds, before it wrote
+    // run.toml, has done nothing: --resume says "nothing to resume"; run it
+    // again without --resume." The first manifest is written atomically
+    // (run.toml.partial, synced, renamed), so such a kill can leave the
+    // directory holding only a torn run.toml.partial — that state, made
+    // here byte for byte from a real manifest cut short.
+    let tmp = tempfile::tempdir().unwrap();
+    let study = write_study(tmp.path(), "study.toml", &small_study());
+    let dir = tmp.path().join("killed-early");
+    std::fs::create_dir(&dir).unwrap();
+    let manifest = format!(
+        "study = \"resume-small\"\nfingerprint = \"{}\"\nshard = 1\n",
+        "0".repeat(16)
+    );
+    std::fs::write(dir.join("run.toml.partial"), &manifest[..25]).unwrap();
+    let before = snapshot(&dir);
+    let o = run(&study, &dir, &["--resume"]);
+    let line = assert_refused(&o, "--resume after a kill before run.toml existed");
+    assert!(line.contains("nothing to resume"), "{line:?}");
+    assert!(line.contains("without --resume"), "{line:?}");
+    assert_snapshot_unchanged(&before, &dir, "refused --resume");
+    // Run again without --resume: the stale partial is no obstacle and is
+    // replaced; the result is the uninterrupted run's.
+    assert_success(&run(&study, &dir, &["--threads", "2"]), "run again");
+    assert_eq!(entries(&dir), ["points.csv", "run.toml"]);
+    assert_same_bytes(
+        &read(&dir.join("points.csv")),
+        &small_reference().bytes,
+        "run after an early kill",
+    );
+}
