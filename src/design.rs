@@ -156,10 +156,7 @@ impl Design {
         self.vehicle
             .state_space_into(&self.actuator, ev.system_mut());
         match self.road {
-            RoadSpec::Harmonic(h) => {
-                let wk = ev.options().weighted_acceleration.then(wk_filter);
-                harmonic_response(ev.system(), &h, wk.as_ref())
-            }
+            RoadSpec::Harmonic(h) => ev.harmonic_response(&h),
             RoadSpec::Random { .. } => {
                 let road = self.road.random_road().expect("random road");
                 ev.random_response(&road)

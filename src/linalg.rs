@@ -4,23 +4,29 @@ use num_complex::Complex64;
 
 /// Solves `M x = rhs` in place (`rhs` becomes `x`) by Gaussian elimination
 /// with partial pivoting. Intended for the small systems (n ≲ 30) of
-/// frequency responses; a singular matrix yields non-finite entries.
-pub fn complex_solve_in_place(m: &mut [Vec<Complex64>], rhs: &mut [Complex64]) {
+/// frequency responses; a singular matrix yields non-finite entries. The
+/// rows of `m` may be longer than `rhs` (fixed-size stack rows): only the
+/// leading n entries are used.
+pub fn complex_solve_in_place<R: AsRef<[Complex64]> + AsMut<[Complex64]>>(
+    m: &mut [R],
+    rhs: &mut [Complex64],
+) {
     let n = rhs.len();
     for k in 0..n {
         let pivot = (k..n)
-            .max_by(|&i, &j| m[i][k].norm().total_cmp(&m[j][k].norm()))
+            .max_by(|&i, &j| m[i].as_ref()[k].norm().total_cmp(&m[j].as_ref()[k].norm()))
             .unwrap_or(k);
         m.swap(k, pivot);
         rhs.swap(k, pivot);
-        let inv = Complex64::new(1.0, 0.0) / m[k][k];
+        let inv = Complex64::new(1.0, 0.0) / m[k].as_ref()[k];
         for i in k + 1..n {
-            let factor = m[i][k] * inv;
+            let factor = m[i].as_ref()[k] * inv;
             if factor == Complex64::new(0.0, 0.0) {
                 continue;
             }
             let (upper, lower) = m.split_at_mut(i);
-            for (mij, mkj) in lower[0][k..].iter_mut().zip(&upper[k][k..]) {
+            let pivot_row = &upper[k].as_ref()[k..n];
+            for (mij, mkj) in lower[0].as_mut()[k..n].iter_mut().zip(pivot_row) {
                 *mij -= factor * mkj;
             }
             let rk = rhs[k];
@@ -28,11 +34,12 @@ pub fn complex_solve_in_place(m: &mut [Vec<Complex64>], rhs: &mut [Complex64]) {
         }
     }
     for k in (0..n).rev() {
+        let row = m[k].as_ref();
         let mut acc = rhs[k];
         for j in k + 1..n {
-            acc -= m[k][j] * rhs[j];
+            acc -= row[j] * rhs[j];
         }
-        rhs[k] = acc / m[k][k];
+        rhs[k] = acc / row[k];
     }
 }
 

@@ -62,13 +62,20 @@ fn push_row(out: &mut Vec<u8>, points: &GridPoints, r: &PointResult) {
     out.push(b'\n');
 }
 
-/// Formats a chunk of results as CSV rows, in parallel, in order.
+/// Longest text of one field with its separator: the shortest round-trip
+/// text of an f64 has at most 24 characters (`-2.2250738585072014e-308`).
+const MAX_FIELD_BYTES: usize = 25;
+
+/// Formats a chunk of results as CSV rows, in parallel, in order. Each part
+/// of 512 rows is formatted into one buffer sized for the longest possible
+/// rows, so a chunk costs one allocation per 512 rows plus four.
 pub fn format_rows(study: &Study, chunk: &[PointResult]) -> Vec<u8> {
     let points = study.points();
+    let row_bytes = (points.axis_count() + 1 + OUTPUT_NAMES.len()) * MAX_FIELD_BYTES;
     let parts: Vec<Vec<u8>> = chunk
         .par_chunks(512)
         .map(|part| {
-            let mut buf = Vec::with_capacity(part.len() * 200);
+            let mut buf = Vec::with_capacity(part.len() * row_bytes);
             for r in part {
                 push_row(&mut buf, &points, r);
             }

@@ -3,12 +3,14 @@
 
 use crate::covariance::kinematic::KinematicQuarter;
 use crate::covariance::lyapunov::{solve_lyapunov, spectral_abscissa, LyapunovError};
-use crate::covariance::structured::{solve_blocks, BlockCovariance, Environment, Workspace};
+use crate::covariance::structured::{
+    is_hurwitz, solve_blocks, BlockCovariance, Environment, Workspace,
+};
 use crate::linalg::solve_dense_in_place;
 use crate::model::VehicleSystem;
 use crate::road::{HarmonicRoad, RandomRoad};
 use crate::statespace::Siso;
-use crate::weighting::wk_filter;
+use crate::weighting::{wk_filter, wk_response};
 use faer::Mat;
 use num_complex::Complex64;
 use std::f64::consts::{PI, SQRT_2};
@@ -320,6 +322,8 @@ pub struct Evaluator {
     ws: Workspace,
     cov: BlockCovariance,
     system: VehicleSystem,
+    /// Routh–Hurwitz work arrays of the harmonic path.
+    routh: (Vec<f64>, Vec<f64>),
 }
 
 impl Evaluator {
@@ -383,6 +387,35 @@ impl Evaluator {
         outputs_from_covariance(sys, &self.cov.p_vv, self.cov.a_w_var, *deficit)
     }
 
+    /// Harmonic steady-state outputs of the vehicle in [`Evaluator::system`]
+    /// on `road` (as [`harmonic_response`], allocation-free): stability by
+    /// the Routh–Hurwitz test of the random-road kernel, the state
+    /// amplitudes by a complex solve on the stack, and Wk from its section
+    /// formulas ([`wk_response`]).
+    pub fn harmonic_response(&mut self, road: &HarmonicRoad) -> Evaluation {
+        let sys = &self.system;
+        let n = sys.order();
+        if n > MAX_VEHICLE_STATES {
+            return Evaluation::Invalid("vehicle model too large".into());
+        }
+        let (poly, tmp) = &mut self.routh;
+        if !is_hurwitz(&sys.a, n, poly, tmp) {
+            return Evaluation::Unstable;
+        }
+        let omega = 2.0 * PI * road.frequency;
+        let zero = Complex64::new(0.0, 0.0);
+        let mut m = [[zero; MAX_VEHICLE_STATES]; MAX_VEHICLE_STATES];
+        let mut x = [zero; MAX_VEHICLE_STATES];
+        let u = Complex64::new(omega * road.amplitude, 0.0);
+        fill_resolvent_system(sys, omega, u, &mut m[..n], &mut x[..n]);
+        crate::linalg::complex_solve_in_place(&mut m[..n], &mut x[..n]);
+        let wk_gain = self
+            .options
+            .weighted_acceleration
+            .then(|| wk_response(omega).norm());
+        harmonic_outputs(sys, &x[..n], wk_gain)
+    }
+
     /// The vehicle system buffer that the next evaluation uses.
     pub fn system_mut(&mut self) -> &mut VehicleSystem {
         &mut self.system
@@ -425,24 +458,40 @@ fn finish(
     }
 }
 
+/// Fills `(jωI − A) X = b U` into `m` (rows of at least n entries) and
+/// `rhs` (n entries).
+fn fill_resolvent_system<R: AsMut<[Complex64]>>(
+    vehicle: &VehicleSystem,
+    omega: f64,
+    u: Complex64,
+    m: &mut [R],
+    rhs: &mut [Complex64],
+) {
+    let n = vehicle.order();
+    let s = Complex64::new(0.0, omega);
+    for (i, row) in m.iter_mut().enumerate() {
+        for (j, v) in row.as_mut()[..n].iter_mut().enumerate() {
+            *v = if i == j { s } else { Complex64::new(0.0, 0.0) } - vehicle.a(i, j);
+        }
+    }
+    for (r, b) in rhs.iter_mut().zip(&vehicle.b) {
+        *r = u * *b;
+    }
+}
+
 /// Complex state amplitudes `X` of the steady state under `u = Re(U e^{jωt})`:
 /// `(jωI - A) X = b U`.
 pub fn state_amplitudes(vehicle: &VehicleSystem, omega: f64, u: Complex64) -> Vec<Complex64> {
     let n = vehicle.order();
-    let s = Complex64::new(0.0, omega);
-    let mut m: Vec<Vec<Complex64>> = (0..n)
-        .map(|i| {
-            (0..n)
-                .map(|j| if i == j { s } else { Complex64::new(0.0, 0.0) } - vehicle.a(i, j))
-                .collect()
-        })
-        .collect();
-    let mut x: Vec<Complex64> = vehicle.b.iter().map(|&b| u * b).collect();
+    let mut m = vec![vec![Complex64::new(0.0, 0.0); n]; n];
+    let mut x = vec![Complex64::new(0.0, 0.0); n];
+    fill_resolvent_system(vehicle, omega, u, &mut m, &mut x);
     crate::linalg::complex_solve_in_place(&mut m, &mut x);
     x
 }
 
-/// Steady-state harmonic outputs: RMS over one period, mean power over one period.
+/// Steady-state harmonic outputs: RMS over one period, mean power over one
+/// period (general route: eigenvalues for stability, heap work arrays).
 pub fn harmonic_response(
     vehicle: &VehicleSystem,
     road: &HarmonicRoad,
@@ -457,12 +506,16 @@ pub fn harmonic_response(
     // y = Y sin ωt = Re(-jY e^{jωt}); magnitudes and powers do not depend
     // on the phase reference, so take u = ẏ with amplitude ωY.
     let x = state_amplitudes(vehicle, omega, Complex64::new(omega * road.amplitude, 0.0));
-    let amp = |row: &[f64]| -> Complex64 { row.iter().zip(&x).map(|(r, xi)| xi * *r).sum() };
+    let wk_gain = weighting.map(|w| w.frequency_response(omega).norm());
+    harmonic_outputs(vehicle, &x, wk_gain)
+}
+
+/// Outputs of the steady state with state amplitudes `x` (per the road's
+/// velocity amplitude ωY) and Wk's gain `|Wk(jω)|` (None: not computed).
+fn harmonic_outputs(vehicle: &VehicleSystem, x: &[Complex64], wk_gain: Option<f64>) -> Evaluation {
+    let amp = |row: &[f64]| -> Complex64 { row.iter().zip(x).map(|(r, xi)| xi * *r).sum() };
     let rms = |row: &[f64]| amp(row).norm() / SQRT_2;
-    let a_w_rms = match weighting {
-        Some(w) => w.frequency_response(omega).norm() * rms(&vehicle.body_accel),
-        None => f64::NAN,
-    };
+    let a_w_rms = wk_gain.map_or(f64::NAN, |g| g * rms(&vehicle.body_accel));
     // p(t) = p0 + Re(p2 e^{2jωt}) with p0 = ½ Re(Xᴴ Q X), p2 = ½ Xᵀ Q X.
     let n = vehicle.order();
     let (mut xhqx, mut xtqx) = (Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0));
