@@ -1,0 +1,128 @@
+//! The README's example schedule ("Example: the paper's car on the paper's
+//! smooth highway") is what `studies/schedule-smooth-highway.toml` gives:
+//! every row of the printed table, read from README.md itself, is a row of
+//! `format_table` of that study, and the figures the prose quotes round to
+//! the printed digits. (What the numbers mean physically is checked in
+//! tests/schedule.rs; this keeps the user guide true.)
+
+use regenopt::schedule::{compute_schedule, format_table, BandOptimum, BandOutcome, Schedule};
+use regenopt::Study;
+use std::path::Path;
+
+fn manifest_path(rel: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
+const STUDY: &str = "studies/schedule-smooth-highway.toml";
+
+/// The README's example: the code block after the example's heading.
+fn readme_example_rows() -> Vec<String> {
+    let readme = std::fs::read_to_string(manifest_path("README.md")).unwrap();
+    let from = readme
+        .find("**Example: the paper's car on the paper's smooth highway**")
+        .expect("README has the schedule example");
+    let block = readme[from..].split("```").nth(1).expect("its code block");
+    block
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .map(str::to_string)
+        .collect()
+}
+
+/// The README's prose after the example block.
+fn readme_example_prose() -> String {
+    let readme = std::fs::read_to_string(manifest_path("README.md")).unwrap();
+    let from = readme
+        .find("**Example: the paper's car on the paper's smooth highway**")
+        .unwrap();
+    let prose = readme[from..].split("```").nth(2).unwrap();
+    prose.split("## ").next().unwrap().replace('\n', " ")
+}
+
+fn schedule_of(text: &str) -> Schedule {
+    let study = Study::from_toml(text, STUDY).expect("valid study");
+    compute_schedule(&study).expect("schedule")
+}
+
+fn optimum(s: &Schedule, band: usize) -> &BandOptimum {
+    match &s.groups[0].rows[band].outcome {
+        BandOutcome::Feasible(o) => o,
+        BandOutcome::Infeasible(why) => panic!("band {band} infeasible: {why}"),
+    }
+}
+
+/// `value` printed with as many decimals as `printed` has is `printed`,
+/// and the prose says it.
+fn assert_quoted(prose: &str, printed: &str, value: f64, what: &str) {
+    let decimals = printed.split_once('.').map_or(0, |(_, d)| d.len());
+    assert_eq!(
+        format!("{value:.decimals$}"),
+        printed,
+        "{what}: the README prints {printed}, the study gives {value}"
+    );
+    assert!(
+        prose.contains(printed),
+        "{what}: {printed} not in the prose"
+    );
+}
+
+#[test]
+fn readme_example_schedule_is_what_the_shipped_study_gives() {
+    let text = std::fs::read_to_string(manifest_path(STUDY)).unwrap();
+    let schedule = schedule_of(&text);
+    let table = format_table(&schedule);
+    let table_rows: Vec<&str> = table.lines().map(str::trim).collect();
+    let readme_rows = readme_example_rows();
+    assert_eq!(readme_rows.len(), 1 + 5, "header and five bands");
+    for row in &readme_rows {
+        assert!(
+            table_rows.contains(&row.as_str()),
+            "README row {row:?} is not in the table the study gives:\n{table}"
+        );
+    }
+
+    let prose = readme_example_prose();
+    let wheel_hop = 3;
+    assert_quoted(
+        &prose,
+        "38.9",
+        optimum(&schedule, 0).load_resistance(),
+        "R* of 0.5–1.5 Hz",
+    );
+    let refined = schedule.groups[0].rows[wheel_hop].refined.as_ref().unwrap();
+    assert_quoted(&prose, "72", refined.load_resistance, "refined wheel-hop R");
+    assert_quoted(
+        &prose,
+        "12.6",
+        refined.outputs.power_mean,
+        "refined wheel-hop power",
+    );
+    let own = optimum(&schedule, wheel_hop);
+    assert_quoted(
+        &prose,
+        "16.9",
+        own.objective,
+        "wheel-hop power at its optimum",
+    );
+    assert_eq!(own.load_resistance(), 500.0, "R* goes to R_max");
+    // The tire-load ratio at R_max in the wheel-hop band.
+    let mut d = Study::from_toml(&text, STUDY).unwrap().base;
+    d.actuator.load_resistance = 500.0;
+    let band = schedule.groups[0].rows[wheel_hop].band;
+    let at_max = regenopt::bandlimited::band_response(&d, band, true);
+    let ratio = at_max.outputs().expect("stable").tire_load_ratio;
+    assert_quoted(&prose, "0.26", ratio, "tire-load ratio at R_max");
+
+    // On class C the tire-load limit caps the wheel-hop band.
+    let class_c =
+        schedule_of(&text.replace("speeds = [30.0]", "speeds = [30.0]\nclasses = [\"C\"]"));
+    assert_eq!(class_c.groups[0].road, "C");
+    let capped = optimum(&class_c, wheel_hop);
+    assert_quoted(
+        &prose,
+        "207",
+        capped.load_resistance(),
+        "class C wheel-hop R*",
+    );
+}
