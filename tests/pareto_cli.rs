@@ -371,8 +371,11 @@ fn refine_adds_feasible_off_grid_rows_that_dominate_grid_front_points() {
     );
     let b: f64 = baseline_a_w(&plain).parse().unwrap();
     let points = Table::parse(&read_text(&plain.join("points.csv")));
-    let grid: std::collections::HashSet<Vec<String>> =
-        points.lines.iter().map(|l| grid_point(&points, l)).collect();
+    let grid: std::collections::HashSet<Vec<String>> = points
+        .lines
+        .iter()
+        .map(|l| grid_point(&points, l))
+        .collect();
     let kept_grid_rows: Vec<&str> = t
         .lines
         .iter()

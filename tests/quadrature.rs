@@ -373,7 +373,12 @@ const TABLE_DIGITS: f64 = 0.75;
 #[test]
 fn wk_matches_the_whole_iso_2631_table() {
     let lib = regenopt::weighting::wk_filter();
-    let library = |f: f64| 1000.0 * lib.frequency_response(2.0 * std::f64::consts::PI * f).norm();
+    let library = |f: f64| {
+        1000.0
+            * lib
+                .frequency_response(2.0 * std::f64::consts::PI * f)
+                .norm()
+    };
     let reference = |f: f64| 1000.0 * support::wk(f);
     for (name, digits) in [
         ("library wk_filter", worst_table_digits(library)),
