@@ -4,9 +4,9 @@
 //!   fitted, with and without Wk), unstable points, harmonic roads, and a
 //!   grid that sweeps the road while its roads stay in the per-thread cache
 //!   of 16 (cache hits);
-//! - a cache miss builds that road's environment (allocates, once per road
-//!   per thread), and an invalid point allocates its reason text, nothing
-//!   else;
+//! - a cache miss builds that road's environment (allocates; a grid that
+//!   cycles through more than 16 roads misses on every point), and an
+//!   invalid point allocates its reason text, nothing else;
 //! - the sweep engine allocates per sweep, not per chunk; the CSV writer
 //!   allocates one buffer per 512 rows of a chunk plus four.
 //!
