@@ -43,10 +43,11 @@ pub struct FilterFit {
 
 impl Default for FilterFit {
     /// 1e-4 … 1e4 cycles/m at 2.5 sections per decade (20 sections). The
-    /// fitted PSD is within ~1e-5 (w = 2.1) to ~5e-5 (w = 2.5) of the exact
+    /// fitted PSD is within 1.5e-5 (w = 2.1) to 7e-5 (w = 2.5) of the exact
     /// one from two decades above the lower edge to two below the upper one
     /// (the ripple of a 2.5/decade grid; the truncated product deviates like
-    /// (f/f_edge)² near the edges). The upper edge is high because the tire
+    /// (f/f_edge)² near the edges); with a cut-off (n_c = 0.01 cycles/m),
+    /// within 1e-4 from 1e-4 Hz up. The upper edge is high because the tire
     /// deflection keeps an f^-w tail (z2 → -y above wheel hop): at 5 m/s it
     /// still lies at 5·10⁴ Hz. Below the lower edge the missing variance is
     /// added as a quasi-static term ([`RandomRoad::low_frequency_deficit`]).
@@ -332,9 +333,28 @@ mod tests {
         assert!(worst_psd_error(&rc, 1e-4, 1e4) < 1e-12);
     }
 
+    /// The accuracy [`FilterFit::default`] (and the README) claims for the
+    /// fitted PSD two decades inside the band: 1.5e-5 for |w − 2| ≤ 0.1,
+    /// 7e-5 up to |w − 2| = 0.5 (measured: 1.50e-5 at w = 1.9 and 2.1,
+    /// 2.96e-5 at w = 1.8, 6.83e-5 at w = 2.5).
+    fn claimed_psd_error(w: f64) -> f64 {
+        if (w - 2.0).abs() <= 0.1 + 1e-12 {
+            1.5e-5
+        } else {
+            7e-5
+        }
+    }
+
     #[test]
     fn fractional_fit_tracks_the_power_law_inside_the_band() {
-        for &(w, v) in &[(2.1, 30.0), (2.1, 5.0), (2.5, 60.0), (1.8, 20.0)] {
+        let mut failures = Vec::new();
+        for &(w, v) in &[
+            (2.1, 30.0),
+            (2.1, 5.0),
+            (2.5, 60.0),
+            (1.8, 20.0),
+            (1.9, 12.0),
+        ] {
             let r = road(w, v, 0.0);
             // The truncated product deviates like (f/f_edge)² near the band
             // edges: the fit is claimed two decades inside them.
@@ -344,11 +364,19 @@ mod tests {
                 "w = {w}, V = {v}: worst PSD error {err:.2e}, order {}",
                 r.shaping_filter().order()
             );
-            assert!(err < 1e-4, "w = {w}, V = {v}: {err:e}");
+            if err >= claimed_psd_error(w) {
+                failures.push(format!("w = {w}, V = {v}: {err:e}"));
+            }
         }
+        // With a cut-off the fit errs most near f_c = V n_c (first order in
+        // ω_lo/|s'| there): the claim is 1e-4 from 1e-4 Hz up (measured
+        // 9.66e-5 at w = 2.1, n_c = 0.01 cycles/m).
         let rc = road(2.1, 30.0, 0.01);
         let err = worst_psd_error(&rc, 1e-4, 0.01 * rc.fit.band[1] * 30.0);
         println!("w = 2.1 with cut-off: worst PSD error {err:.2e}");
-        assert!(err < 1e-4);
+        if err >= 1e-4 {
+            failures.push(format!("w = 2.1 with cut-off: {err:e}"));
+        }
+        assert!(failures.is_empty(), "{failures:?}");
     }
 }
