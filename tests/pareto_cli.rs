@@ -211,8 +211,18 @@ fn run_writes_the_exact_front_and_its_picture() {
         got_lines, want_lines,
         "pareto.csv = brute-force front, sorted by a_w_rms"
     );
+    // The summary's counts, from points.csv: unstable rows, and stable rows
+    // that fail a constraint.
+    let stable = points.col("stable");
+    let unstable = points
+        .lines
+        .iter()
+        .filter(|l| l.split(',').nth(stable) == Some("false"))
+        .count();
+    let infeasible = points.lines.len() - unstable - ok_rows.len();
+    assert!(infeasible > 0);
     let summary_front = format!(
-        "pareto front: {} of {} rows",
+        "pareto front: {} of {} rows (excluded: {unstable} unstable, {infeasible} infeasible)",
         want.len(),
         points.lines.len()
     );

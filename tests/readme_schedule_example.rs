@@ -52,18 +52,12 @@ fn optimum(s: &Schedule, band: usize) -> &BandOptimum {
     }
 }
 
-/// `value` printed with as many decimals as `printed` has is `printed`,
-/// and the prose says it.
-fn assert_quoted(prose: &str, printed: &str, value: f64, what: &str) {
-    let decimals = printed.split_once('.').map_or(0, |(_, d)| d.len());
-    assert_eq!(
-        format!("{value:.decimals$}"),
-        printed,
-        "{what}: the README prints {printed}, the study gives {value}"
-    );
+/// The prose holds `phrase` (the README's sentence with the study's
+/// figures formatted at the README's precision).
+fn assert_prose(prose: &str, phrase: &str) {
     assert!(
-        prose.contains(printed),
-        "{what}: {printed} not in the prose"
+        prose.contains(phrase),
+        "the README should say {phrase:?} (the figures the study gives)"
     );
 }
 
@@ -84,45 +78,41 @@ fn readme_example_schedule_is_what_the_shipped_study_gives() {
 
     let prose = readme_example_prose();
     let wheel_hop = 3;
-    assert_quoted(
-        &prose,
-        "38.9",
-        optimum(&schedule, 0).load_resistance(),
-        "R* of 0.5–1.5 Hz",
-    );
+    let r_body = optimum(&schedule, 0).load_resistance();
+    assert_prose(&prose, &format!("(R* = {r_body:.1} Ω)"));
     let refined = schedule.groups[0].rows[wheel_hop].refined.as_ref().unwrap();
-    assert_quoted(&prose, "72", refined.load_resistance, "refined wheel-hop R");
-    assert_quoted(
-        &prose,
-        "12.6",
-        refined.outputs.power_mean,
-        "refined wheel-hop power",
-    );
     let own = optimum(&schedule, wheel_hop);
-    assert_quoted(
-        &prose,
-        "16.9",
-        own.objective,
-        "wheel-hop power at its optimum",
-    );
     assert_eq!(own.load_resistance(), 500.0, "R* goes to R_max");
-    // The tire-load ratio at R_max in the wheel-hop band.
+    assert_prose(
+        &prose,
+        &format!(
+            "({:.0} Ω, {:.1} W in that band against {:.1} W at its own optimum)",
+            refined.load_resistance, refined.outputs.power_mean, own.objective
+        ),
+    );
+    // The tire-load ratio at R_max in the wheel-hop band, and its range
+    // over the refined values.
     let mut d = Study::from_toml(&text, STUDY).unwrap().base;
     d.actuator.load_resistance = 500.0;
     let band = schedule.groups[0].rows[wheel_hop].band;
     let at_max = regenopt::bandlimited::band_response(&d, band, true);
     let ratio = at_max.outputs().expect("stable").tire_load_ratio;
-    assert_quoted(&prose, "0.26", ratio, "tire-load ratio at R_max");
+    let refined_ratios: Vec<f64> = schedule.groups[0]
+        .rows
+        .iter()
+        .map(|r| r.refined.as_ref().unwrap().outputs.tire_load_ratio)
+        .collect();
+    let lo = refined_ratios.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = refined_ratios.iter().copied().fold(0.0, f64::max);
+    assert_prose(
+        &prose,
+        &format!("most {ratio:.2}, in the wheel-hop band at R_max; {lo:.2}–{hi:.2} at the refined values"),
+    );
 
     // On class C the tire-load limit caps the wheel-hop band.
     let class_c =
         schedule_of(&text.replace("speeds = [30.0]", "speeds = [30.0]\nclasses = [\"C\"]"));
     assert_eq!(class_c.groups[0].road, "C");
-    let capped = optimum(&class_c, wheel_hop);
-    assert_quoted(
-        &prose,
-        "207",
-        capped.load_resistance(),
-        "class C wheel-hop R*",
-    );
+    let capped = optimum(&class_c, wheel_hop).load_resistance();
+    assert_prose(&prose, &format!("caps the wheel-hop band at {capped:.0} Ω"));
 }
