@@ -117,7 +117,7 @@ fn assert_row_equals_single_point_run(dir: &Path, name: &str, bytes: &[u8], inde
 
 #[test]
 fn road_axis_varying_fastest_is_thread_count_independent_and_cache_free() {
-    assert!(ROAD_FASTEST_ROADS > ROAD_CACHE, "the cycle must evict");
+    const { assert!(ROAD_FASTEST_ROADS > ROAD_CACHE, "the cycle must evict") };
     let tmp = tempfile::tempdir().unwrap();
     let name = "road-fastest";
     let bytes = same_bytes_for_any_thread_count(tmp.path(), name, &study(name, ROAD_FASTEST));
@@ -131,7 +131,7 @@ fn road_axis_varying_fastest_is_thread_count_independent_and_cache_free() {
 
 #[test]
 fn road_axis_varying_slowest_is_thread_count_independent_and_cache_free() {
-    assert!(ROAD_SLOWEST_ROADS > ROAD_CACHE, "the 17th road must evict");
+    const { assert!(ROAD_SLOWEST_ROADS > ROAD_CACHE, "the 17th road must evict") };
     let tmp = tempfile::tempdir().unwrap();
     let name = "road-slowest";
     let bytes = same_bytes_for_any_thread_count(tmp.path(), name, &study(name, ROAD_SLOWEST));
