@@ -3,9 +3,114 @@
 
 use crate::actuator::Actuator;
 use crate::model::quarter::QuarterCar;
-use crate::response::{harmonic_response, random_response, Evaluation, Evaluator};
+use crate::response::{
+    harmonic_response, random_response, EvalOptions, Evaluation, Evaluator, Outputs, ACCURACY,
+};
 use crate::road::{gq_n0_from_power_law, FilterFit, HarmonicRoad, RandomRoad};
 use crate::weighting::wk_filter;
+
+/// Road speeds a design may have, m/s (1 mm/s to 3600 km/h): outside,
+/// the fitted filter's frequencies leave the range the solvers handle.
+pub const SPEED_RANGE: [f64; 2] = [1e-3, 1e3];
+
+/// Limits of the fitted spatial band `road.band`, cycles/m.
+pub const BAND_LIMITS: [f64; 2] = [1e-8, 1e8];
+
+/// Largest `road.sections_per_decade`, 1/decade.
+pub const MAX_SECTIONS_PER_DECADE: f64 = 50.0;
+
+/// Largest number of first-order sections of a fitted road filter
+/// (`ceil(decades of the band × sections_per_decade)`; the default fit has 20).
+pub const MAX_ROAD_SECTIONS: f64 = 100.0;
+
+/// Largest low-frequency cut-off `road.cutoff`, cycles/m.
+pub const MAX_CUTOFF: f64 = 1e3;
+
+/// Why `v` is not in `[lo, hi]` (a message naming `key`, the range and the
+/// unit), if it is not.
+pub fn out_of_range(key: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Option<String> {
+    (!(v >= lo && v <= hi)).then(|| format!("{key} must lie in [{lo:e}, {hi:e}] {unit}, got {v:e}"))
+}
+
+/// Why a fitted road filter of `fit` is out of bounds, if it is. A
+/// cut-off `cutoff` (cycles/m, 0 = none) starts the fit three decades
+/// below it when that is lower than the band (see `RandomRoad::rational_fit`).
+pub fn fit_invalidity(fit: &FilterFit, cutoff: f64) -> Option<String> {
+    let [lo, hi] = fit.band;
+    let [min, max] = BAND_LIMITS;
+    if !(lo >= min && hi <= max && lo < hi) {
+        return Some(format!(
+            "road.band must be [lo, hi] with {min:e} <= lo < hi <= {max:e} cycles/m, got [{lo:e}, {hi:e}]"
+        ));
+    }
+    let spd = fit.sections_per_decade;
+    if !(spd > 0.0 && spd <= MAX_SECTIONS_PER_DECADE) {
+        return Some(format!(
+            "road.sections_per_decade must lie in (0, {MAX_SECTIONS_PER_DECADE}] 1/decade, got {spd:e}"
+        ));
+    }
+    let fitted_lo = if cutoff > 0.0 {
+        lo.min(1e-3 * cutoff)
+    } else {
+        lo
+    };
+    let decades = (hi / fitted_lo).log10();
+    let sections = (decades * spd).ceil();
+    if sections.is_nan() || sections > MAX_ROAD_SECTIONS {
+        return Some(format!(
+            "the road fit spans {decades:.3} decades (road.band, and 3 decades below road.cutoff): at {spd} sections per decade that is {sections} filter sections, at most {MAX_ROAD_SECTIONS} are allowed (narrow the band, raise the cut-off or lower sections_per_decade)"
+        ));
+    }
+    None
+}
+
+/// Largest stiffness ratio ([`stiffness_ratio`]) at which the fast kernel's
+/// result is written without a second route. Its rounding error grows like
+/// ε·ρ² (measured: 2e-7 relative in the mean power at ρ ≈ 7.5e4, none
+/// visible at ρ ≤ 1e3), so at 1e3 it stays below 1e-9.
+pub const MAX_FAST_STIFFNESS_RATIO: f64 = 1e3;
+
+/// The cheap accuracy check of the fast kernel: the spread of the
+/// eigenvalue scales of A, `max(|c1|, |c2|^½, |c3|^⅓) / |c4|^¼` for
+/// `det(sI − A) = s⁴ + c1 s³ + c2 s² + c3 s + c4` (about 3 for the paper's
+/// car; huge when the suspension is nearly locked, R → 0, or the body is,
+/// c_sky → ∞). Infinite for a matrix without the quarter car's pattern.
+pub fn stiffness_ratio(system: &crate::model::VehicleSystem) -> f64 {
+    match crate::covariance::kinematic::KinematicQuarter::from_row_major(&system.a) {
+        Some(q) => {
+            let [_, c1, c2, c3, c4] = q.characteristic_polynomial();
+            let scale = c1.abs().max(c2.abs().sqrt()).max(c3.abs().cbrt());
+            let ratio = scale / c4.abs().powf(0.25);
+            if ratio.is_nan() {
+                f64::INFINITY
+            } else {
+                ratio
+            }
+        }
+        None => f64::INFINITY,
+    }
+}
+
+/// Whether `e` is a stable result with every output it should have: all
+/// finite, `a_w_rms` included when Wk is on.
+fn complete(e: &Evaluation, options: EvalOptions) -> bool {
+    match e {
+        Evaluation::Stable(o) => o
+            .values()
+            .iter()
+            .enumerate()
+            .all(|(i, v)| v.is_finite() || (i == 1 && !options.weighted_acceleration)),
+        _ => true,
+    }
+}
+
+/// Whether two results agree to [`ACCURACY`] in every output (relative to
+/// the larger magnitude; NaN where both are NaN).
+fn agree(a: &Outputs, b: &Outputs) -> bool {
+    a.values().iter().zip(b.values()).all(|(x, y)| {
+        (x.is_nan() && y.is_nan()) || (x - y).abs() <= ACCURACY * x.abs().max(y.abs())
+    })
+}
 
 /// How the level of a random road is given.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -72,20 +177,16 @@ impl RoadSpec {
                     Some("road level must be >= 0".into())
                 } else if !(waviness > 1.0 && waviness < 3.0) {
                     Some("road.waviness must lie in (1, 3)".into())
-                } else if !(speed.is_finite() && speed > 0.0) {
-                    Some("road.speed must be > 0".into())
-                } else if !(cutoff.is_finite() && cutoff >= 0.0) {
-                    Some("road.cutoff must be >= 0".into())
-                } else if fit.band[0].is_nan()
-                    || fit.band[0] <= 0.0
-                    || fit.band[1].is_nan()
-                    || fit.band[1] <= fit.band[0]
+                } else if let Some(why) =
+                    out_of_range("road.speed", speed, SPEED_RANGE[0], SPEED_RANGE[1], "m/s")
                 {
-                    Some("road.band must be [lo, hi] with 0 < lo < hi".into())
-                } else if fit.sections_per_decade.is_nan() || fit.sections_per_decade <= 0.0 {
-                    Some("road.sections_per_decade must be > 0".into())
+                    Some(why)
+                } else if let Some(why) =
+                    out_of_range("road.cutoff", cutoff, 0.0, MAX_CUTOFF, "cycles/m")
+                {
+                    Some(why)
                 } else {
-                    None
+                    fit_invalidity(&fit, cutoff)
                 }
             }
             RoadSpec::Harmonic(h) => {
@@ -162,9 +263,56 @@ impl Design {
             }
             RoadSpec::Random { .. } => {
                 let road = self.road.random_road().expect("random road");
-                ev.random_response(&road)
+                let fast = ev.random_response(&road);
+                let options = ev.options();
+                // A damped quarter car is stable: an `Unstable` verdict for
+                // one is the stability test's tolerance, not the physics.
+                let plausible = !matches!(fast, Evaluation::Unstable) || !self.is_damped();
+                if stiffness_ratio(ev.system()) <= MAX_FAST_STIFFNESS_RATIO
+                    && complete(&fast, options)
+                    && plausible
+                {
+                    return fast;
+                }
+                self.cross_checked(fast, options)
             }
         }
+    }
+
+    /// Where the fast kernel's accuracy check fails: the accurate route
+    /// ([`Design::evaluate_accurate`]) must give a stable result that agrees
+    /// with the fast one to [`ACCURACY`] in every output; otherwise neither
+    /// is trusted and the point is ill-conditioned (stable when any damping
+    /// acts, as a passive quarter car with damping always is).
+    fn cross_checked(&self, fast: Evaluation, options: EvalOptions) -> Evaluation {
+        let accurate = self.evaluate_accurate(options);
+        if let (Evaluation::Stable(a), Evaluation::Stable(f)) = (&accurate, &fast) {
+            if complete(&accurate, options) && agree(a, f) {
+                return accurate;
+            }
+        }
+        if !self.is_damped() {
+            return fast;
+        }
+        Evaluation::IllConditioned(format!(
+            "no route reached relative accuracy {ACCURACY:e} (stiffness ratio {:.3e})",
+            {
+                let mut sys = crate::model::VehicleSystem::default();
+                self.vehicle.state_space_into(&self.actuator, &mut sys);
+                stiffness_ratio(&sys)
+            }
+        ))
+    }
+
+    /// Whether any damping acts (electrical, skyhook, parallel or tire): a
+    /// quarter car with positive masses and springs is then asymptotically
+    /// stable.
+    fn is_damped(&self) -> bool {
+        let a = &self.actuator;
+        a.electrical_damping() > 0.0
+            || a.skyhook_gain > 0.0
+            || self.vehicle.passive_damping > 0.0
+            || self.vehicle.tire_damping > 0.0
     }
 
     /// The same outputs by the general route (one dense faer Lyapunov solve
@@ -181,6 +329,25 @@ impl Design {
                 let road = self.road.random_road().expect("random road");
                 random_response(&system, &road, Some(&wk))
             }
+        }
+    }
+
+    /// The accurate route for random roads: the general dense Lyapunov solve
+    /// (with its certificate) in the relative-velocity states of
+    /// [`QuarterCar::relative_state_space_into`]. Used where the fast
+    /// kernel's accuracy check fails (extreme damping); harmonic roads are
+    /// solved directly and need no second route.
+    pub fn evaluate_accurate(&self, options: EvalOptions) -> Evaluation {
+        if let Some(reason) = self.invalidity() {
+            return Evaluation::Invalid(reason);
+        }
+        let mut system = crate::model::VehicleSystem::default();
+        self.vehicle
+            .relative_state_space_into(&self.actuator, &mut system);
+        let wk = options.weighted_acceleration.then(wk_filter);
+        match self.road.random_road() {
+            Some(road) => random_response(&system, &road, wk.as_ref()),
+            None => self.evaluate_with(&mut Evaluator::with_options(options)),
         }
     }
 

@@ -23,6 +23,8 @@ pub struct SweepSummary {
     pub unstable: usize,
     /// Points whose parameters are not physical.
     pub invalid: usize,
+    /// Stable points whose outputs no route computed to [`crate::response::ACCURACY`].
+    pub ill_conditioned: usize,
 }
 
 impl SweepSummary {
@@ -34,6 +36,7 @@ impl SweepSummary {
                 Evaluation::Stable(_) => {}
                 Evaluation::Unstable => self.unstable += 1,
                 Evaluation::Invalid(_) => self.invalid += 1,
+                Evaluation::IllConditioned(_) => self.ill_conditioned += 1,
             }
         }
     }

@@ -49,10 +49,20 @@ pub struct ParseError {
 
 impl fmt::Display for ParseError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        // One line, whatever the text: control characters escaped, a
+        // long text shortened around the position.
+        let chars: Vec<char> = self.text.chars().collect();
+        let text: String = if chars.len() > 80 {
+            let start = self.position.saturating_sub(40).min(chars.len() - 80);
+            let part: String = chars[start..start + 80].iter().collect();
+            format!("...{part}...")
+        } else {
+            self.text.clone()
+        };
         write!(
             f,
             "in \"{}\" at character {}: {}",
-            self.text,
+            text.escape_debug(),
             self.position + 1,
             self.message
         )
@@ -184,10 +194,21 @@ impl Constraint {
     }
 }
 
+/// Deepest nesting of parentheses and unary minus an expression may have.
+pub const MAX_NESTING: usize = 64;
+
+/// Most numbers, names and operators an expression may have (bounds the
+/// depth of its tree, and so the recursion of evaluation).
+pub const MAX_TERMS: usize = 1000;
+
 struct Parser {
     text: String,
     chars: Vec<char>,
     pos: usize,
+    /// Current nesting depth.
+    depth: usize,
+    /// Nodes built so far.
+    nodes: usize,
 }
 
 impl Parser {
@@ -196,6 +217,8 @@ impl Parser {
             text: text.to_string(),
             chars: text.chars().collect(),
             pos: 0,
+            depth: 0,
+            nodes: 0,
         }
     }
 
@@ -227,6 +250,7 @@ impl Parser {
             self.skip_space();
             match self.peek() {
                 Some(op @ ('+' | '-')) => {
+                    self.count_node()?;
                     self.pos += 1;
                     let rhs = self.term(known)?;
                     e = Expr::Binary(Box::new(e), op, Box::new(rhs));
@@ -242,6 +266,7 @@ impl Parser {
             self.skip_space();
             match self.peek() {
                 Some(op @ ('*' | '/')) => {
+                    self.count_node()?;
                     self.pos += 1;
                     let rhs = self.factor(known)?;
                     e = Expr::Binary(Box::new(e), op, Box::new(rhs));
@@ -251,8 +276,35 @@ impl Parser {
         }
     }
 
+    /// Counts one node, refusing an expression past [`MAX_TERMS`].
+    fn count_node(&mut self) -> Result<(), ParseError> {
+        self.nodes += 1;
+        if self.nodes > MAX_TERMS {
+            return Err(self.error(&format!(
+                "expression too long (more than {MAX_TERMS} numbers, names and operators)"
+            )));
+        }
+        Ok(())
+    }
+
     fn factor(&mut self, known: &impl Fn(&str) -> bool) -> Result<Expr, ParseError> {
         self.skip_space();
+        self.count_node()?;
+        if matches!(self.peek(), Some('-' | '(')) {
+            if self.depth == MAX_NESTING {
+                return Err(self.error(&format!(
+                    "nested too deeply (more than {MAX_NESTING} levels of parentheses or unary minus)"
+                )));
+            }
+            self.depth += 1;
+            let e = self.atom(known);
+            self.depth -= 1;
+            return e;
+        }
+        self.atom(known)
+    }
+
+    fn atom(&mut self, known: &impl Fn(&str) -> bool) -> Result<Expr, ParseError> {
         match self.peek() {
             Some('-') => {
                 self.pos += 1;

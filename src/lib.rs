@@ -15,6 +15,7 @@ pub mod design;
 pub mod engine;
 pub mod expr;
 pub mod linalg;
+pub mod lock;
 pub mod model;
 pub mod output;
 pub mod pareto;

@@ -93,8 +93,14 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let matches = Cli::command().get_matches();
-    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
+    let matches = match Cli::command().try_get_matches() {
+        Ok(m) => m,
+        Err(e) => return usage_error(e),
+    };
+    let cli = match Cli::from_arg_matches(&matches) {
+        Ok(c) => c,
+        Err(e) => return usage_error(e),
+    };
     let result = match cli.command {
         Command::Run {
             study,
@@ -143,8 +149,10 @@ fn main() -> ExitCode {
             objectives.sort_by_key(|o| o.0);
             let objectives: Vec<(String, Sense)> =
                 objectives.into_iter().map(|(_, c, s)| (c, s)).collect();
-            pareto_command(&points, &objectives, &where_, &out)
-                .map(|summary| eprintln!("{summary}"))
+            refuse_overwriting_input(&points, &out).and_then(|()| {
+                pareto_command(&points, &objectives, &where_, &out)
+                    .map(|summary| eprintln!("{summary}"))
+            })
         }
         Command::Schedule { study, out } => schedule(&study, &out),
         Command::Bench { quick, points } => bench(quick, points),
@@ -165,10 +173,78 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(msg) => {
-            let _ = writeln!(std::io::stderr(), "error: {msg}");
+            let _ = writeln!(std::io::stderr(), "error: {}", one_line(&msg));
             ExitCode::from(2)
         }
     }
+}
+
+/// `msg` on one line: control characters (a newline inside a study
+/// string, say) escaped as `\n`, `\t`, ...
+fn one_line(msg: &str) -> String {
+    msg.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
+}
+
+/// A command-line usage error as one `error:` line and exit code 2;
+/// `--help` and `--version` print in full (exit 0).
+fn usage_error(e: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+        let _ = e.print();
+        return ExitCode::SUCCESS;
+    }
+    if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+        let _ = writeln!(
+            std::io::stderr(),
+            "error: a subcommand is required: run, pareto, schedule, merge or bench (see regenopt --help)"
+        );
+        return ExitCode::from(2);
+    }
+    let text = e.render().to_string();
+    let words: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .take_while(|l| !l.starts_with("Usage:"))
+        .filter(|l| !l.is_empty() && !l.starts_with("tip:"))
+        .collect();
+    let message = words.join(" ");
+    let message = message.strip_prefix("error: ").unwrap_or(&message);
+    let message = if message.is_empty() {
+        "a subcommand is required (run, pareto, schedule, merge, bench)"
+    } else {
+        message
+    };
+    let _ = writeln!(
+        std::io::stderr(),
+        "error: {} (see regenopt --help)",
+        one_line(message)
+    );
+    ExitCode::from(2)
+}
+
+/// `pareto` must not write its result (or the picture beside it) over its
+/// input.
+fn refuse_overwriting_input(points: &Path, out: &Path) -> Result<(), String> {
+    let input = std::fs::canonicalize(points).ok();
+    for target in [out.to_path_buf(), out.with_extension("svg")] {
+        let same = std::fs::canonicalize(&target).ok();
+        if input.is_some() && same == input {
+            return Err(format!(
+                "--out {} would overwrite the input {}: choose another --out",
+                out.display(),
+                points.display()
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn run(
@@ -209,8 +285,13 @@ fn run(
     } else {
         String::new()
     };
+    let ill = if s.ill_conditioned > 0 {
+        format!(", {} ill-conditioned", s.ill_conditioned)
+    } else {
+        String::new()
+    };
     eprintln!(
-        "{}{shard_note}: {} points evaluated{resumed} ({} unstable, {} invalid) in {:.3} s ({:.0} points/s) -> {}",
+        "{}{shard_note}: {} points evaluated{resumed} ({} unstable, {} invalid{ill}) in {:.3} s ({:.0} points/s) -> {}",
         study.name,
         s.points,
         s.unstable,

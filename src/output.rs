@@ -14,13 +14,14 @@ use std::fs::{File, OpenOptions};
 use std::io::{self, BufRead, BufReader, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
-/// Column names of `points.csv`: the grid keys, `stable`, then the outputs.
+/// Column names of `points.csv`: the grid keys, `stable`, `status`, then
+/// the outputs.
 pub fn points_header(study: &Study) -> Vec<String> {
     study
         .axes
         .iter()
         .map(|a| a.key.clone())
-        .chain(std::iter::once("stable".to_string()))
+        .chain(["stable".to_string(), "status".to_string()])
         .chain(OUTPUT_NAMES.iter().map(|s| s.to_string()))
         .collect()
 }
@@ -46,18 +47,17 @@ fn push_row(out: &mut Vec<u8>, points: &GridPoints, r: &PointResult) {
         push_f64(out, points.value(r.index, k));
         out.push(b',');
     }
-    match &r.evaluation {
+    let e = &r.evaluation;
+    out.extend_from_slice(if e.is_stable() { b"true," } else { b"false," });
+    out.extend_from_slice(e.status().as_bytes());
+    match e {
         Evaluation::Stable(o) => {
-            out.extend_from_slice(b"true");
             for v in o.values() {
                 out.push(b',');
                 push_f64(out, v);
             }
         }
-        Evaluation::Unstable | Evaluation::Invalid(_) => {
-            out.extend_from_slice(b"false");
-            out.extend(std::iter::repeat_n(b',', OUTPUT_NAMES.len()));
-        }
+        _ => out.extend(std::iter::repeat_n(b',', OUTPUT_NAMES.len())),
     }
     out.push(b'\n');
 }
@@ -85,14 +85,22 @@ pub fn partial_path(path: &Path) -> PathBuf {
     PathBuf::from(name)
 }
 
-/// Writes `bytes` to `path` atomically: a synced temporary file, then rename.
+/// Writes `bytes` to `path` atomically: a synced temporary file with a
+/// fresh random name, created exclusively (`O_EXCL`, so a planted symlink
+/// is never followed) in `path`'s directory, then renamed over `path`. On
+/// failure the temporary is removed.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
-    let partial = partial_path(path);
-    let mut f = File::create(&partial)?;
-    f.write_all(bytes)?;
-    f.sync_all()?;
-    drop(f);
-    std::fs::rename(partial, path)?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".regenopt-")
+        .suffix(".tmp")
+        .tempfile_in(dir)?;
+    tmp.write_all(bytes)?;
+    tmp.as_file().sync_all()?;
+    tmp.persist(path).map_err(|e| e.error)?;
     sync_parent(path)
 }
 
@@ -104,25 +112,89 @@ pub fn sync_parent(path: &Path) -> io::Result<()> {
     }
 }
 
-/// An append-only data file whose committed length is known.
+/// 64-bit FNV-1a of a byte stream: the content hash `run.toml` records of
+/// the committed data (detects truncation, edits and appended rows; not a
+/// defence against deliberate forgery).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ContentHash(pub u64);
+
+impl Default for ContentHash {
+    fn default() -> Self {
+        ContentHash(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl ContentHash {
+    /// Continues the hash over `bytes`.
+    pub fn update(&mut self, bytes: &[u8]) {
+        let mut h = self.0;
+        for &b in bytes {
+            h = (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        self.0 = h;
+    }
+
+    /// The hash as 16 hex digits.
+    pub fn hex(&self) -> String {
+        format!("{:016x}", self.0)
+    }
+
+    /// Hash, byte length and line count of the first `len` bytes of `path`
+    /// (all of it if `len` is None).
+    pub fn of_file(path: &Path, len: Option<u64>) -> io::Result<(ContentHash, u64, u64)> {
+        let file = open_no_follow(path, false)?;
+        let mut reader = BufReader::with_capacity(1 << 20, file.take(len.unwrap_or(u64::MAX)));
+        let (mut hash, mut bytes, mut lines) = (ContentHash::default(), 0u64, 0u64);
+        loop {
+            let buf = reader.fill_buf()?;
+            if buf.is_empty() {
+                break;
+            }
+            hash.update(buf);
+            bytes += buf.len() as u64;
+            lines += buf.iter().filter(|&&b| b == b'\n').count() as u64;
+            let n = buf.len();
+            reader.consume(n);
+        }
+        Ok((hash, bytes, lines))
+    }
+}
+
+/// Opens an existing file without following a symlink at `path`.
+fn open_no_follow(path: &Path, write: bool) -> io::Result<File> {
+    use std::os::unix::fs::OpenOptionsExt;
+    OpenOptions::new()
+        .read(true)
+        .write(write)
+        .custom_flags(libc::O_NOFOLLOW)
+        .open(path)
+}
+
+/// An append-only data file whose committed length and content hash are
+/// known.
 pub struct AppendFile {
     file: File,
     /// Bytes written so far (committed or not).
     pub len: u64,
+    /// Hash of everything written so far.
+    pub hash: ContentHash,
 }
 
 impl AppendFile {
-    /// Creates (truncating) `path`.
+    /// Creates `path`, which must not exist (`O_EXCL`: a file or a planted
+    /// symlink there is an error, never overwritten or followed).
     pub fn create(path: &Path) -> io::Result<AppendFile> {
         Ok(AppendFile {
-            file: File::create(path)?,
+            file: OpenOptions::new().write(true).create_new(true).open(path)?,
             len: 0,
+            hash: ContentHash::default(),
         })
     }
 
-    /// Opens `path` and cuts it back to `len` bytes (the last commit).
-    pub fn resume(path: &Path, len: u64) -> io::Result<AppendFile> {
-        let mut file = OpenOptions::new().read(true).write(true).open(path)?;
+    /// Opens `path`, checks that its first `len` bytes hash to `expected`
+    /// (the last commit) and cuts it back to them.
+    pub fn resume(path: &Path, len: u64, expected: ContentHash) -> io::Result<AppendFile> {
+        let mut file = open_no_follow(path, true)?;
         let actual = file.metadata()?.len();
         if actual < len {
             return Err(io::Error::new(
@@ -133,14 +205,25 @@ impl AppendFile {
                 ),
             ));
         }
+        let (hash, _, _) = ContentHash::of_file(path, Some(len))?;
+        if hash != expected {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidData,
+                format!(
+                    "{}: the committed {len} bytes do not match run.toml's content hash (the data were changed): start a fresh run",
+                    path.display()
+                ),
+            ));
+        }
         file.set_len(len)?;
         file.seek(SeekFrom::End(0))?;
-        Ok(AppendFile { file, len })
+        Ok(AppendFile { file, len, hash })
     }
 
     pub fn append(&mut self, bytes: &[u8]) -> io::Result<()> {
         self.file.write_all(bytes)?;
         self.len += bytes.len() as u64;
+        self.hash.update(bytes);
         Ok(())
     }
 

@@ -818,6 +818,9 @@ impl Selection {
                             format!("the baseline design is not physical: {why}"),
                         ))
                     }
+                    Evaluation::IllConditioned(why) => {
+                        return Err(cx.error("baseline", format!("the baseline design: {why}")))
+                    }
                 };
                 let mut values: Vec<(String, f64)> = OUTPUT_NAMES
                     .iter()
@@ -909,6 +912,7 @@ impl Selection {
             .filter(|h| {
                 !OUTPUT_NAMES.contains(&h.as_str())
                     && h.as_str() != "stable"
+                    && h.as_str() != "status"
                     && h.as_str() != "refined"
                     && !objs.iter().any(|o| &o.column == *h)
             })
@@ -2103,6 +2107,8 @@ fn refined_record(header: &[String], axes: &[RefineAxis], trial: &Trial) -> csv:
         buf.clear();
         if h == "stable" {
             buf.extend_from_slice(b"true");
+        } else if h == "status" {
+            buf.extend_from_slice(b"ok");
         } else if let Some(i) = axes.iter().position(|a| &a.key == h) {
             push_f64(&mut buf, trial.x[i]);
         } else if let Some(v) = trial.outputs.get(h) {

@@ -98,15 +98,24 @@ fn range_of(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
     (lo <= hi).then_some((lo, hi))
 }
 
+/// The drawn range of data spanning `lo..=hi` (finite), 5 % padded. Total:
+/// the axis is limited to ±[`AXIS_LIMIT`] so that its span is finite
+/// (plotters' tick search never ends on an infinite span; points beyond
+/// the limit are clipped), and an empty or sub-rounding span is widened.
 fn padded((lo, hi): (f64, f64)) -> std::ops::Range<f64> {
-    let span = hi - lo;
-    let pad = if span > 0.0 {
-        0.05 * span
-    } else {
-        (lo.abs() * 0.05).max(1e-12)
-    };
+    let (lo, hi) = (
+        lo.clamp(-AXIS_LIMIT, AXIS_LIMIT),
+        hi.clamp(-AXIS_LIMIT, AXIS_LIMIT),
+    );
+    let scale = lo.abs().max(hi.abs());
+    let pad = (0.05 * (hi - lo)).max(1e-9 * scale);
+    let pad = if pad > 0.0 { pad } else { 1e-12 };
     (lo - pad)..(hi + pad)
 }
+
+/// Largest magnitude a plot axis shows (a quarter of f64::MAX, so that
+/// every difference of two axis values is finite).
+const AXIS_LIMIT: f64 = f64::MAX / 4.0;
 
 fn panels(result: &FrontResult, selection: &Selection) -> Vec<Panel> {
     let objs: Vec<&str> = selection

@@ -81,9 +81,32 @@ pub enum Evaluation {
     Unstable,
     /// Parameters are not physical (reason given).
     Invalid(String),
+    /// Stable, but no route reached the stated accuracy
+    /// ([`ACCURACY`]); the outputs are withheld (reason given).
+    IllConditioned(String),
 }
 
+/// Relative accuracy every written output is held to: the fast kernel's
+/// result is accepted when its accuracy check passes, otherwise the
+/// accurate route's, otherwise the point is [`Evaluation::IllConditioned`].
+pub const ACCURACY: f64 = 1e-6;
+
 impl Evaluation {
+    /// The CSV `status`: `ok`, `unstable`, `invalid` or `ill_conditioned`.
+    pub fn status(&self) -> &'static str {
+        match self {
+            Evaluation::Stable(_) => "ok",
+            Evaluation::Unstable => "unstable",
+            Evaluation::Invalid(_) => "invalid",
+            Evaluation::IllConditioned(_) => "ill_conditioned",
+        }
+    }
+
+    /// The CSV `stable`: every eigenvalue of A has negative real part.
+    pub fn is_stable(&self) -> bool {
+        matches!(self, Evaluation::Stable(_) | Evaluation::IllConditioned(_))
+    }
+
     /// The outputs, if the point is stable.
     pub fn outputs(&self) -> Option<&Outputs> {
         match self {

@@ -761,7 +761,9 @@ impl<'a> BandProblem<'a> {
                 match quad.response(&b.vehicle.state_space(&b.actuator)) {
                     Evaluation::Stable(o) => Some(o),
                     Evaluation::Unstable => return Err("the baseline design is unstable".into()),
-                    Evaluation::Invalid(r) => return Err(format!("the baseline design: {r}")),
+                    Evaluation::Invalid(r) | Evaluation::IllConditioned(r) => {
+                        return Err(format!("the baseline design: {r}"))
+                    }
                 }
             }
         };
@@ -802,7 +804,7 @@ impl<'a> BandProblem<'a> {
         match self.quad.response(&d.vehicle.state_space(&d.actuator)) {
             Evaluation::Stable(o) => Ok(o),
             Evaluation::Unstable => Err(format!("unstable at R = {r} ohm, c_sky = {c_sky}")),
-            Evaluation::Invalid(reason) => Err(reason),
+            Evaluation::Invalid(reason) | Evaluation::IllConditioned(reason) => Err(reason),
         }
     }
 
@@ -1725,6 +1727,12 @@ pub fn run_schedule(study: &Study, out_dir: &Path) -> Result<ScheduleReport, Sch
         move |error| ScheduleError::Io { path, error }
     };
     std::fs::create_dir_all(out_dir).map_err(io(out_dir))?;
+    let lock_error = |e: crate::lock::LockError| ScheduleError::Io {
+        path: out_dir.to_path_buf(),
+        error: std::io::Error::other(e.to_string()),
+    };
+    let mut lock = crate::lock::DirLock::acquire(out_dir).map_err(lock_error)?;
+    lock.announce().map_err(lock_error)?;
     let csv = out_dir.join("schedule.csv");
     let svg = out_dir.join("schedule.svg");
     write_atomic(&csv, &csv_bytes).map_err(io(&csv))?;

@@ -8,7 +8,10 @@
 //! that is not physical is reported as such in its row.
 
 use crate::actuator::Actuator;
-use crate::design::{accessor, Accessor, Design, RoadLevel, RoadSpec, PARAMETERS};
+use crate::design::{
+    accessor, fit_invalidity, out_of_range, Accessor, Design, RoadLevel, RoadSpec, MAX_CUTOFF,
+    PARAMETERS, SPEED_RANGE,
+};
 use crate::model::quarter::QuarterCar;
 use crate::response::EvalOptions;
 use crate::road::{iso8608_gq_n0, FilterFit, HarmonicRoad};
@@ -16,6 +19,17 @@ use serde::Deserialize;
 use std::collections::HashMap;
 use std::fmt;
 use std::path::Path;
+
+/// Version of [`Study::fingerprint`] (its `vN-` prefix).
+pub const FINGERPRINT_VERSION: u32 = 2;
+
+/// Largest grid a study may define (points): a product of axis lengths
+/// beyond it, or one that does not fit in the index type, is a study error.
+pub const MAX_GRID_POINTS: usize = 1_000_000_000_000;
+
+/// Largest number of values of one grid axis (a `{ start, stop, count }`
+/// range or a list).
+pub const MAX_AXIS_VALUES: usize = 10_000_000;
 
 /// A study-file error: where it is and what was expected.
 #[derive(Debug, Clone, PartialEq)]
@@ -36,10 +50,28 @@ impl fmt::Display for StudyError {
             write!(f, ":{line}")?;
         }
         if let Some(key) = &self.key {
-            write!(f, ": key `{key}`")?;
+            write!(f, ": key `{}`", one_line(key))?;
         }
-        write!(f, ": {}", self.message)
+        write!(f, ": {}", one_line(&self.message))
     }
+}
+
+/// `text` with control characters (a newline inside a study string)
+/// escaped, so that an error is always one line.
+fn one_line(text: &str) -> std::borrow::Cow<'_, str> {
+    if !text.chars().any(char::is_control) {
+        return text.into();
+    }
+    text.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect::<String>()
+        .into()
 }
 
 impl std::error::Error for StudyError {}
@@ -132,7 +164,7 @@ struct RoadSection {
     waviness: Option<f64>,
     speed: Option<f64>,
     cutoff: Option<f64>,
-    band: Option<[f64; 2]>,
+    band: Option<Vec<f64>>,
     sections_per_decade: Option<f64>,
     amplitude: Option<f64>,
     frequency: Option<f64>,
@@ -231,19 +263,47 @@ impl Study {
         Ok(study)
     }
 
-    /// Identity of what this study computes: a 64-bit FNV-1a hash of its
-    /// validated content (base design, options, grid axes and values), so
-    /// comments and formatting do not matter. Shards and resumed runs are
-    /// checked against it.
+    /// Identity of what this study computes: `v2-` and a 64-bit FNV-1a hash
+    /// of a canonical text of its validated content (road kind, every
+    /// parameter value by path and bit pattern, the fitted band, options,
+    /// grid axes and values), so comments and formatting do not matter, and
+    /// neither does how the types hold the values. Shards and resumed runs
+    /// are checked against it; the prefix is [`FINGERPRINT_VERSION`].
     pub fn fingerprint(&self) -> String {
-        let canonical = format!(
-            "regenopt-study-v1|{:?}|{:?}|{:?}",
-            self.base, self.options, self.axes
+        use std::fmt::Write as _;
+        let d = &self.base;
+        let kind = match d.road {
+            RoadSpec::Harmonic(_) => "harmonic",
+            RoadSpec::Random {
+                level: RoadLevel::GqN0(_),
+                ..
+            } => "iso8608",
+            RoadSpec::Random { .. } => "power-law",
+        };
+        let mut canonical = format!("regenopt-study-v{FINGERPRINT_VERSION}|road.kind={kind}");
+        for (path, _) in PARAMETERS {
+            if let Some(v) = d.get(path) {
+                let _ = write!(canonical, "|{path}={:016x}", v.to_bits());
+            }
+        }
+        if let RoadSpec::Random { fit, .. } = d.road {
+            let [lo, hi] = fit.band.map(f64::to_bits);
+            let _ = write!(canonical, "|road.band={lo:016x},{hi:016x}");
+        }
+        let _ = write!(
+            canonical,
+            "|outputs.weighted_acceleration={}",
+            self.options.weighted_acceleration
         );
-        let hash = canonical.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-            (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
-        });
-        format!("{hash:016x}")
+        for axis in &self.axes {
+            let _ = write!(canonical, "|grid.{}=", axis.key);
+            for v in &axis.values {
+                let _ = write!(canonical, "{:016x},", v.to_bits());
+            }
+        }
+        let mut hash = crate::output::ContentHash::default();
+        hash.update(canonical.as_bytes());
+        format!("v{FINGERPRINT_VERSION}-{}", hash.hex())
     }
 
     /// Line index of the study source, for errors about its sections.
@@ -681,34 +741,75 @@ fn road(s: &RoadSection, cx: &Locator) -> Result<RoadSpec, StudyError> {
         ));
     }
     let mut fit = FilterFit::default();
-    if let Some(band) = s.band {
-        if !(band[0] > 0.0 && band[1] > band[0] && band[1].is_finite()) {
+    if let Some(band) = &s.band {
+        let [lo, hi] = band[..] else {
             return Err(cx.error(
                 "road.band",
-                format!("expected [lo, hi] in cycles/m with 0 < lo < hi, got {band:?}"),
+                format!(
+                    "expected two numbers [lo, hi] in cycles/m, got {} value(s)",
+                    band.len()
+                ),
             ));
-        }
-        fit.band = band;
+        };
+        fit.band = [lo, hi];
     }
     if let Some(d) = s.sections_per_decade {
-        fit.sections_per_decade = require(cx, "road.sections_per_decade", d, true, "1/decade")?;
+        fit.sections_per_decade = d;
+    }
+    let speed = need("speed", s.speed)?;
+    if let Some(why) = out_of_range("road.speed", speed, SPEED_RANGE[0], SPEED_RANGE[1], "m/s") {
+        return Err(cx.error("road.speed", why));
+    }
+    let cutoff = s.cutoff.unwrap_or(0.0);
+    if let Some(why) = out_of_range("road.cutoff", cutoff, 0.0, MAX_CUTOFF, "cycles/m") {
+        return Err(cx.error("road.cutoff", why));
+    }
+    if let Some(why) = fit_invalidity(&fit, cutoff) {
+        let key = if why.starts_with("road.sections_per_decade") {
+            "road.sections_per_decade"
+        } else if why.starts_with("road.band") || s.band.is_some() {
+            "road.band"
+        } else {
+            "road.cutoff"
+        };
+        return Err(cx.error(key, why));
     }
     Ok(RoadSpec::Random {
         level,
         waviness,
-        speed: require(cx, "road.speed", need("speed", s.speed)?, true, "m/s")?,
-        cutoff: require(
-            cx,
-            "road.cutoff",
-            s.cutoff.unwrap_or(0.0),
-            false,
-            "cycles/m",
-        )?,
+        speed,
+        cutoff,
         fit,
     })
 }
 
 fn grid(table: &toml::Table, base: &Design, cx: &Locator) -> Result<Vec<GridAxis>, StudyError> {
+    let axes = grid_axes(table, base, cx)?;
+    let product = axes
+        .iter()
+        .try_fold(1u128, |p, a| p.checked_mul(a.values.len() as u128));
+    if product.is_none_or(|p| p > MAX_GRID_POINTS as u128) {
+        let sizes: Vec<String> = axes
+            .iter()
+            .map(|a| format!("{} ({})", a.key, a.values.len()))
+            .collect();
+        let product = product.map_or("more than 2^128".to_string(), |p| p.to_string());
+        return Err(cx.error(
+            "grid",
+            format!(
+                "the grid {} has {product} points, more than the maximum {MAX_GRID_POINTS}: use fewer values (or split the study)",
+                sizes.join(" x ")
+            ),
+        ));
+    }
+    Ok(axes)
+}
+
+fn grid_axes(
+    table: &toml::Table,
+    base: &Design,
+    cx: &Locator,
+) -> Result<Vec<GridAxis>, StudyError> {
     table
         .iter()
         .map(|(key, spec)| {
@@ -749,6 +850,15 @@ fn axis_values(spec: &toml::Value, path: &str, cx: &Locator) -> Result<Vec<f64>,
         toml::Value::Array(items) => {
             if items.is_empty() {
                 return Err(cx.error(path, "empty list: a grid axis needs at least one value"));
+            }
+            if items.len() > MAX_AXIS_VALUES {
+                return Err(cx.error(
+                    path,
+                    format!(
+                        "{} values: a grid axis has at most {MAX_AXIS_VALUES}",
+                        items.len()
+                    ),
+                ));
             }
             items
                 .iter()
@@ -793,11 +903,11 @@ fn range_values(t: &toml::Table, path: &str, cx: &Locator) -> Result<Vec<f64>, S
     };
     let (start, stop) = (num("start")?, num("stop")?);
     let count = match t.get("count") {
-        Some(toml::Value::Integer(c)) if *c >= 1 => *c as usize,
+        Some(toml::Value::Integer(c)) if (1..=MAX_AXIS_VALUES as i64).contains(c) => *c as usize,
         Some(v) => {
             return Err(cx.error(
                 &format!("{path}.count"),
-                format!("expected an integer >= 1, found {v}"),
+                format!("expected an integer in [1, {MAX_AXIS_VALUES}], found {v}"),
             ))
         }
         None => return Err(cx.error(path, "range needs `count` (an integer >= 1)")),

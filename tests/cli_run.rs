@@ -11,8 +11,9 @@ use common_run::assert_success;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-const OUTPUT_COLUMNS: [&str; 10] = [
+const OUTPUT_COLUMNS: [&str; 11] = [
     "stable",
+    "status",
     "a_rms",
     "a_w_rms",
     "tire_defl_rms",
@@ -204,7 +205,8 @@ fn quickstart_run_contract() {
                     "{cx}: grid values {g:?}, expected [{ka}, {r}, {c}] (nested-loop order, last key fastest)"
                 );
                 assert_eq!(row[3], "true", "{cx}: quickstart point not stable");
-                let outputs: Vec<f64> = (4..row.len())
+                assert_eq!(row[4], "ok", "{cx}: status");
+                let outputs: Vec<f64> = (5..row.len())
                     .map(|col| float_field(&row[col], &format!("{cx}, {}", header[col])))
                     .collect();
                 // The row's outputs belong to the row's grid values: compare a
@@ -221,7 +223,7 @@ fn quickstart_run_contract() {
                         assert!(
                             close(got, want, 1e-12),
                             "{cx}: {} = {got} in CSV, library gives {want}",
-                            OUTPUT_COLUMNS[n + 1]
+                            OUTPUT_COLUMNS[n + 2]
                         );
                     }
                 }
@@ -323,7 +325,8 @@ fn invalid_grid_points_are_reported_per_point() {
             let valid = m > 0.0 && r >= 0.0;
             if valid {
                 assert_eq!(row[2], "true", "{cx}");
-                for (col, f) in row.iter().enumerate().skip(3) {
+                assert_eq!(row[3], "ok", "{cx}");
+                for (col, f) in row.iter().enumerate().skip(4) {
                     float_field(f, &format!("{cx}, {}", header[col]));
                 }
             } else {
@@ -331,7 +334,8 @@ fn invalid_grid_points_are_reported_per_point() {
                     row[2], "false",
                     "{cx}: invalid point not marked stable=false"
                 );
-                for (col, f) in row.iter().enumerate().skip(3) {
+                assert_eq!(row[3], "invalid", "{cx}: status");
+                for (col, f) in row.iter().enumerate().skip(4) {
                     assert!(
                         f.is_empty(),
                         "{cx}: {} = `{f}`; an invalid point must have empty outputs",
@@ -378,7 +382,8 @@ fn invalid_values_in_every_swept_parameter_do_not_crash_the_run() {
             assert_eq!(row[stable_col], "true", "{cx}");
         } else {
             assert_eq!(row[stable_col], "false", "{cx}");
-            assert!(row[stable_col + 1..].iter().all(|f| f.is_empty()), "{cx}");
+            assert_eq!(row[stable_col + 1], "invalid", "{cx}");
+            assert!(row[stable_col + 2..].iter().all(|f| f.is_empty()), "{cx}");
         }
     }
 }
@@ -428,6 +433,7 @@ fn multi_chunk_grid_is_in_grid_order() {
                     "{cx}: grid values {g:?}, expected [{x}, {y}, {z}]"
                 );
                 assert_eq!(row[3], "true", "{cx}");
+                assert_eq!(row[4], "ok", "{cx}");
                 // Rows around the chunk boundary and a sparse sample elsewhere
                 // carry the outputs of their own grid point.
                 if (8180..8200).contains(&index) || index % 397 == 0 {
@@ -439,7 +445,7 @@ fn multi_chunk_grid_is_in_grid_order() {
                         panic!("{cx}: library says not stable")
                     };
                     for (n, want) in o.values().iter().enumerate() {
-                        let got = float_field(&row[4 + n], &format!("{cx}, {}", header[4 + n]));
+                        let got = float_field(&row[5 + n], &format!("{cx}, {}", header[5 + n]));
                         assert!(
                             close(got, *want, 1e-12),
                             "{cx}: {} = {got} in CSV, library gives {want}",

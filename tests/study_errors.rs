@@ -131,6 +131,12 @@ fn assert_no_output(out: &Path, context: &str) {
             "{context}: {name} was created although the study is invalid"
         );
     }
+    // Nothing written means no output directory either.
+    assert!(
+        !out.exists(),
+        "{context}: the output directory {} was created although the study is invalid",
+        out.display()
+    );
 }
 
 /// Runs `text` and checks the error contract: non-zero exit, one stderr
@@ -143,6 +149,17 @@ fn expect_error(case: &str, text: &str, line: usize, key: &str, hint: &str) {
         !o.success,
         "{context}: exit status {:?}, expected failure; stderr: {}",
         o.code, o.stderr
+    );
+    assert_eq!(
+        o.code,
+        Some(2),
+        "{context}: errors exit 2; stderr: {}",
+        o.stderr
+    );
+    assert!(
+        o.stderr.starts_with("error: ") && o.stderr.ends_with('\n'),
+        "{context}: stderr must be one `error: ` line, got {:?}",
+        o.stderr
     );
     let lines: Vec<&str> = o.stderr.lines().filter(|l| !l.trim().is_empty()).collect();
     assert_eq!(
@@ -311,7 +328,13 @@ fn grid_count_zero() {
         "\"actuator.skyhook_gain\" = { start = 0.0, stop = 3000.0, count = 0 }",
     );
     let line = line_of(&text, "\"actuator.skyhook_gain\"");
-    expect_error("count = 0", &text, line, "actuator.skyhook_gain", ">= 1");
+    expect_error(
+        "count = 0",
+        &text,
+        line,
+        "actuator.skyhook_gain",
+        "[1, 10000000]",
+    );
 }
 
 #[test]
@@ -453,7 +476,7 @@ fn non_integer_count() {
 fn non_positive_speed() {
     let text = replace_line(BASE, "speed", "speed = 0.0");
     let line = line_of(&text, "speed");
-    expect_error("speed = 0", &text, line, "road.speed", "> 0");
+    expect_error("speed = 0", &text, line, "road.speed", "[1e-3, 1e3] m/s");
 }
 
 #[test]
@@ -569,4 +592,166 @@ fn missing_section() {
         lines[0]
     );
     assert_no_output(&o.out, "missing section");
+}
+
+// ---------------------------------------------------------------------------
+// Issue 10: inputs that passed validation and then crashed, hung or were
+// silently mis-read. Each is a study error naming the key and the allowed
+// range.
+// ---------------------------------------------------------------------------
+
+/// BASE on a w = 2.1 road (a fitted filter) with `extra` lines in [road].
+fn fractional_road(extra: &str) -> String {
+    let text = replace_line(BASE, "waviness", "waviness = 2.1");
+    insert_before(&text, "[grid]", extra)
+}
+
+#[test]
+fn road_band_out_of_range_or_of_the_wrong_length() {
+    let text = fractional_road("band = [1e-300, 1e300]\n");
+    let line = line_of(&text, "band =");
+    expect_error("band 1e-300..1e300", &text, line, "road.band", "1e-8");
+
+    let text = fractional_road("band = [1e-3, 1e2, 7.0]\n");
+    let line = line_of(&text, "band =");
+    expect_error("3-value band", &text, line, "road.band", "two numbers");
+}
+
+#[test]
+fn sections_per_decade_and_speed_out_of_range() {
+    let text = fractional_road("sections_per_decade = 1e15\n");
+    let line = line_of(&text, "sections_per_decade");
+    expect_error(
+        "sections 1e15",
+        &text,
+        line,
+        "road.sections_per_decade",
+        "(0, 50]",
+    );
+
+    let text = replace_line(&fractional_road(""), "speed", "speed = 1e-310");
+    let line = line_of(&text, "speed");
+    expect_error("speed 1e-310", &text, line, "road.speed", "[1e-3, 1e3]");
+
+    let text = replace_line(BASE, "speed", "speed = 1e9");
+    let line = line_of(&text, "speed");
+    expect_error("speed 1e9", &text, line, "road.speed", "[1e-3, 1e3]");
+}
+
+#[test]
+fn huge_range_counts_are_refused() {
+    for count in ["1000000000000", "9223372036854775807"] {
+        let text = replace_line(
+            BASE,
+            "\"actuator.skyhook_gain\"",
+            &format!(
+                "\"actuator.skyhook_gain\" = {{ start = 0.0, stop = 3000.0, count = {count} }}"
+            ),
+        );
+        let line = line_of(&text, "\"actuator.skyhook_gain\"");
+        expect_error(
+            &format!("count {count}"),
+            &text,
+            line,
+            "grid.actuator.skyhook_gain.count",
+            "[1, 10000000]",
+        );
+    }
+}
+
+#[test]
+fn grid_sizes_that_overflow_or_exceed_the_maximum_name_axes_and_product() {
+    // Four axes of 65 536 values: 2^64 points (wrapped to 0 before).
+    let axis = |key: &str| format!("\"{key}\" = {{ start = 1.0, stop = 2.0, count = 65536 }}");
+    let grid = [
+        axis("actuator.motor_constant"),
+        axis("actuator.load_resistance"),
+        axis("actuator.skyhook_gain"),
+        axis("vehicle.sprung_mass"),
+    ]
+    .join("\n");
+    let head = &BASE[..BASE.find("[grid]").unwrap()];
+    let text = format!("{head}[grid]\n{grid}\n");
+    let line = line_of(&text, "[grid]");
+    let o = run_study(&text);
+    expect_error("2^64 points", &text, line, "grid", "18446744073709551616");
+    assert!(
+        o.stderr.contains("vehicle.sprung_mass (65536)"),
+        "{}",
+        o.stderr
+    );
+
+    // 2^64 + 4 points (wrapped to 4 before): 2^64 + 4 = 20 * 5581 * 8681 *
+    // 49477 * 384773, five axes each within the per-axis limit.
+    let sizes = [
+        ("actuator.motor_constant", 20),
+        ("actuator.load_resistance", 5581),
+        ("actuator.coil_resistance", 8681),
+        ("actuator.skyhook_gain", 49477),
+        ("vehicle.sprung_mass", 384773),
+    ];
+    assert_eq!(
+        sizes.iter().map(|(_, n)| *n as u128).product::<u128>(),
+        (1u128 << 64) + 4
+    );
+    let grid = sizes
+        .iter()
+        .map(|(k, n)| format!("\"{k}\" = {{ start = 1.0, stop = 2.0, count = {n} }}"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let text = format!("{head}[grid]\n{grid}\n");
+    let line = line_of(&text, "[grid]");
+    expect_error(
+        "2^64 + 4 points",
+        &text,
+        line,
+        "grid",
+        "18446744073709551620",
+    );
+}
+
+#[test]
+fn constraints_nested_beyond_the_limit_are_refused() {
+    let deep = format!(
+        "{}travel_rms{} <= 0.1",
+        "(".repeat(30_000),
+        ")".repeat(30_000)
+    );
+    let text = format!(
+        "{BASE}\n[objectives]\na_rms = \"minimize\"\npower_mean = \"maximize\"\n\n[constraints]\ntravel = \"{deep}\"\n"
+    );
+    let line = line_of(&text, "travel =");
+    expect_error(
+        "30 000 parentheses",
+        &text,
+        line,
+        "constraints.travel",
+        "nested too deeply",
+    );
+}
+
+#[test]
+fn run_rejects_unknown_keys_in_schedule() {
+    let text = format!("{BASE}\n[schedule]\nspeeds = [20.0]\nbogus_key = 1\n");
+    let line = line_of(&text, "bogus_key");
+    expect_error(
+        "[schedule] unknown key",
+        &text,
+        line,
+        "schedule.bogus_key",
+        "",
+    );
+}
+
+#[test]
+fn a_newline_inside_a_study_string_still_gives_one_line() {
+    let text = replace_line(BASE, "kind", "kind = \"iso\\n8608\"");
+    let line = line_of(&text, "kind =");
+    expect_error(
+        "newline in road.kind",
+        &text,
+        line,
+        "road.kind",
+        "iso\\n8608",
+    );
 }

@@ -101,6 +101,49 @@ impl QuarterCar {
     }
 }
 
+impl QuarterCar {
+    /// The same system in the states `y = [z1, z2, w, v1]`, `w = v1 − v2`
+    /// the relative velocity: the accurate route for extreme damping. Near
+    /// the locked suspension (R → 0: `w` small against `v1`, `v2`) and the
+    /// skyhook-locked body (c_sky → ∞: `v1` small) the quantity that
+    /// vanishes is a state here, so its variance is not a difference of
+    /// large covariances, and every coefficient is a sum of like-signed
+    /// terms (the actuator force is `−c_e w − c_sky v1` exactly).
+    pub fn relative_state_space_into(&self, actuator: &Actuator, sys: &mut VehicleSystem) {
+        let (m1, m2) = (self.sprung_mass, self.unsprung_mass);
+        let (k1, k2, c2, cp) = (
+            self.suspension_stiffness,
+            self.tire_stiffness,
+            self.tire_damping,
+            self.passive_damping,
+        );
+        let (ce, csky) = (actuator.electrical_damping(), actuator.skyhook_gain);
+        let force = [0.0, 0.0, -ce, -csky];
+        // m1 v1' = −k1 z1 − (c_p + c_e) w − c_sky v1
+        let body = [-k1 / m1, 0.0, -(cp + ce) / m1, -csky / m1];
+        // m2 v2' = k1 z1 − k2 z2 + (c_p + c_e + c2) w + (c_sky − c2) v1 + c2 u
+        let wheel = [k1 / m2, -k2 / m2, (cp + ce + c2) / m2, (csky - c2) / m2];
+        let relative = [
+            body[0] - wheel[0],
+            body[1] - wheel[1],
+            body[2] - wheel[2],
+            body[3] - wheel[3],
+        ];
+        let rows = [[0.0, 0.0, 1.0, 0.0], [0.0, 0.0, -1.0, 1.0], relative, body];
+        let relative_velocity = [0.0, 0.0, 1.0, 0.0];
+        fill(&mut sys.a, rows.iter().flatten().copied());
+        fill(&mut sys.b, [0.0, -1.0, -c2 / m2, 0.0]);
+        fill(&mut sys.body_accel, body);
+        fill(&mut sys.tire_deflection, [0.0, 1.0, 0.0, 0.0]);
+        fill(&mut sys.travel, [1.0, 0.0, 0.0, 0.0]);
+        fill(&mut sys.relative_velocity, relative_velocity);
+        fill(&mut sys.force, force);
+        sys.power.resize(16, 0.0);
+        actuator.power_form(&force, &relative_velocity, &mut sys.power);
+        sys.tire_load_per_deflection = k2 / ((m1 + m2) * G);
+    }
+}
+
 /// Replaces the contents of `v` (allocation-free once `v` has the capacity).
 fn fill(v: &mut Vec<f64>, values: impl IntoIterator<Item = f64>) {
     v.clear();
