@@ -550,14 +550,15 @@ fn refined_designs_are_feasible_and_dominate_or_equal_their_start() {
         }
         match study.design(i).evaluate_with(&mut ev) {
             Evaluation::Stable(o) => {
-                line.extend_from_slice(b"true");
+                line.extend_from_slice(b"true,ok");
                 for v in o.values() {
                     line.push(b',');
                     regenopt::output::push_f64(&mut line, v);
                 }
             }
-            _ => {
-                line.extend_from_slice(b"false");
+            other => {
+                let stable = if other.is_stable() { "true" } else { "false" };
+                line.extend_from_slice(format!("{stable},{}", other.status()).as_bytes());
                 line.extend(std::iter::repeat_n(b',', 9));
             }
         }
