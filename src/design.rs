@@ -91,6 +91,22 @@ pub fn stiffness_ratio(system: &crate::model::VehicleSystem) -> f64 {
     }
 }
 
+/// `stiffness_ratio(system) <= MAX_FAST_STIFFNESS_RATIO` without roots:
+/// `|c1|⁴, c2², |c3|^{4/3}` against `T⁴ |c4|` (a few multiplications per
+/// point, the only cost the check adds to the common regime).
+fn within_fast_range(system: &crate::model::VehicleSystem) -> bool {
+    let Some(q) = crate::covariance::kinematic::KinematicQuarter::from_row_major(&system.a) else {
+        return false;
+    };
+    let [_, c1, c2, c3, c4] = q.characteristic_polynomial();
+    let t2 = MAX_FAST_STIFFNESS_RATIO * MAX_FAST_STIFFNESS_RATIO;
+    let bound = t2 * t2 * c4.abs();
+    let c1sq = c1 * c1;
+    // |c3|^{4/3} <= bound  <=>  c3⁴ <= bound³.
+    let c3sq = c3 * c3;
+    c1sq * c1sq <= bound && c2 * c2 <= bound && c3sq * c3sq <= bound * bound * bound
+}
+
 /// Whether `e` is a stable result with every output it should have: all
 /// finite, `a_w_rms` included when Wk is on.
 fn complete(e: &Evaluation, options: EvalOptions) -> bool {
@@ -268,10 +284,7 @@ impl Design {
                 // A damped quarter car is stable: an `Unstable` verdict for
                 // one is the stability test's tolerance, not the physics.
                 let plausible = !matches!(fast, Evaluation::Unstable) || !self.is_damped();
-                if stiffness_ratio(ev.system()) <= MAX_FAST_STIFFNESS_RATIO
-                    && complete(&fast, options)
-                    && plausible
-                {
+                if within_fast_range(ev.system()) && complete(&fast, options) && plausible {
                     return fast;
                 }
                 self.cross_checked(fast, options)
