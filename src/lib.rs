@@ -16,6 +16,7 @@ pub mod design;
 pub mod engine;
 pub mod expr;
 pub mod linalg;
+pub mod lock;
 pub mod model;
 pub mod optim;
 pub mod output;

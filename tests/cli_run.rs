@@ -11,8 +11,9 @@ use common_run::assert_success;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-const OUTPUT_COLUMNS: [&str; 10] = [
+const OUTPUT_COLUMNS: [&str; 11] = [
     "stable",
+    "status",
     "a_rms",
     "a_w_rms",
     "tire_defl_rms",
@@ -242,6 +243,7 @@ fn quickstart_run_contract() {
                     "{cx}: grid values {g:?}, expected [{ka}, {r}, {c}] (nested-loop order, last key fastest)"
                 );
                 assert_eq!(row[stable], "true", "{cx}: quickstart point not stable");
+                assert_eq!(row[column(&header, "status")], "ok", "{cx}: status");
                 for name in &OUTPUT_COLUMNS[1..] {
                     float_field(&row[column(&header, name)], &format!("{cx}, {name}"));
                 }
@@ -352,7 +354,8 @@ fn invalid_grid_points_are_reported_per_point() {
             let valid = m > 0.0 && r >= 0.0;
             if valid {
                 assert_eq!(row[2], "true", "{cx}");
-                for (col, f) in row.iter().enumerate().skip(3) {
+                assert_eq!(row[3], "ok", "{cx}");
+                for (col, f) in row.iter().enumerate().skip(4) {
                     float_field(f, &format!("{cx}, {}", header[col]));
                 }
             } else {
@@ -360,7 +363,8 @@ fn invalid_grid_points_are_reported_per_point() {
                     row[2], "false",
                     "{cx}: invalid point not marked stable=false"
                 );
-                for (col, f) in row.iter().enumerate().skip(3) {
+                assert_eq!(row[3], "invalid", "{cx}: status");
+                for (col, f) in row.iter().enumerate().skip(4) {
                     assert!(
                         f.is_empty(),
                         "{cx}: {} = `{f}`; an invalid point must have empty outputs",
@@ -407,7 +411,8 @@ fn invalid_values_in_every_swept_parameter_do_not_crash_the_run() {
             assert_eq!(row[stable_col], "true", "{cx}");
         } else {
             assert_eq!(row[stable_col], "false", "{cx}");
-            assert!(row[stable_col + 1..].iter().all(|f| f.is_empty()), "{cx}");
+            assert_eq!(row[stable_col + 1], "invalid", "{cx}");
+            assert!(row[stable_col + 2..].iter().all(|f| f.is_empty()), "{cx}");
         }
     }
 }
@@ -459,6 +464,7 @@ fn multi_chunk_grid_is_in_grid_order() {
                     "{cx}: grid values {g:?}, expected [{x}, {y}, {z}]"
                 );
                 assert_eq!(row[stable], "true", "{cx}");
+                assert_eq!(row[column(&header, "status")], "ok", "{cx}");
                 // Rows around the chunk boundaries and a sparse sample
                 // elsewhere carry the outputs of their own grid point.
                 let near_boundary = [chunk, 2 * chunk]

@@ -453,6 +453,8 @@ fn refined_record(header: &[String], axes: &[RefineAxis], trial: &Trial) -> csv:
         buf.clear();
         if h == "stable" {
             buf.extend_from_slice(b"true");
+        } else if h == "status" {
+            buf.extend_from_slice(b"ok");
         } else if let Some(i) = axes.iter().position(|a| &a.key == h) {
             push_f64(&mut buf, trial.x[i]);
         } else if let Some(v) = trial.outputs.get(h) {

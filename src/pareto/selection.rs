@@ -120,6 +120,9 @@ impl Selection {
                             format!("the baseline design is not physical: {why}"),
                         ))
                     }
+                    Evaluation::IllConditioned(why) => {
+                        return Err(cx.error("baseline", format!("the baseline design: {why}")))
+                    }
                 };
                 let mut values: Vec<(String, f64)> = OUTPUT_NAMES
                     .iter()
@@ -211,6 +214,7 @@ impl Selection {
             .filter(|h| {
                 !OUTPUT_NAMES.contains(&h.as_str())
                     && h.as_str() != "stable"
+                    && h.as_str() != "status"
                     && h.as_str() != "refined"
                     && !objs.iter().any(|o| &o.column == *h)
             })

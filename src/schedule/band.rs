@@ -135,7 +135,9 @@ impl<'a> BandProblem<'a> {
                 match quad.response(&b.vehicle.state_space(&b.actuator)) {
                     Evaluation::Stable(o) => Some(o),
                     Evaluation::Unstable => return Err("the baseline design is unstable".into()),
-                    Evaluation::Invalid(r) => return Err(format!("the baseline design: {r}")),
+                    Evaluation::Invalid(r) | Evaluation::IllConditioned(r) => {
+                        return Err(format!("the baseline design: {r}"))
+                    }
                 }
             }
         };
@@ -176,7 +178,7 @@ impl<'a> BandProblem<'a> {
         match self.quad.response(&d.vehicle.state_space(&d.actuator)) {
             Evaluation::Stable(o) => Ok(o),
             Evaluation::Unstable => Err(format!("unstable at R = {r} ohm, c_sky = {c_sky}")),
-            Evaluation::Invalid(reason) => Err(reason),
+            Evaluation::Invalid(reason) | Evaluation::IllConditioned(reason) => Err(reason),
         }
     }
 

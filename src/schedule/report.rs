@@ -339,6 +339,12 @@ pub fn run_schedule(study: &Study, out_dir: &Path) -> Result<ScheduleReport, Sch
         move |error| ScheduleError::Io { path, error }
     };
     std::fs::create_dir_all(out_dir).map_err(io(out_dir))?;
+    let lock_error = |e: crate::lock::LockError| ScheduleError::Io {
+        path: out_dir.to_path_buf(),
+        error: std::io::Error::other(e.to_string()),
+    };
+    let mut lock = crate::lock::DirLock::acquire(out_dir).map_err(lock_error)?;
+    lock.announce().map_err(lock_error)?;
     let csv = out_dir.join("schedule.csv");
     let svg = out_dir.join("schedule.svg");
     write_atomic(&csv, &csv_bytes).map_err(io(&csv))?;
