@@ -102,13 +102,33 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
         _ => Path::new("."),
     };
     let mut tmp = tempfile::Builder::new()
-        .prefix(".regenopt-")
-        .suffix(".tmp")
+        .prefix(TEMP_PREFIX)
+        .suffix(TEMP_SUFFIX)
         .tempfile_in(dir)?;
     tmp.write_all(bytes)?;
     tmp.as_file().sync_all()?;
     tmp.persist(path).map_err(|e| e.error)?;
     sync_parent(path)
+}
+
+/// Prefix and suffix of [`write_atomic`]'s temporaries.
+const TEMP_PREFIX: &str = ".regenopt-";
+const TEMP_SUFFIX: &str = ".tmp";
+
+/// Removes the temporaries a killed [`write_atomic`] left in `dir` (and the
+/// fixed-name `run.toml.partial` of run format 1). Only for a caller that
+/// holds `dir`'s exclusive lock, so no other process is writing them.
+pub fn remove_stale_temporaries(dir: &Path) -> io::Result<()> {
+    for entry in std::fs::read_dir(dir)? {
+        let entry = entry?;
+        let name = entry.file_name();
+        let name = name.to_string_lossy();
+        let temporary = name.starts_with(TEMP_PREFIX) && name.ends_with(TEMP_SUFFIX);
+        if (temporary || name == "run.toml.partial") && entry.file_type()?.is_file() {
+            std::fs::remove_file(entry.path())?;
+        }
+    }
+    Ok(())
 }
 
 /// Makes a rename in `path`'s directory durable.

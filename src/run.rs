@@ -24,8 +24,8 @@
 use crate::engine::{shard_range, sweep, PointResult, SweepSummary};
 use crate::lock::DirLock;
 use crate::output::{
-    copy_rows, format_rows, header_line, partial_path, sync_parent, write_atomic, AppendFile,
-    ContentHash,
+    copy_rows, format_rows, header_line, partial_path, remove_stale_temporaries, sync_parent,
+    write_atomic, AppendFile, ContentHash,
 };
 use crate::pareto::{run_front, shard_selection, FrontSummary, Selection};
 use crate::study::Study;
@@ -327,6 +327,7 @@ fn run_points(
             )));
         }
         lock.announce().map_err(|e| RunError(e.to_string()))?;
+        remove_stale_temporaries(dir).map_err(|e| RunError::io(dir, e))?;
         fresh.write(dir)?;
         fresh
     };

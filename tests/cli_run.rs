@@ -125,7 +125,7 @@ fn assert_points_header(header: &[String], grid_keys: &[&str]) {
     let mut want = grid_keys.to_vec();
     want.push("stable");
     assert_eq!(&header[..want.len()], want.as_slice(), "{header:?}");
-    let at: Vec<usize> = OUTPUT_COLUMNS[1..]
+    let at: Vec<usize> = OUTPUT_COLUMNS[2..]
         .iter()
         .map(|c| column(header, c))
         .collect();
@@ -138,7 +138,7 @@ fn assert_outputs_are_the_library_values(header: &[String], row: &[String], d: &
     let Evaluation::Stable(o) = d.evaluate() else {
         panic!("{cx}: library says not stable")
     };
-    for (name, want) in OUTPUT_COLUMNS[1..].iter().zip(o.values()) {
+    for (name, want) in OUTPUT_COLUMNS[2..].iter().zip(o.values()) {
         let got = float_field(&row[column(header, name)], &format!("{cx}, {name}"));
         assert!(
             got.to_bits() == want.to_bits(),
@@ -244,7 +244,7 @@ fn quickstart_run_contract() {
                 );
                 assert_eq!(row[stable], "true", "{cx}: quickstart point not stable");
                 assert_eq!(row[column(&header, "status")], "ok", "{cx}: status");
-                for name in &OUTPUT_COLUMNS[1..] {
+                for name in &OUTPUT_COLUMNS[2..] {
                     float_field(&row[column(&header, name)], &format!("{cx}, {name}"));
                 }
                 // The row's outputs belong to the row's grid values: compare a
@@ -621,6 +621,9 @@ fn end_of_run_summary_counts_points_unstable_and_invalid() {
         .map(|l| match l.split_once(" = ").map(|(k, _)| k) {
             Some("rows_done") => format!("rows_done = {committed}\n"),
             Some("bytes_done") => format!("bytes_done = {keep}\n"),
+            Some("data_hash") => {
+                format!("data_hash = \"{:016x}\"\n", fnv1a(&csv.as_bytes()[..keep]))
+            }
             Some("complete") => "complete = false\n".to_string(),
             _ => format!("{l}\n"),
         })
@@ -636,4 +639,12 @@ fn end_of_run_summary_counts_points_unstable_and_invalid() {
         csv,
         "the resumed run's points.csv"
     );
+}
+
+/// 64-bit FNV-1a (the content hash run.toml records), written from its
+/// definition.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf29ce484222325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x100000001b3)
+    })
 }

@@ -603,7 +603,8 @@ fn kill_before_run_toml_existed_leaves_nothing_to_resume() {
         "study = \"resume-small\"\nfingerprint = \"{}\"\nshard = 1\n",
         "0".repeat(16)
     );
-    std::fs::write(dir.join("run.toml.partial"), &manifest[..25]).unwrap();
+    // What this version leaves: write_atomic's randomly named temporary.
+    std::fs::write(dir.join(".regenopt-Xk3q9Z.tmp"), &manifest[..25]).unwrap();
     let before = snapshot(&dir);
     let o = run(&study, &dir, &["--resume"]);
     let line = assert_refused(&o, "--resume after a kill before run.toml existed");
