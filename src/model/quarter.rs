@@ -87,17 +87,14 @@ impl QuarterCar {
         let body = [-k1, 0.0, -cp + f_body, cp + f_wheel].map(|v| v / m1);
         let wheel = [k1, -k2, cp - f_body, -cp - f_wheel - c2].map(|v| v / m2);
         let rows = [[0.0, 0.0, 1.0, -1.0], [0.0, 0.0, 0.0, 1.0], body, wheel];
-        let relative_velocity = [0.0, 0.0, 1.0, -1.0];
-        fill(&mut sys.a, rows.iter().flatten().copied());
-        fill(&mut sys.b, [0.0, -1.0, 0.0, c2 / m2]);
-        fill(&mut sys.body_accel, body);
-        fill(&mut sys.tire_deflection, [0.0, 1.0, 0.0, 0.0]);
-        fill(&mut sys.travel, [1.0, 0.0, 0.0, 0.0]);
-        fill(&mut sys.relative_velocity, relative_velocity);
-        fill(&mut sys.force, force);
-        sys.power.resize(16, 0.0);
-        actuator.power_form(&force, &relative_velocity, &mut sys.power);
-        sys.tire_load_per_deflection = k2 / ((m1 + m2) * G);
+        let form = Form {
+            rows,
+            road: [0.0, -1.0, 0.0, c2 / m2],
+            body,
+            relative_velocity: [0.0, 0.0, 1.0, -1.0],
+            force,
+        };
+        self.write(actuator, &form, sys);
     }
 }
 
@@ -130,18 +127,45 @@ impl QuarterCar {
             body[3] - wheel[3],
         ];
         let rows = [[0.0, 0.0, 1.0, 0.0], [0.0, 0.0, -1.0, 1.0], relative, body];
-        let relative_velocity = [0.0, 0.0, 1.0, 0.0];
-        fill(&mut sys.a, rows.iter().flatten().copied());
-        fill(&mut sys.b, [0.0, -1.0, -c2 / m2, 0.0]);
-        fill(&mut sys.body_accel, body);
+        let form = Form {
+            rows,
+            road: [0.0, -1.0, -c2 / m2, 0.0],
+            body,
+            relative_velocity: [0.0, 0.0, 1.0, 0.0],
+            force,
+        };
+        self.write(actuator, &form, sys);
+    }
+
+    /// Writes `form` into `sys` (both state choices share the deflection
+    /// states `z1`, `z2` first, so travel and tire deflection read the same).
+    fn write(&self, actuator: &Actuator, form: &Form, sys: &mut VehicleSystem) {
+        let (m1, m2, k2) = (self.sprung_mass, self.unsprung_mass, self.tire_stiffness);
+        fill(&mut sys.a, form.rows.iter().flatten().copied());
+        fill(&mut sys.b, form.road);
+        fill(&mut sys.body_accel, form.body);
         fill(&mut sys.tire_deflection, [0.0, 1.0, 0.0, 0.0]);
         fill(&mut sys.travel, [1.0, 0.0, 0.0, 0.0]);
-        fill(&mut sys.relative_velocity, relative_velocity);
-        fill(&mut sys.force, force);
+        fill(&mut sys.relative_velocity, form.relative_velocity);
+        fill(&mut sys.force, form.force);
         sys.power.resize(16, 0.0);
-        actuator.power_form(&force, &relative_velocity, &mut sys.power);
+        actuator.power_form(&form.force, &form.relative_velocity, &mut sys.power);
         sys.tire_load_per_deflection = k2 / ((m1 + m2) * G);
     }
+}
+
+/// One state choice's rows over its four states.
+struct Form {
+    /// A, row by row.
+    rows: [[f64; 4]; 4],
+    /// Road-velocity input column.
+    road: [f64; 4],
+    /// Body acceleration, m/s².
+    body: [f64; 4],
+    /// Relative velocity v1 − v2, m/s.
+    relative_velocity: [f64; 4],
+    /// Actuator force on the body, N.
+    force: [f64; 4],
 }
 
 /// Replaces the contents of `v` (allocation-free once `v` has the capacity).
