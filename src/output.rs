@@ -101,10 +101,16 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
-    let mut tmp = tempfile::Builder::new()
-        .prefix(TEMP_PREFIX)
-        .suffix(TEMP_SUFFIX)
-        .tempfile_in(dir)?;
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(TEMP_PREFIX).suffix(TEMP_SUFFIX);
+    // An ordinary file's mode (0o666 less the umask), not tempfile's
+    // owner-only default: the results are for the user's tools and team.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let mut tmp = builder.tempfile_in(dir)?;
     tmp.write_all(bytes)?;
     tmp.as_file().sync_all()?;
     tmp.persist(path).map_err(|e| e.error)?;
@@ -278,7 +284,23 @@ pub fn copy_rows(src: &Path, header: &[u8], out: &mut impl Write) -> io::Result<
 
 #[cfg(test)]
 mod tests {
-    use super::push_f64;
+    use super::{push_f64, write_atomic};
+
+    /// Files written atomically get the mode an ordinary `File::create`
+    /// gets under the same umask (not the temporary's owner-only mode).
+    #[cfg(unix)]
+    #[test]
+    fn atomic_files_have_an_ordinary_files_mode() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let plain = dir.path().join("plain.csv");
+        std::fs::File::create(&plain).unwrap();
+        let atomic = dir.path().join("atomic.csv");
+        write_atomic(&atomic, b"x\n").unwrap();
+        let mode = |p: &std::path::Path| p.metadata().unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode(&atomic), mode(&plain));
+        assert_eq!(std::fs::read(&atomic).unwrap(), b"x\n");
+    }
 
     fn text(v: f64) -> String {
         let mut out = Vec::new();
