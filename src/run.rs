@@ -318,6 +318,8 @@ fn run_points(
         })?;
         check_same_run(&m, &fresh, dir)?;
         lock.announce().map_err(|e| RunError(e.to_string()))?;
+        // A kill during a manifest commit leaves its temporary behind.
+        remove_stale_temporaries(dir).map_err(|e| RunError::io(dir, e))?;
         m
     } else {
         if existing.is_some() {
@@ -630,6 +632,7 @@ fn prepare_merge_output(out: &Path, first: &Manifest) -> Result<DirLock, RunErro
         Ok(Some(_)) | Err(_) => return Err(taken()),
     }
     lock.announce().map_err(|e| RunError(e.to_string()))?;
+    remove_stale_temporaries(out).map_err(|e| RunError::io(out, e))?;
     Ok(lock)
 }
 
