@@ -76,47 +76,16 @@ pub fn gauss_legendre(m: usize) -> (Vec<f64>, Vec<f64>) {
 }
 
 /// State amplitudes per unit road velocity, `(jωI − A) X = b`, into `x`
-/// (length n): the same solve as [`crate::response::state_amplitudes`] (Gaussian
-/// elimination with partial pivoting) without allocating.
+/// (length n): the same solve as [`crate::response::state_amplitudes`],
+/// on stack rows, without allocating.
 pub fn amplitudes(vehicle: &VehicleSystem, omega: f64, x: &mut [Complex64]) {
     let n = vehicle.order();
     assert!(n <= MAX_VEHICLE_STATES && x.len() == n);
     let zero = Complex64::new(0.0, 0.0);
     let mut m = [[zero; MAX_VEHICLE_STATES]; MAX_VEHICLE_STATES];
-    for (i, (row, xi)) in m.iter_mut().zip(x.iter_mut()).enumerate().take(n) {
-        for (j, mij) in row.iter_mut().enumerate().take(n) {
-            *mij = Complex64::new(-vehicle.a(i, j), if i == j { omega } else { 0.0 });
-        }
-        *xi = Complex64::new(vehicle.b[i], 0.0);
-    }
-    for k in 0..n {
-        let pivot = (k..n)
-            .max_by(|&i, &j| m[i][k].norm_sqr().total_cmp(&m[j][k].norm_sqr()))
-            .unwrap_or(k);
-        m.swap(k, pivot);
-        x.swap(k, pivot);
-        let inv = Complex64::new(1.0, 0.0) / m[k][k];
-        let (top, rest) = m.split_at_mut(k + 1);
-        let pivot_row = &top[k];
-        for (d, row) in rest.iter_mut().take(n - k - 1).enumerate() {
-            let factor = row[k] * inv;
-            if factor == zero {
-                continue;
-            }
-            for (mij, mkj) in row[k..n].iter_mut().zip(&pivot_row[k..n]) {
-                *mij -= factor * mkj;
-            }
-            let xk = x[k];
-            x[k + 1 + d] -= factor * xk;
-        }
-    }
-    for k in (0..n).rev() {
-        let mut acc = x[k];
-        for j in k + 1..n {
-            acc -= m[k][j] * x[j];
-        }
-        x[k] = acc / m[k][k];
-    }
+    let one = Complex64::new(1.0, 0.0);
+    crate::response::fill_resolvent_system(vehicle, omega, one, &mut m[..n], x);
+    crate::linalg::complex_solve_in_place(&mut m[..n], x);
 }
 
 /// One quadrature node: angular frequency, weight (including `f`, the

@@ -483,7 +483,7 @@ fn finish(
 
 /// Fills `(jωI − A) X = b U` into `m` (rows of at least n entries) and
 /// `rhs` (n entries).
-fn fill_resolvent_system<R: AsMut<[Complex64]>>(
+pub(crate) fn fill_resolvent_system<R: AsMut<[Complex64]>>(
     vehicle: &VehicleSystem,
     omega: f64,
     u: Complex64,
