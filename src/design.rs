@@ -284,7 +284,7 @@ impl Design {
                 if within_fast_range(ev.system()) && complete(&fast, options) && plausible {
                     return fast;
                 }
-                self.cross_checked(fast, options)
+                self.cross_checked(fast, options, stiffness_ratio(ev.system()))
             }
         }
     }
@@ -294,7 +294,8 @@ impl Design {
     /// with the fast one to [`ACCURACY`] in every output; otherwise neither
     /// is trusted and the point is ill-conditioned (stable when any damping
     /// acts, as a passive quarter car with damping always is).
-    fn cross_checked(&self, fast: Evaluation, options: EvalOptions) -> Evaluation {
+    /// `ratio` is the fast system's [`stiffness_ratio`], for the message.
+    fn cross_checked(&self, fast: Evaluation, options: EvalOptions, ratio: f64) -> Evaluation {
         let accurate = self.evaluate_accurate(options);
         if let (Evaluation::Stable(a), Evaluation::Stable(f)) = (&accurate, &fast) {
             if complete(&accurate, options) && agree(a, f) {
@@ -305,12 +306,7 @@ impl Design {
             return fast;
         }
         Evaluation::IllConditioned(format!(
-            "no route reached relative accuracy {ACCURACY:e} (stiffness ratio {:.3e})",
-            {
-                let mut sys = crate::model::VehicleSystem::default();
-                self.vehicle.state_space_into(&self.actuator, &mut sys);
-                stiffness_ratio(&sys)
-            }
+            "no route reached relative accuracy {ACCURACY:e} (stiffness ratio {ratio:.3e})"
         ))
     }
 
