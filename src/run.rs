@@ -76,7 +76,8 @@ pub struct Manifest {
 }
 
 impl Manifest {
-    fn read(dir: &Path) -> Result<Option<Manifest>, RunError> {
+    /// The manifest (`run.toml`) of the run directory `dir`, if it has one.
+    pub fn read(dir: &Path) -> Result<Option<Manifest>, RunError> {
         let path = dir.join("run.toml");
         if !path.exists() {
             return Ok(None);
@@ -122,11 +123,6 @@ impl Manifest {
         let text = toml::to_string(self).expect("manifest serialises");
         write_atomic(&path, text.as_bytes()).map_err(|e| RunError::io(&path, e))
     }
-}
-
-/// The manifest (`run.toml`) of the run directory `dir`, if it has one.
-pub fn read_manifest(dir: &Path) -> Result<Option<Manifest>, RunError> {
-    Manifest::read(dir)
 }
 
 /// A run failure, with a message for the user.

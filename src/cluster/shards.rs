@@ -3,7 +3,7 @@
 //! result (`points.csv`, `run.toml`, the Pareto front) is written to `OUT`
 //! itself. Reading their manifests tells which shards are still to run.
 
-use crate::run::{read_manifest, Manifest};
+use crate::run::Manifest;
 use crate::study::Study;
 use std::path::{Path, PathBuf};
 
@@ -59,7 +59,7 @@ pub fn cluster_progress(
 }
 
 fn shard_state(dir: &Path, fingerprint: &str, k: usize, n: usize) -> Result<ShardState, String> {
-    let Some(m) = read_manifest(dir).map_err(|e| e.to_string())? else {
+    let Some(m) = Manifest::read(dir).map_err(|e| e.to_string())? else {
         return Ok(ShardState::NotStarted);
     };
     if m.fingerprint != fingerprint || (m.shard, m.shards) != (k, n) {
@@ -83,7 +83,7 @@ fn shard_state(dir: &Path, fingerprint: &str, k: usize, n: usize) -> Result<Shar
 
 /// Whether `out` holds the complete merged result of the study.
 fn merged(out: &Path, fingerprint: &str) -> Result<bool, String> {
-    let Some(m): Option<Manifest> = read_manifest(out).map_err(|e| e.to_string())? else {
+    let Some(m) = Manifest::read(out).map_err(|e| e.to_string())? else {
         return Ok(false);
     };
     if m.fingerprint != fingerprint {
