@@ -8,7 +8,9 @@
 //! negative (the bus supplies the actuator). `n` is the paper's damping
 //! multiplier (its Section VI uses `c = n c_eq`).
 
-/// Electrical and control parameters of one actuator.
+use crate::model::ActuatorSignals;
+
+/// Electrical, control and life parameters of one actuator.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Actuator {
     /// Motor constant `k_a`, N/A (= V·s/m).
@@ -21,6 +23,29 @@ pub struct Actuator {
     pub skyhook_gain: f64,
     /// Damping multiplier `n` on the electrical damping, dimensionless.
     pub damping_multiplier: f64,
+    /// Roller-screw dynamic load rating `C`, N (GSX20: 1230 lbf).
+    pub dynamic_load_rating: f64,
+    /// Roller-screw lead `S`, m (GSX20: 0.4 in).
+    pub lead: f64,
+    /// Static preload `F_0` the screw carries, N.
+    pub preload: f64,
+}
+
+impl Default for Actuator {
+    /// The paper's GSX20 on a 35 Ω load (k_a = 209.6 N/A), no coil
+    /// resistance, no skyhook, n = 1, no preload.
+    fn default() -> Self {
+        Actuator {
+            motor_constant: 209.6,
+            coil_resistance: 0.0,
+            load_resistance: 35.0,
+            skyhook_gain: 0.0,
+            damping_multiplier: 1.0,
+            dynamic_load_rating: crate::life::GSX20_DYNAMIC_LOAD_RATING,
+            lead: crate::life::GSX20_LEAD,
+            preload: 0.0,
+        }
+    }
 }
 
 impl Actuator {
@@ -38,6 +63,9 @@ impl Actuator {
             self.load_resistance,
             self.skyhook_gain,
             self.damping_multiplier,
+            self.dynamic_load_rating,
+            self.lead,
+            self.preload,
         ]
         .iter()
         .all(|v| v.is_finite());
@@ -56,7 +84,22 @@ impl Actuator {
         if self.skyhook_gain < 0.0 || self.damping_multiplier < 0.0 {
             return Some("skyhook_gain and damping_multiplier must be >= 0".into());
         }
+        if self.dynamic_load_rating <= 0.0 || self.lead <= 0.0 {
+            return Some("actuator.dynamic_load_rating and actuator.lead must be > 0".into());
+        }
         None
+    }
+
+    /// The actuator's entry of a system: its force and stroke-velocity
+    /// signal indices with its travel-life rating.
+    pub fn signals(&self, force: usize, stroke_velocity: usize) -> ActuatorSignals {
+        ActuatorSignals {
+            force,
+            stroke_velocity,
+            dynamic_load_rating: self.dynamic_load_rating,
+            lead: self.lead,
+            preload: self.preload,
+        }
     }
 
     /// Force as a linear form of `(v1, v2)`: `F = f_body v1 + f_wheel v2`.

@@ -25,8 +25,8 @@
 //! about three doublings; well damped designs stop at level 1.
 
 use crate::covariance::lyapunov::spectral_abscissa;
-use crate::model::VehicleSystem;
-use crate::response::{outputs_from_covariance, Evaluation, MAX_VEHICLE_STATES};
+use crate::model::{Vehicle, VehicleSystem};
+use crate::response::{evaluate_columns, Covariance, Evaluation, MAX_VEHICLE_STATES};
 use crate::road::RandomRoad;
 use crate::statespace::Siso;
 use crate::weighting::wk_filter;
@@ -75,16 +75,17 @@ pub fn gauss_legendre(m: usize) -> (Vec<f64>, Vec<f64>) {
     (nodes, weights)
 }
 
-/// State amplitudes per unit road velocity, `(jωI − A) X = b`, into `x`
-/// (length n): the same solve as [`crate::response::state_amplitudes`],
-/// on stack rows, without allocating.
-pub fn amplitudes(vehicle: &VehicleSystem, omega: f64, x: &mut [Complex64]) {
-    let n = vehicle.order();
-    assert!(n <= MAX_VEHICLE_STATES && x.len() == n);
+/// Amplitudes of `ξ = [X; U]` for the road-velocity phasors `U` (the last
+/// m entries of `xi`, given): `(jωI − A) X = B U` into the first n, the
+/// same solve as [`crate::response::state_amplitudes`], on stack rows,
+/// without allocating.
+pub fn amplitudes(vehicle: &VehicleSystem, omega: f64, xi: &mut [Complex64]) {
+    let (n, e) = (vehicle.order(), vehicle.extended());
+    assert!(e <= MAX_VEHICLE_STATES && xi.len() == e);
     let zero = Complex64::new(0.0, 0.0);
     let mut m = [[zero; MAX_VEHICLE_STATES]; MAX_VEHICLE_STATES];
-    let one = Complex64::new(1.0, 0.0);
-    crate::response::fill_resolvent_system(vehicle, omega, one, &mut m[..n], x);
+    let (x, u) = xi.split_at_mut(n);
+    crate::response::fill_resolvent_system(vehicle, omega, u, &mut m[..n], x);
     crate::linalg::complex_solve_in_place(&mut m[..n], x);
 }
 
@@ -100,7 +101,8 @@ struct Node {
 /// The band-limited covariance of one design.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BandCovariance {
-    /// Vehicle-state covariance, row-major n×n.
+    /// Covariance of `ξ = [x; u]` (states and road velocities), row-major
+    /// (n+m)×(n+m).
     pub p: Vec<f64>,
     /// Variance of the Wk-weighted body acceleration (NaN if not computed).
     pub a_w_var: f64,
@@ -176,22 +178,23 @@ impl BandQuadrature {
         nodes
     }
 
-    /// Sum of one level's rule for `vehicle`.
-    fn sum(&self, nodes: &[Node], vehicle: &VehicleSystem) -> (Vec<f64>, f64) {
-        let n = vehicle.order();
-        let mut p = vec![0.0; n * n];
+    /// Sum of one level's rule for `vehicle` (model `model`).
+    fn sum(&self, nodes: &[Node], model: &Vehicle, vehicle: &VehicleSystem) -> (Vec<f64>, f64) {
+        let (n, e) = (vehicle.order(), vehicle.extended());
+        let mut p = vec![0.0; e * e];
         let mut a_w = 0.0;
         let mut x = [Complex64::new(0.0, 0.0); MAX_VEHICLE_STATES];
         for node in nodes {
-            amplitudes(vehicle, node.omega, &mut x[..n]);
-            for i in 0..n {
-                for j in i..n {
-                    p[i * n + j] += node.weight * (x[i] * x[j].conj()).re;
+            model.random_inputs(self.road.speed, node.omega, &mut x[n..e]);
+            amplitudes(vehicle, node.omega, &mut x[..e]);
+            for i in 0..e {
+                for j in i..e {
+                    p[i * e + j] += node.weight * (x[i] * x[j].conj()).re;
                 }
             }
             if self.wk.is_some() {
                 let acc: Complex64 = vehicle
-                    .body_accel
+                    .signal(0)
                     .iter()
                     .zip(&x)
                     .map(|(c, xi)| xi * *c)
@@ -199,36 +202,47 @@ impl BandQuadrature {
                 a_w += node.weight * node.wk2 * acc.norm_sqr();
             }
         }
-        for i in 0..n {
+        for i in 0..e {
             for j in 0..i {
-                p[i * n + j] = p[j * n + i];
+                p[i * e + j] = p[j * e + i];
             }
         }
         (p, a_w)
     }
 
-    fn level_sum(&self, level: usize, vehicle: &VehicleSystem) -> (Vec<f64>, f64) {
+    fn level_sum(&self, level: usize, model: &Vehicle, vehicle: &VehicleSystem) -> (Vec<f64>, f64) {
         match self.levels.get(level) {
-            Some(nodes) => self.sum(nodes, vehicle),
-            None => self.sum(&self.build_level(level), vehicle),
+            Some(nodes) => self.sum(nodes, model, vehicle),
+            None => self.sum(&self.build_level(level), model, vehicle),
         }
     }
 
     /// Band-limited covariance of a (stable) vehicle, doubling the panel
     /// count until converged. `Err` if it does not converge by
     /// [`MAX_LEVEL`] or produces non-finite values.
-    pub fn covariance(&self, vehicle: &VehicleSystem) -> Result<BandCovariance, String> {
-        let n = vehicle.order();
-        let (mut p, mut a_w) = self.level_sum(0, vehicle);
+    pub fn covariance(
+        &self,
+        model: &Vehicle,
+        vehicle: &VehicleSystem,
+    ) -> Result<BandCovariance, String> {
+        let e = vehicle.extended();
+        // Convergence is judged on what the outputs read: the states, and
+        // the road velocities too where they feed through.
+        let n = if vehicle.has_feedthrough() {
+            e
+        } else {
+            vehicle.order()
+        };
+        let (mut p, mut a_w) = self.level_sum(0, model, vehicle);
         for level in 1..=MAX_LEVEL {
-            let (p2, a_w2) = self.level_sum(level, vehicle);
+            let (p2, a_w2) = self.level_sum(level, model, vehicle);
             if p2.iter().any(|v| !v.is_finite()) || !a_w2.is_finite() {
                 return Err("non-finite band-limited covariance".into());
             }
             let converged = (0..n).all(|i| {
                 (0..n).all(|j| {
-                    let scale = (p2[i * n + i] * p2[j * n + j]).abs().sqrt();
-                    (p2[i * n + j] - p[i * n + j]).abs() <= TOLERANCE * scale
+                    let scale = (p2[i * e + i] * p2[j * e + j]).abs().sqrt();
+                    (p2[i * e + j] - p[i * e + j]).abs() <= TOLERANCE * scale
                 })
             }) && (a_w2 - a_w).abs() <= TOLERANCE * a_w2.abs();
             p = p2;
@@ -251,8 +265,8 @@ impl BandQuadrature {
 
     /// All outputs of `vehicle` on the band-limited road. Unstable systems
     /// have no stationary response and give [`Evaluation::Unstable`].
-    pub fn response(&self, vehicle: &VehicleSystem) -> Evaluation {
-        if vehicle.order() > MAX_VEHICLE_STATES {
+    pub fn response(&self, model: &Vehicle, vehicle: &VehicleSystem) -> Evaluation {
+        if vehicle.extended() > MAX_VEHICLE_STATES {
             return Evaluation::Invalid("vehicle model too large".into());
         }
         match spectral_abscissa(vehicle.a_mat().as_ref()) {
@@ -260,8 +274,22 @@ impl BandQuadrature {
             Ok(_) => return Evaluation::Unstable,
             Err(e) => return Evaluation::Invalid(e.to_string()),
         }
-        match self.covariance(vehicle) {
-            Ok(c) => outputs_from_covariance(vehicle, &c.p, c.a_w_var, 0.0),
+        match self.covariance(model, vehicle) {
+            Ok(c) => {
+                let a_w_rms = if c.a_w_var.is_nan() {
+                    f64::NAN
+                } else {
+                    c.a_w_var.max(0.0).sqrt()
+                };
+                let e = vehicle.extended();
+                let moments = Covariance {
+                    p: &c.p,
+                    dim: e,
+                    stride: e,
+                    a_w_rms,
+                };
+                evaluate_columns(vehicle, model.columns(), &moments)
+            }
             Err(reason) => Evaluation::Invalid(reason),
         }
     }
@@ -277,7 +305,7 @@ pub fn band_response(design: &crate::Design, band: [f64; 2], weighted: bool) -> 
         return Evaluation::Invalid("band-limited outputs need a random road".into());
     };
     let system = design.vehicle.state_space(&design.actuator);
-    BandQuadrature::new(&road, band, weighted).response(&system)
+    BandQuadrature::new(&road, band, weighted).response(&design.vehicle, &system)
 }
 
 #[cfg(test)]
@@ -295,12 +323,15 @@ mod tests {
             load_resistance: 35.0,
             skyhook_gain: 800.0,
             damping_multiplier: 1.0,
+            ..Actuator::default()
         };
         let sys = QuarterCar::paper().state_space(&actuator);
-        let mut x = [Complex64::new(0.0, 0.0); 4];
+        let mut x = [Complex64::new(0.0, 0.0); 5];
+        let one = Complex64::new(1.0, 0.0);
         for omega in [0.3, 7.5, 71.7, 400.0] {
+            x[4] = one;
             amplitudes(&sys, omega, &mut x);
-            let reference = state_amplitudes(&sys, omega, Complex64::new(1.0, 0.0));
+            let reference = state_amplitudes(&sys, omega, &[one]);
             for (a, b) in x.iter().zip(&reference) {
                 assert!((a - b).norm() <= 1e-14 * b.norm().max(1e-300), "{a} vs {b}");
             }

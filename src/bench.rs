@@ -25,14 +25,8 @@ pub struct Case {
 /// The paper's quarter car with the paper's actuator on a class C road.
 pub fn paper_design(waviness: f64) -> Design {
     Design {
-        vehicle: QuarterCar::paper(),
-        actuator: Actuator {
-            motor_constant: 209.6,
-            coil_resistance: 0.0,
-            load_resistance: 35.0,
-            skyhook_gain: 0.0,
-            damping_multiplier: 1.0,
-        },
+        vehicle: QuarterCar::paper().into(),
+        actuator: Actuator::default(),
         road: RoadSpec::Random {
             level: RoadLevel::GqN0(256e-6),
             waviness,
@@ -102,20 +96,14 @@ pub fn single_point_rates(case: &Case, budget: Duration) -> (f64, f64) {
         black_box(vary(&case.design, i).evaluate_with(&mut ev));
     });
     let general = rate(budget, |i| {
-        black_box(general_evaluation(&vary(&case.design, i), case.options));
+        black_box(general_evaluation(&vary(&case.design, i)));
     });
     (fast, general)
 }
 
-fn general_evaluation(d: &Design, options: EvalOptions) -> Evaluation {
-    let out = d.evaluate_reference();
-    match (out, options.weighted_acceleration) {
-        (Evaluation::Stable(mut o), false) => {
-            o.a_w_rms = f64::NAN;
-            Evaluation::Stable(o)
-        }
-        (e, _) => e,
-    }
+/// The general route (it always computes Wk: the rate is its worst case).
+fn general_evaluation(d: &Design) -> Evaluation {
+    d.evaluate_reference()
 }
 
 /// A study over motor constant × load resistance × skyhook gain around

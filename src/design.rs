@@ -2,7 +2,8 @@
 //! parameter paths that study grids use (`"actuator.load_resistance"`, ...).
 
 use crate::actuator::Actuator;
-use crate::model::quarter::QuarterCar;
+use crate::model::columns::admissible;
+use crate::model::{Rule, Structure, Vehicle};
 use crate::response::{
     harmonic_response, random_response, EvalOptions, Evaluation, Evaluator, Outputs, ACCURACY,
 };
@@ -111,11 +112,10 @@ fn within_fast_range(system: &crate::model::VehicleSystem) -> bool {
 /// finite, `a_w_rms` included when Wk is on.
 fn complete(e: &Evaluation, options: EvalOptions) -> bool {
     match e {
-        Evaluation::Stable(o) => o
-            .values()
-            .iter()
-            .enumerate()
-            .all(|(i, v)| v.is_finite() || (i == 1 && !options.weighted_acceleration)),
+        Evaluation::Stable(o) => o.columns().iter().zip(o.values()).all(|(c, v)| {
+            admissible(c, *v)
+                && (c.rule != Rule::WeightedRms || v.is_finite() || !options.weighted_acceleration)
+        }),
         _ => true,
     }
 }
@@ -124,7 +124,7 @@ fn complete(e: &Evaluation, options: EvalOptions) -> bool {
 /// the larger magnitude; NaN where both are NaN).
 fn agree(a: &Outputs, b: &Outputs) -> bool {
     a.values().iter().zip(b.values()).all(|(x, y)| {
-        (x.is_nan() && y.is_nan()) || (x - y).abs() <= ACCURACY * x.abs().max(y.abs())
+        x == y || (x.is_nan() && y.is_nan()) || (x - y).abs() <= ACCURACY * x.abs().max(y.abs())
     })
 }
 
@@ -221,24 +221,39 @@ impl RoadSpec {
 /// A complete design point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Design {
-    pub vehicle: QuarterCar,
+    pub vehicle: Vehicle,
     pub actuator: Actuator,
     pub road: RoadSpec,
 }
 
-/// Every scalar parameter path a grid may sweep, with its unit.
-pub const PARAMETERS: [(&str, &str); 19] = [
+/// Every scalar parameter path a grid may sweep, with its unit (each
+/// model and road kind has a subset: [`Design::has_parameter`]).
+pub const PARAMETERS: [(&str, &str); 33] = [
     ("vehicle.sprung_mass", "kg"),
     ("vehicle.unsprung_mass", "kg"),
     ("vehicle.suspension_stiffness", "N/m"),
     ("vehicle.tire_stiffness", "N/m"),
     ("vehicle.tire_damping", "N s/m"),
     ("vehicle.passive_damping", "N s/m"),
+    ("vehicle.body_mass", "kg"),
+    ("vehicle.inertia", "kg m^2"),
+    ("vehicle.front_distance", "m"),
+    ("vehicle.rear_distance", "m"),
+    ("vehicle.front_stiffness", "N/m"),
+    ("vehicle.rear_stiffness", "N/m"),
+    ("vehicle.front_passive_damping", "N s/m"),
+    ("vehicle.rear_passive_damping", "N s/m"),
+    ("vehicle.mass", "kg"),
+    ("vehicle.stiffness", "N/m"),
+    ("vehicle.rectifier_efficiency", "-"),
     ("actuator.motor_constant", "N/A"),
     ("actuator.coil_resistance", "ohm"),
     ("actuator.load_resistance", "ohm"),
     ("actuator.skyhook_gain", "N s/m"),
     ("actuator.damping_multiplier", "-"),
+    ("actuator.dynamic_load_rating", "N"),
+    ("actuator.lead", "m"),
+    ("actuator.preload", "N"),
     ("road.gq_n0", "m^3"),
     ("road.roughness", "m^3"),
     ("road.waviness", "-"),
@@ -256,6 +271,40 @@ impl Design {
             .invalidity()
             .or_else(|| self.actuator.invalidity())
             .or_else(|| self.road.invalidity())
+            .or_else(|| self.mode_refusal())
+    }
+
+    /// Why the harmonic road's mode does not apply to this model, if not.
+    fn mode_refusal(&self) -> Option<String> {
+        let RoadSpec::Harmonic(h) = self.road else {
+            return None;
+        };
+        let modes = self.vehicle.modes();
+        (!modes.contains(&h.mode)).then(|| {
+            let names: Vec<&str> = modes.iter().map(|m| m.name()).collect();
+            format!(
+                "road.mode \"{}\" does not apply to model \"{}\" (its modes: {}); \"pitch\" and \"roll\" need model \"half-2dof\"",
+                h.mode.name(),
+                self.vehicle.name(),
+                names.join(", ")
+            )
+        })
+    }
+
+    /// Why this design has no stationary random-road response of finite
+    /// variance, if it has none (models whose outputs read the road velocity
+    /// directly): a message naming the cause and the remedies.
+    pub fn random_road_refusal(&self) -> Option<String> {
+        if !matches!(self.road, RoadSpec::Random { .. }) {
+            return None;
+        }
+        let system = self.vehicle.state_space(&self.actuator);
+        system.has_feedthrough().then(|| {
+            format!(
+                "model \"{}\" on a random road: the road velocity acts on the body directly through the springs and actuators (direct feedthrough; no unsprung mass and tire filter it), so acceleration, force and power have infinite variance on a road whose velocity spectrum does not fall off (every waviness below 3); use kind = \"harmonic\", or band-limited inputs with `regenopt schedule`",
+                self.vehicle.name()
+            )
+        })
     }
 
     /// Evaluates the point: stationary random-road statistics or the
@@ -272,11 +321,16 @@ impl Design {
         }
         self.vehicle
             .state_space_into(&self.actuator, ev.system_mut());
+        let columns = self.vehicle.columns();
         match self.road {
-            RoadSpec::Harmonic(h) => ev.harmonic_response(&h),
+            RoadSpec::Harmonic(h) => ev.harmonic_response(&h, &self.vehicle),
             RoadSpec::Random { .. } => {
                 let road = self.road.random_road().expect("random road");
-                let fast = ev.random_response(&road);
+                if self.vehicle.structure() == Structure::General {
+                    let wk = ev.options().weighted_acceleration.then(wk_filter);
+                    return random_response(ev.system(), columns, &road, wk.as_ref());
+                }
+                let fast = ev.random_response(&road, columns);
                 let options = ev.options();
                 // A damped quarter car is stable: an `Unstable` verdict for
                 // one is the stability test's tolerance, not the physics.
@@ -310,15 +364,10 @@ impl Design {
         ))
     }
 
-    /// Whether any damping acts (electrical, skyhook, parallel or tire): a
-    /// quarter car with positive masses and springs is then asymptotically
-    /// stable.
+    /// Whether damping acts on every mode: the model is then
+    /// asymptotically stable.
     fn is_damped(&self) -> bool {
-        let a = &self.actuator;
-        a.electrical_damping() > 0.0
-            || a.skyhook_gain > 0.0
-            || self.vehicle.passive_damping > 0.0
-            || self.vehicle.tire_damping > 0.0
+        self.vehicle.is_damped(&self.actuator)
     }
 
     /// The same outputs by the general route (one dense faer Lyapunov solve
@@ -330,10 +379,10 @@ impl Design {
         let system = self.vehicle.state_space(&self.actuator);
         let wk = wk_filter();
         match self.road {
-            RoadSpec::Harmonic(h) => harmonic_response(&system, &h, Some(&wk)),
+            RoadSpec::Harmonic(h) => harmonic_response(&self.vehicle, &system, &h, Some(&wk)),
             RoadSpec::Random { .. } => {
                 let road = self.road.random_road().expect("random road");
-                random_response(&system, &road, Some(&wk))
+                random_response(&system, self.vehicle.columns(), &road, Some(&wk))
             }
         }
     }
@@ -348,11 +397,13 @@ impl Design {
             return Evaluation::Invalid(reason);
         }
         let mut system = crate::model::VehicleSystem::default();
-        self.vehicle
-            .relative_state_space_into(&self.actuator, &mut system);
+        match &self.vehicle {
+            Vehicle::Quarter(q) => q.relative_state_space_into(&self.actuator, &mut system),
+            other => other.state_space_into(&self.actuator, &mut system),
+        }
         let wk = options.weighted_acceleration.then(wk_filter);
         match self.road.random_road() {
-            Some(road) => random_response(&system, &road, wk.as_ref()),
+            Some(road) => random_response(&system, self.vehicle.columns(), &road, wk.as_ref()),
             None => self.evaluate_with(&mut Evaluator::with_options(options)),
         }
     }
@@ -391,6 +442,27 @@ impl Design {
 /// Resolving once lets the sweep set grid values without matching strings.
 pub type Accessor = fn(&mut Design) -> Option<&mut f64>;
 
+fn quarter(d: &mut Design) -> Option<&mut crate::model::quarter::QuarterCar> {
+    match &mut d.vehicle {
+        Vehicle::Quarter(q) => Some(q),
+        _ => None,
+    }
+}
+
+fn half(d: &mut Design) -> Option<&mut crate::model::half2dof::HalfCar2> {
+    match &mut d.vehicle {
+        Vehicle::Half2Dof(h) => Some(h),
+        _ => None,
+    }
+}
+
+fn rig(d: &mut Design) -> Option<&mut crate::model::rig::Rig> {
+    match &mut d.vehicle {
+        Vehicle::Rig(r) => Some(r),
+        _ => None,
+    }
+}
+
 /// The accessor of the parameter at `path` (one of [`PARAMETERS`]).
 pub fn accessor(path: &str) -> Option<Accessor> {
     // The expected type gives each closure the higher-ranked signature.
@@ -398,12 +470,30 @@ pub fn accessor(path: &str) -> Option<Accessor> {
         f
     }
     Some(match path {
-        "vehicle.sprung_mass" => of(|d| Some(&mut d.vehicle.sprung_mass)),
-        "vehicle.unsprung_mass" => of(|d| Some(&mut d.vehicle.unsprung_mass)),
-        "vehicle.suspension_stiffness" => of(|d| Some(&mut d.vehicle.suspension_stiffness)),
-        "vehicle.tire_stiffness" => of(|d| Some(&mut d.vehicle.tire_stiffness)),
-        "vehicle.tire_damping" => of(|d| Some(&mut d.vehicle.tire_damping)),
-        "vehicle.passive_damping" => of(|d| Some(&mut d.vehicle.passive_damping)),
+        "vehicle.sprung_mass" => of(|d| quarter(d).map(|q| &mut q.sprung_mass)),
+        "vehicle.unsprung_mass" => of(|d| quarter(d).map(|q| &mut q.unsprung_mass)),
+        "vehicle.suspension_stiffness" => of(|d| quarter(d).map(|q| &mut q.suspension_stiffness)),
+        "vehicle.tire_stiffness" => of(|d| quarter(d).map(|q| &mut q.tire_stiffness)),
+        "vehicle.tire_damping" => of(|d| quarter(d).map(|q| &mut q.tire_damping)),
+        "vehicle.passive_damping" => of(|d| match &mut d.vehicle {
+            Vehicle::Quarter(q) => Some(&mut q.passive_damping),
+            Vehicle::Rig(r) => Some(&mut r.passive_damping),
+            _ => None,
+        }),
+        "vehicle.body_mass" => of(|d| half(d).map(|h| &mut h.body_mass)),
+        "vehicle.inertia" => of(|d| half(d).map(|h| &mut h.inertia)),
+        "vehicle.front_distance" => of(|d| half(d).map(|h| &mut h.front_distance)),
+        "vehicle.rear_distance" => of(|d| half(d).map(|h| &mut h.rear_distance)),
+        "vehicle.front_stiffness" => of(|d| half(d).map(|h| &mut h.front_stiffness)),
+        "vehicle.rear_stiffness" => of(|d| half(d).map(|h| &mut h.rear_stiffness)),
+        "vehicle.front_passive_damping" => of(|d| half(d).map(|h| &mut h.front_passive_damping)),
+        "vehicle.rear_passive_damping" => of(|d| half(d).map(|h| &mut h.rear_passive_damping)),
+        "vehicle.mass" => of(|d| rig(d).map(|r| &mut r.mass)),
+        "vehicle.stiffness" => of(|d| rig(d).map(|r| &mut r.stiffness)),
+        "vehicle.rectifier_efficiency" => of(|d| rig(d).map(|r| &mut r.rectifier_efficiency)),
+        "actuator.dynamic_load_rating" => of(|d| Some(&mut d.actuator.dynamic_load_rating)),
+        "actuator.lead" => of(|d| Some(&mut d.actuator.lead)),
+        "actuator.preload" => of(|d| Some(&mut d.actuator.preload)),
         "actuator.motor_constant" => of(|d| Some(&mut d.actuator.motor_constant)),
         "actuator.coil_resistance" => of(|d| Some(&mut d.actuator.coil_resistance)),
         "actuator.load_resistance" => of(|d| Some(&mut d.actuator.load_resistance)),
@@ -460,7 +550,7 @@ mod tests {
         for (path, _) in PARAMETERS {
             assert!(accessor(path).is_some(), "{path}");
         }
-        assert!(accessor("vehicle.mass").is_none());
+        assert!(accessor("vehicle.weight").is_none());
         assert!(accessor("road.speed ").is_none());
     }
 

@@ -15,6 +15,7 @@ pub mod covariance;
 pub mod design;
 pub mod engine;
 pub mod expr;
+pub mod life;
 pub mod linalg;
 pub mod lock;
 pub mod model;
@@ -30,5 +31,5 @@ pub mod study;
 pub mod weighting;
 
 pub use design::Design;
-pub use response::{Evaluation, Outputs, OUTPUT_NAMES};
+pub use response::{Evaluation, Outputs};
 pub use study::{Study, StudyError};

@@ -7,7 +7,7 @@
 //! half-written.
 
 use crate::engine::PointResult;
-use crate::response::{Evaluation, OUTPUT_NAMES};
+use crate::response::Evaluation;
 use crate::study::{GridPoints, Study};
 use rayon::prelude::*;
 use std::fs::{File, OpenOptions};
@@ -22,7 +22,7 @@ pub fn points_header(study: &Study) -> Vec<String> {
         .iter()
         .map(|a| a.key.clone())
         .chain(["stable".to_string(), "status".to_string()])
-        .chain(OUTPUT_NAMES.iter().map(|s| s.to_string()))
+        .chain(study.columns().iter().map(|c| c.name.to_string()))
         .collect()
 }
 
@@ -42,7 +42,7 @@ pub fn push_f64(out: &mut Vec<u8>, v: f64) {
 }
 
 /// Appends one CSV row for `r`. Grid keys and numbers never need quoting.
-fn push_row(out: &mut Vec<u8>, points: &GridPoints, r: &PointResult) {
+fn push_row(out: &mut Vec<u8>, points: &GridPoints, outputs: usize, r: &PointResult) {
     for k in 0..points.axis_count() {
         push_f64(out, points.value(r.index, k));
         out.push(b',');
@@ -52,12 +52,12 @@ fn push_row(out: &mut Vec<u8>, points: &GridPoints, r: &PointResult) {
     out.extend_from_slice(e.status().as_bytes());
     match e {
         Evaluation::Stable(o) => {
-            for v in o.values() {
+            for &v in o.values() {
                 out.push(b',');
                 push_f64(out, v);
             }
         }
-        _ => out.extend(std::iter::repeat_n(b',', OUTPUT_NAMES.len())),
+        _ => out.extend(std::iter::repeat_n(b',', outputs)),
     }
     out.push(b'\n');
 }
@@ -71,13 +71,14 @@ const MAX_FIELD_BYTES: usize = 25;
 /// rows, so a chunk costs one allocation per 512 rows plus four.
 pub fn format_rows(study: &Study, chunk: &[PointResult]) -> Vec<u8> {
     let points = study.points();
-    let row_bytes = (points.axis_count() + 1 + OUTPUT_NAMES.len()) * MAX_FIELD_BYTES;
+    let outputs = study.columns().len();
+    let row_bytes = (points.axis_count() + 1 + outputs) * MAX_FIELD_BYTES;
     let parts: Vec<Vec<u8>> = chunk
         .par_chunks(512)
         .map(|part| {
             let mut buf = Vec::with_capacity(part.len() * row_bytes);
             for r in part {
-                push_row(&mut buf, &points, r);
+                push_row(&mut buf, &points, outputs, r);
             }
             buf
         })

@@ -287,6 +287,41 @@ pub struct HarmonicRoad {
     pub amplitude: f64,
     /// Excitation frequency, Hz.
     pub frequency: f64,
+    /// Relative phases of the wheels (the shaker rig's modes).
+    pub mode: HarmonicMode,
+}
+
+/// How a harmonic excitation is phased across the wheels (DESIGN.md §2):
+/// all in phase, or front against rear (`Pitch`; with a = b the same
+/// system read as left against right is `Roll`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum HarmonicMode {
+    #[default]
+    Bounce,
+    Pitch,
+    Roll,
+}
+
+impl HarmonicMode {
+    /// The study-file name.
+    pub fn name(self) -> &'static str {
+        match self {
+            HarmonicMode::Bounce => "bounce",
+            HarmonicMode::Pitch => "pitch",
+            HarmonicMode::Roll => "roll",
+        }
+    }
+
+    /// The mode named `name`, if there is one.
+    pub fn from_name(name: &str) -> Option<HarmonicMode> {
+        [
+            HarmonicMode::Bounce,
+            HarmonicMode::Pitch,
+            HarmonicMode::Roll,
+        ]
+        .into_iter()
+        .find(|m| m.name() == name)
+    }
 }
 
 #[cfg(test)]

@@ -214,6 +214,9 @@ pub fn run_study_with(
     refine: usize,
     progress: impl FnMut(usize) + Send,
 ) -> Result<RunReport, RunError> {
+    if let Some(e) = study.random_road_refusal() {
+        return Err(RunError(e.to_string()));
+    }
     let selection = Selection::from_study(study).map_err(|e| RunError(e.to_string()))?;
     if refine > 0 {
         if selection.is_none() {

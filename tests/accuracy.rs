@@ -72,13 +72,15 @@ fn design(p: &Params, csky: f64) -> Design {
             tire_stiffness: p.k2,
             tire_damping: 0.0,
             passive_damping: 0.0,
-        },
+        }
+        .into(),
         actuator: Actuator {
             motor_constant: p.ka,
             coil_resistance: 0.0,
             load_resistance: p.r,
             skyhook_gain: csky,
             damping_multiplier: 1.0,
+            ..Actuator::default()
         },
         road: RoadSpec::Random {
             level: RoadLevel::GqN0(256e-6),
@@ -118,11 +120,11 @@ fn ok_rows_have_the_exact_mean_power_and_others_are_flagged() {
             match evaluate(&d, p.wk) {
                 Evaluation::Stable(o) => {
                     ok.set(ok.get() + 1);
-                    let err = (o.power_mean - exact).abs() / exact;
+                    let err = (o.power_mean() - exact).abs() / exact;
                     prop_assert!(
                         err <= 1e-6,
                         "{p:?}: power_mean {} vs exact {exact} ({err:e})",
-                        o.power_mean
+                        o.power_mean()
                     );
                     prop_assert!(
                         o.values()
@@ -191,9 +193,9 @@ fn the_issue_reproductions_give_no_wrong_number() {
         assert!(e.is_stable(), "R = {r}: {e:?}");
         if let Evaluation::Stable(o) = e {
             assert!(
-                (o.power_mean - exact).abs() <= 1e-6 * exact,
+                (o.power_mean() - exact).abs() <= 1e-6 * exact,
                 "R = {r}: {}",
-                o.power_mean
+                o.power_mean()
             );
         }
     }
@@ -211,6 +213,6 @@ fn the_issue_reproductions_give_no_wrong_number() {
     );
     assert!(e.is_stable(), "{e:?}");
     if let Evaluation::Stable(o) = e {
-        assert!((o.a_rms - 0.899).abs() < 1e-3, "a_rms {}", o.a_rms);
+        assert!((o.a_rms() - 0.899).abs() < 1e-3, "a_rms {}", o.a_rms());
     }
 }

@@ -11,7 +11,7 @@ use common_run::assert_success;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-const OUTPUT_COLUMNS: [&str; 11] = [
+const OUTPUT_COLUMNS: [&str; 13] = [
     "stable",
     "status",
     "a_rms",
@@ -23,6 +23,8 @@ const OUTPUT_COLUMNS: [&str; 11] = [
     "force_rms",
     "power_mean",
     "power_rms",
+    "life_hours",
+    "liftoff_probability",
 ];
 
 fn quickstart() -> PathBuf {
@@ -157,13 +159,15 @@ fn quickstart_base() -> Design {
             tire_stiffness: 128000.0,
             tire_damping: 0.0,
             passive_damping: 0.0,
-        },
+        }
+        .into(),
         actuator: Actuator {
             motor_constant: 209.6,
             coil_resistance: 0.0,
             load_resistance: 35.0,
             skyhook_gain: 0.0,
             damping_multiplier: 1.0,
+            ..Actuator::default()
         },
         road: RoadSpec::Random {
             level: RoadLevel::GqN0(256e-6),
@@ -472,7 +476,7 @@ fn multi_chunk_grid_is_in_grid_order() {
                     .any(|b| index + 10 >= *b && index < b + 10);
                 if near_boundary || index % 797 == 0 {
                     let mut d = base;
-                    d.vehicle.sprung_mass = g[0];
+                    assert!(d.set("vehicle.sprung_mass", g[0]));
                     d.actuator.load_resistance = g[1];
                     d.actuator.skyhook_gain = g[2];
                     assert_outputs_are_the_library_values(&header, row, &d, &cx);

@@ -68,13 +68,15 @@ impl Case {
                 tire_stiffness: self.k2,
                 tire_damping: 0.0,
                 passive_damping: self.cp,
-            },
+            }
+            .into(),
             actuator: Actuator {
                 motor_constant: self.ka,
                 coil_resistance: self.rc,
                 load_resistance: load,
                 skyhook_gain: self.csky,
                 damping_multiplier: self.n,
+                ..Actuator::default()
             },
             road: white_road(self.gq, self.speed),
         }
@@ -176,20 +178,20 @@ fn dissipated_power_is_k2_q_over_2_across_parameter_sweep() {
     let mut worst_pm = (0.0f64, None);
     for c in &cases {
         let o = c.evaluate();
-        let dissipated = (c.cp + c.ce) * o.rel_vel_rms * o.rel_vel_rms;
+        let dissipated = (c.cp + c.ce) * o.rel_vel_rms() * o.rel_vel_rms();
         let e = rel(dissipated, c.expected());
         if e > worst.0 {
             worst = (e, Some(*c));
         }
         if c.cp == 0.0 {
             // The actuator is the only dissipator and r_c = 0.
-            let e = rel(o.power_mean, c.expected());
+            let e = rel(o.power_mean(), c.expected());
             if e > worst_pm.0 {
                 worst_pm = (e, Some(*c));
             }
         } else {
             // Only the electrical share is harvested.
-            let e = rel(o.power_mean, c.ce * o.rel_vel_rms * o.rel_vel_rms);
+            let e = rel(o.power_mean(), c.ce * o.rel_vel_rms() * o.rel_vel_rms());
             assert!(e < TOL, "power_mean ≠ c_e σ_rv²: {e:e} for {c:?}");
         }
     }
@@ -228,7 +230,7 @@ fn dissipated_power_independent_of_damping_from_very_low_to_very_high() {
                 ..base()
             };
             let o = c.evaluate();
-            let e = rel(o.power_mean, c.expected());
+            let e = rel(o.power_mean(), c.expected());
             assert!(e < TOL, "c_e = {ce}: power_mean rel err {e:e} ({c:?})");
         }
     }
@@ -250,7 +252,7 @@ fn lossless_skyhook_actuator_still_harvests_all_input_power() {
             ..base()
         };
         let o = c.evaluate();
-        let e = rel(o.power_mean, c.expected());
+        let e = rel(o.power_mean(), c.expected());
         assert!(e < TOL, "power_mean rel err {e:e} for {c:?}");
     }
 }
@@ -277,17 +279,17 @@ fn coil_loss_is_subtracted_from_input_power() {
             ..base()
         };
         let o = c.evaluate();
-        let loss = rc / (ka * ka) * o.force_rms * o.force_rms;
+        let loss = rc / (ka * ka) * o.force_rms() * o.force_rms();
         let expected = c.expected() - loss;
         // Relative to the input power (expected may be near zero).
-        let e = (o.power_mean - expected).abs() / c.expected();
+        let e = (o.power_mean() - expected).abs() / c.expected();
         assert!(
             e < TOL,
             "power_mean {} vs k2q/2 - loss {} (rel err {e:e}) for {c:?}",
-            o.power_mean,
+            o.power_mean(),
             expected
         );
-        if o.power_mean < 0.0 {
+        if o.power_mean() < 0.0 {
             negative += 1;
         }
     }
@@ -327,9 +329,9 @@ fn general_balance_with_every_dissipator() {
             speed: rng.log_uniform(5.0, 60.0),
         };
         let o = c.evaluate();
-        let total = c.cp * o.rel_vel_rms * o.rel_vel_rms
-            + o.power_mean
-            + rc / (ka * ka) * o.force_rms * o.force_rms;
+        let total = c.cp * o.rel_vel_rms() * o.rel_vel_rms()
+            + o.power_mean()
+            + rc / (ka * ka) * o.force_rms() * o.force_rms();
         let e = rel(total, c.expected());
         assert!(e < TOL, "balance rel err {e:e} for {c:?}");
     }
@@ -354,7 +356,7 @@ fn quadrature_reference_reproduces_closed_form() {
             ..base()
         };
         let d = c.design();
-        let car = Car::new(&d.vehicle, &d.actuator);
+        let car = Car::new(d.vehicle.quarter().unwrap(), &d.actuator);
         let road = RefRoad::iso(c.gq, 2.0, c.speed, 0.0);
         let r = support::random_reference(&car, &road);
         let e = rel(r.get("power_mean"), c.expected());

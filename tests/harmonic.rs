@@ -21,16 +21,18 @@ fn paper_actuator() -> Actuator {
         load_resistance: 35.0,
         skyhook_gain: 0.0,
         damping_multiplier: 1.0,
+        ..Actuator::default()
     }
 }
 
 fn design(vehicle: QuarterCar, actuator: Actuator, amplitude: f64, frequency: f64) -> Design {
     Design {
-        vehicle,
+        vehicle: vehicle.into(),
         actuator,
         road: RoadSpec::Harmonic(HarmonicRoad {
             amplitude,
             frequency,
+            mode: Default::default(),
         }),
     }
 }
@@ -93,6 +95,7 @@ fn variations() -> Vec<(&'static str, QuarterCar, Actuator)> {
                 load_resistance: 1.0,
                 skyhook_gain: 6000.0,
                 damping_multiplier: 1.0,
+                ..Actuator::default()
             },
         ),
     ]
@@ -172,17 +175,17 @@ fn paper_eq3_mean_power_and_pure_damper_rms() {
             let vel = omega * z1 * y;
             let rms = c * vel * vel * (3.0f64 / 8.0).sqrt();
             assert!(
-                rel(o.power_mean, eq3) < TOL,
+                rel(o.power_mean(), eq3) < TOL,
                 "Eq. 3 at f={f} R={load} cp={cp}: {} vs {eq3}",
-                o.power_mean
+                o.power_mean()
             );
             assert!(
-                rel(o.power_rms, rms) < TOL,
+                rel(o.power_rms(), rms) < TOL,
                 "pure-damper RMS at f={f}: {} vs {rms}",
-                o.power_rms
+                o.power_rms()
             );
             // and the relative-velocity RMS is V/√2
-            assert!(rel(o.rel_vel_rms, vel / 2f64.sqrt()) < TOL);
+            assert!(rel(o.rel_vel_rms(), vel / 2f64.sqrt()) < TOL);
         }
     }
 }
@@ -205,9 +208,9 @@ fn coil_loss_takes_its_share_of_harmonic_power() {
         let expected = 12.0 / 16.0 * ce * w * w * z1 * z1 * 1e-4 / 2.0;
         let o = evaluate(&design(v, a, 0.01, f));
         assert!(
-            rel(o.power_mean, expected) < TOL,
+            rel(o.power_mean(), expected) < TOL,
             "f={f}: {} vs {expected}",
-            o.power_mean
+            o.power_mean()
         );
     }
 }
@@ -284,11 +287,14 @@ fn study_grid_order_and_log_range() {
                 }
                 // Unswept values are the base design's.
                 assert_eq!(d.actuator.coil_resistance, 0.5);
-                assert_eq!(d.vehicle, QuarterCar::paper());
+                assert_eq!(d.vehicle, QuarterCar::paper().into());
                 // And the point evaluates to the reference.
                 let o = lib_values(&evaluate(&d));
-                let r_ref =
-                    support::harmonic_reference(&Car::new(&d.vehicle, &d.actuator), 0.01, f);
+                let r_ref = support::harmonic_reference(
+                    &Car::new(d.vehicle.quarter().unwrap(), &d.actuator),
+                    0.01,
+                    f,
+                );
                 for m in 0..9 {
                     assert!(
                         rel(o[m], r_ref.values[m]) < TOL,

@@ -11,7 +11,7 @@ use regenopt::actuator::Actuator;
 use regenopt::design::{Design, RoadLevel, RoadSpec};
 use regenopt::model::quarter::QuarterCar;
 use regenopt::road::FilterFit;
-use regenopt::{Evaluation, OUTPUT_NAMES};
+use regenopt::Evaluation;
 
 fn log_uniform(rng: &mut StdRng, lo: f64, hi: f64) -> f64 {
     (rng.random::<f64>() * (hi / lo).ln()).exp() * lo
@@ -46,7 +46,8 @@ fn random_design(rng: &mut StdRng, waviness: f64, cutoff: f64) -> Design {
             } else {
                 log_uniform(rng, 100.0, 5000.0)
             },
-        },
+        }
+        .into(),
         actuator: Actuator {
             motor_constant,
             coil_resistance,
@@ -57,6 +58,7 @@ fn random_design(rng: &mut StdRng, waviness: f64, cutoff: f64) -> Design {
                 log_uniform(rng, 10.0, 5000.0)
             },
             damping_multiplier,
+            ..Actuator::default()
         },
         road: RoadSpec::Random {
             level: RoadLevel::GqN0(log_uniform(rng, 16e-6, 4096e-6)),
@@ -79,7 +81,7 @@ fn compare(d: &Design, tol: f64) -> f64 {
                 assert!(
                     err <= tol,
                     "{}: kernel {a:e} vs general {b:e} (rel {err:e}) for {d:?}",
-                    OUTPUT_NAMES[k]
+                    f.columns()[k].name
                 );
                 worst = worst.max(err);
             }
@@ -115,10 +117,13 @@ fn extreme_damping_sweep_kernel_matches_general_solver() {
     // Passive damping 200–40 000 N s/m: the range where an unbalanced solve lost digits.
     let mut rng = StdRng::seed_from_u64(13);
     let mut d = random_design(&mut rng, 2.0, 0.0);
-    d.vehicle = QuarterCar::paper();
+    d.vehicle = QuarterCar::paper().into();
     d.actuator.skyhook_gain = 0.0;
     for i in 0..=40 {
-        d.vehicle.passive_damping = 200.0 * 200f64.powf(i as f64 / 40.0);
+        assert!(d.set(
+            "vehicle.passive_damping",
+            200.0 * 200f64.powf(i as f64 / 40.0)
+        ));
         compare(&d, 1e-11);
     }
 }
@@ -128,8 +133,8 @@ fn stability_verdicts_agree() {
     // No damping at all: marginally stable (undamped modes) -> unstable verdict from both.
     let mut rng = StdRng::seed_from_u64(14);
     let mut d = random_design(&mut rng, 2.0, 0.0);
-    d.vehicle.passive_damping = 0.0;
-    d.vehicle.tire_damping = 0.0;
+    assert!(d.set("vehicle.passive_damping", 0.0));
+    assert!(d.set("vehicle.tire_damping", 0.0));
     d.actuator.skyhook_gain = 0.0;
     d.actuator.damping_multiplier = 0.0;
     assert_eq!(d.evaluate(), Evaluation::Unstable);

@@ -150,6 +150,7 @@ fn harmonic_points_do_not_allocate() {
         d.road = RoadSpec::Harmonic(HarmonicRoad {
             amplitude: 0.01,
             frequency: 2.0,
+            mode: Default::default(),
         });
         assert!(d.evaluate_with(&mut ev).outputs().is_some());
         let ((), n) = counted(|| {

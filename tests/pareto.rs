@@ -523,7 +523,7 @@ fn study_selection_round_trips_through_pareto_toml() {
     let Evaluation::Stable(o) = b.evaluate() else {
         panic!("baseline unstable")
     };
-    assert_eq!(sel.baseline_value("a_w_rms"), Some(o.a_w_rms));
+    assert_eq!(sel.baseline_value("a_w_rms"), Some(o.a_w_rms()));
     assert_eq!(sel.baseline_value("actuator.load_resistance"), Some(35.0));
     let back = Selection::from_toml(&sel.to_toml(), "pareto.toml").unwrap();
     assert_eq!(back, sel, "exact round trip, floats included");
@@ -553,7 +553,7 @@ fn refined_designs_are_feasible_off_grid_and_strictly_dominate_their_start() {
                 line.extend_from_slice(b"true,ok");
                 for v in o.values() {
                     line.push(b',');
-                    regenopt::output::push_f64(&mut line, v);
+                    regenopt::output::push_f64(&mut line, *v);
                 }
             }
             other => {
@@ -623,8 +623,8 @@ fn refined_designs_are_feasible_off_grid_and_strictly_dominate_their_start() {
         let Evaluation::Stable(o) = d.evaluate() else {
             panic!("refined design unstable")
         };
-        assert_eq!(o.a_w_rms, v("a_w_rms"));
-        assert_eq!(o.power_mean, v("power_mean"));
+        assert_eq!(o.a_w_rms(), v("a_w_rms"));
+        assert_eq!(o.power_mean(), v("power_mean"));
     }
     assert!(
         improved >= 1,

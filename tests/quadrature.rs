@@ -45,6 +45,7 @@ fn paper_actuator() -> Actuator {
         load_resistance: 35.0,
         skyhook_gain: 0.0,
         damping_multiplier: 1.0,
+        ..Actuator::default()
     }
 }
 
@@ -69,7 +70,7 @@ impl Case {
 
     fn design(&self) -> Design {
         Design {
-            vehicle: self.vehicle,
+            vehicle: self.vehicle.into(),
             actuator: self.actuator,
             road: RoadSpec::Random {
                 level: match self.level {
@@ -507,10 +508,10 @@ fn check_deficit(c: &Case, tol: f64) {
     let o = c.design().evaluate();
     let o = o.outputs().expect("stable");
     assert!(
-        o.power_mean < 0.0,
+        o.power_mean() < 0.0,
         "{}: library power_mean {}",
         c.name,
-        o.power_mean
+        o.power_mean()
     );
     let failures = compare("self-powered balance", std::slice::from_ref(c), tol);
     assert!(failures.is_empty(), "{}", failures.join("\n"));

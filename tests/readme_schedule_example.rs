@@ -87,7 +87,9 @@ fn readme_example_schedule_is_what_the_shipped_study_gives() {
         &prose,
         &format!(
             "({:.0} Ω, {:.1} W in that band against {:.1} W at its own optimum)",
-            refined.load_resistance, refined.outputs.power_mean, own.objective
+            refined.load_resistance,
+            refined.outputs.power_mean(),
+            own.objective
         ),
     );
     // The tire-load ratio at R_max in the wheel-hop band, and its range
@@ -96,11 +98,11 @@ fn readme_example_schedule_is_what_the_shipped_study_gives() {
     d.actuator.load_resistance = 500.0;
     let band = schedule.groups[0].rows[wheel_hop].band;
     let at_max = regenopt::bandlimited::band_response(&d, band, true);
-    let ratio = at_max.outputs().expect("stable").tire_load_ratio;
+    let ratio = at_max.outputs().expect("stable").tire_load_ratio();
     let refined_ratios: Vec<f64> = schedule.groups[0]
         .rows
         .iter()
-        .map(|r| r.refined.as_ref().unwrap().outputs.tire_load_ratio)
+        .map(|r| r.refined.as_ref().unwrap().outputs.tire_load_ratio())
         .collect();
     let lo = refined_ratios.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = refined_ratios.iter().copied().fold(0.0, f64::max);

@@ -13,7 +13,7 @@ use num_complex::Complex64 as C;
 use rayon::prelude::*;
 use regenopt::design::Design;
 use regenopt::schedule::*;
-use regenopt::{Outputs, Study};
+use regenopt::Study;
 use std::f64::consts::PI;
 use std::path::Path;
 
@@ -226,8 +226,8 @@ fn n0_pow(n0: f64, w: f64) -> f64 {
 }
 
 /// Band-limited outputs by adaptive quadrature of the 2-DOF response.
-fn reference_outputs(d: &Design, band: [f64; 2]) -> Outputs {
-    let v = &d.vehicle;
+fn reference_outputs(d: &Design, band: [f64; 2]) -> Vec<(&'static str, f64)> {
+    let v = d.vehicle.quarter().expect("a quarter car");
     let a = &d.actuator;
     let (m1, m2, k1, k2, c2, cp) = (
         v.sprung_mass,
@@ -277,17 +277,17 @@ fn reference_outputs(d: &Design, band: [f64; 2]) -> Outputs {
     let p2 =
         sff * svv + 2.0 * sfv * sfv + 2.0 * loss * 3.0 * sff * sfv + loss * loss * 3.0 * sff * sff;
     let tire = sz2.sqrt();
-    Outputs {
-        a_rms: saa.sqrt(),
-        a_w_rms: sww.sqrt(),
-        tire_defl_rms: tire,
-        tire_load_ratio: k2 * tire / ((m1 + m2) * 9.80665),
-        travel_rms: sz1.sqrt(),
-        rel_vel_rms: svv.sqrt(),
-        force_rms: sff.sqrt(),
-        power_mean,
-        power_rms: p2.sqrt(),
-    }
+    vec![
+        ("a_rms", saa.sqrt()),
+        ("a_w_rms", sww.sqrt()),
+        ("tire_defl_rms", tire),
+        ("tire_load_ratio", k2 * tire / ((m1 + m2) * 9.80665)),
+        ("travel_rms", sz1.sqrt()),
+        ("rel_vel_rms", svv.sqrt()),
+        ("force_rms", sff.sqrt()),
+        ("power_mean", power_mean),
+        ("power_rms", p2.sqrt()),
+    ]
 }
 
 /// What the README claims for the band-limited outputs against this
@@ -319,8 +319,8 @@ fn band_limited_outputs_match_adaptive_quadrature() {
     let with = |mut d: Design, r: f64, csky: f64, c2: f64, cp: f64, n: f64| {
         d.actuator.load_resistance = r;
         d.actuator.skyhook_gain = csky;
-        d.vehicle.tire_damping = c2;
-        d.vehicle.passive_damping = cp;
+        assert!(d.set("vehicle.tire_damping", c2));
+        assert!(d.set("vehicle.passive_damping", cp));
         d.actuator.damping_multiplier = n;
         d
     };
@@ -339,12 +339,12 @@ fn band_limited_outputs_match_adaptive_quadrature() {
     let mut worst: f64 = 0.0;
     for (d, band) in cases {
         let got = regenopt::bandlimited::band_response(&d, band, true);
-        let got = *got.outputs().expect("stable");
+        let got = got.outputs().expect("stable").clone();
         let want = reference_outputs(&d, band);
-        let power_scale = want.force_rms * want.rel_vel_rms;
-        for (k, name) in regenopt::OUTPUT_NAMES.iter().enumerate() {
-            let (g, w) = (got.values()[k], want.values()[k]);
-            let scale = if *name == "power_mean" {
+        let power_scale = got.force_rms() * got.rel_vel_rms();
+        for (name, w) in want {
+            let g = got.get(name).expect("a quarter-car column");
+            let scale = if name == "power_mean" {
                 power_scale
             } else {
                 w.abs()
@@ -369,12 +369,13 @@ fn band_limited_covariances_add_over_adjacent_bands() {
     let sys = d.vehicle.state_space(&d.actuator);
     let cov = |band: [f64; 2]| {
         regenopt::bandlimited::BandQuadrature::new(&road, band, true)
-            .covariance(&sys)
+            .covariance(&d.vehicle, &sys)
             .unwrap()
     };
     let (a, b, whole) = (cov([0.5, 1.5]), cov([1.5, 4.0]), cov([0.5, 4.0]));
-    for i in 0..16 {
-        let scale = (whole.p[(i / 4) * 5] * whole.p[(i % 4) * 5]).sqrt();
+    // The covariance of [x; u]: four states and the road velocity.
+    for i in 0..25 {
+        let scale = (whole.p[(i / 5) * 6] * whole.p[(i % 5) * 6]).sqrt();
         assert!((a.p[i] + b.p[i] - whole.p[i]).abs() <= 1e-12 * scale);
     }
     assert!((a.a_w_var + b.a_w_var - whole.a_w_var).abs() <= 1e-12 * whole.a_w_var);
@@ -818,7 +819,7 @@ fn an_infeasible_band_is_reported_not_clipped() {
     for (i, row) in rows.iter().enumerate() {
         if i != 3 {
             let r = row.refined.as_ref().expect("feasible band");
-            assert!(r.outputs.tire_load_ratio <= 0.045 + 1e-12);
+            assert!(r.outputs.tire_load_ratio() <= 0.045 + 1e-12);
         }
     }
     let csv = String::from_utf8(schedule_csv(&schedule)).unwrap();
@@ -1077,6 +1078,7 @@ fn run_schedule_writes_csv_svg_and_a_table() {
         lines.next().unwrap(),
         "speed,road,band_lo_hz,band_hi_hz,actuator.load_resistance_band_opt,actuator.load_resistance,c_e,\
          a_rms,a_w_rms,tire_defl_rms,tire_load_ratio,travel_rms,rel_vel_rms,force_rms,power_mean,power_rms,\
+         life_hours,liftoff_probability,\
          binding,status,curvature,actuator.load_resistance_feasible_lo,actuator.load_resistance_feasible_hi"
     );
     let rows: Vec<&str> = lines.collect();
@@ -1090,7 +1092,7 @@ fn run_schedule_writes_csv_svg_and_a_table() {
         let r: f64 = rec[5].parse().unwrap();
         let ce: f64 = rec[6].parse().unwrap();
         assert!((ce - 209.6f64.powi(2) / (3.0 + r)).abs() <= 1e-12 * ce);
-        assert_eq!(&rec[17], "ok");
+        assert_eq!(&rec[19], "ok");
     }
     let svg = std::fs::read_to_string(&report.svg).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("20 m/s, A") && svg.contains("30 m/s, B"));
@@ -1134,6 +1136,6 @@ fn shipped_smooth_highway_study_is_physically_sensible() {
     assert!((opt[3].load_resistance() - 500.0).abs() < 1e-6);
     for r in rows {
         let o = &r.refined.as_ref().unwrap().outputs;
-        assert!(o.tire_load_ratio < 0.333 && o.power_mean > 0.0);
+        assert!(o.tire_load_ratio() < 0.333 && o.power_mean() > 0.0);
     }
 }

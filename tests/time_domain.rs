@@ -77,6 +77,7 @@ fn baseline() -> Case {
             load_resistance: 35.0,
             skyhook_gain: 0.0,
             damping_multiplier: 1.0,
+            ..Actuator::default()
         },
         gq_n0: 256e-6,
         speed: 30.0,
@@ -98,6 +99,7 @@ fn skyhook() -> Case {
             load_resistance: 35.0,
             skyhook_gain: 1500.0,
             damping_multiplier: 1.0,
+            ..Actuator::default()
         },
         gq_n0: 256e-6,
         speed: 30.0,
@@ -124,6 +126,7 @@ fn mixed() -> Case {
             load_resistance: 20.0,
             skyhook_gain: 800.0,
             damping_multiplier: 0.7,
+            ..Actuator::default()
         },
         gq_n0: 64e-6,
         speed: 20.0,
@@ -216,7 +219,7 @@ fn dot(a: &[f64; 4], b: &[f64; 4]) -> f64 {
 
 fn library(case: &Case) -> Outputs {
     let d = Design {
-        vehicle: case.vehicle,
+        vehicle: case.vehicle.into(),
         actuator: case.actuator,
         road: RoadSpec::Random {
             level: RoadLevel::GqN0(case.gq_n0),
@@ -344,10 +347,10 @@ fn check_case(case: Case) {
     let lib = library(&case);
     let sim = simulate(&case);
     let rows = [
-        ("a_rms", lib.a_rms, sim.a_rms),
-        ("tire_defl_rms", lib.tire_defl_rms, sim.tire_defl_rms),
-        ("power_mean", lib.power_mean, sim.power_mean),
-        ("power_rms", lib.power_rms, sim.power_rms),
+        ("a_rms", lib.a_rms(), sim.a_rms),
+        ("tire_defl_rms", lib.tire_defl_rms(), sim.tire_defl_rms),
+        ("power_mean", lib.power_mean(), sim.power_mean),
+        ("power_rms", lib.power_rms(), sim.power_rms),
     ];
     let mut failures = Vec::new();
     for (name, lib_value, est) in rows {

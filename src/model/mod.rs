@@ -1,56 +1,32 @@
-//! Vehicle models: parameters in, state-space form out.
+//! Vehicle models: parameters in; state-space form, output set and declared
+//! structure out.
 
+pub mod columns;
+pub mod half2dof;
 pub mod quarter;
+pub mod rig;
+pub mod system;
+pub mod vehicle;
+
+pub use columns::{Column, OutputSet, Rule};
+pub use system::{ActuatorSignals, VehicleSystem};
+pub use vehicle::{all_output_names, Structure, Vehicle, MODEL_NAMES};
 
 /// Standard gravity, m/s².
 pub const G: f64 = 9.80665;
 
-/// Linear state-space form of a vehicle with its actuator closed in:
-/// `x' = A x + b u`, `u` the road velocity, m/s. Every output is a row over
-/// the states (no feedthrough from `u`), and the harvested power is a
-/// quadratic form. Matrices are row-major so that models can refill a
-/// system in place without allocating.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct VehicleSystem {
-    /// System matrix A, n×n row-major.
-    pub a: Vec<f64>,
-    /// Road-velocity input column, n.
-    pub b: Vec<f64>,
-    /// Body acceleration, m/s².
-    pub body_accel: Vec<f64>,
-    /// Dynamic tire deflection, m.
-    pub tire_deflection: Vec<f64>,
-    /// Suspension deflection (travel), m.
-    pub travel: Vec<f64>,
-    /// Relative (suspension) velocity, m/s.
-    pub relative_velocity: Vec<f64>,
-    /// Actuator force on the body, N.
-    pub force: Vec<f64>,
-    /// Instantaneous electrical power `p = xᵀ Q x`, W (Q symmetric, row-major).
-    pub power: Vec<f64>,
-    /// `k2 / ((m1 + m2) g)`: converts tire deflection (m) to the ratio of
-    /// dynamic to static tire load.
-    pub tire_load_per_deflection: f64,
-}
-
-impl VehicleSystem {
-    /// Number of states.
-    pub fn order(&self) -> usize {
-        self.b.len()
+/// The first parameter that is not `> 0` (of `positive`) or not `>= 0`
+/// (of `nonnegative`), as a message naming its key.
+pub fn first_invalid(positive: &[(&str, f64)], nonnegative: &[(&str, f64)]) -> Option<String> {
+    for (key, v) in positive {
+        if !(v.is_finite() && *v > 0.0) {
+            return Some(format!("{key} must be > 0"));
+        }
     }
-
-    /// Entry (i, j) of A.
-    pub fn a(&self, i: usize, j: usize) -> f64 {
-        self.a[i * self.order() + j]
+    for (key, v) in nonnegative {
+        if !(v.is_finite() && *v >= 0.0) {
+            return Some(format!("{key} must be >= 0"));
+        }
     }
-
-    /// Entry (i, j) of Q.
-    pub fn q(&self, i: usize, j: usize) -> f64 {
-        self.power[i * self.order() + j]
-    }
-
-    /// A as a faer matrix (for the general solvers).
-    pub fn a_mat(&self) -> faer::Mat<f64> {
-        faer::Mat::from_fn(self.order(), self.order(), |i, j| self.a(i, j))
-    }
+    None
 }

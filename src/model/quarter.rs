@@ -7,6 +7,7 @@
 //! `m1 v1' = -k1 z1 - c_p (v1 - v2) + F`
 //! `m2 v2' =  k1 z1 + c_p (v1 - v2) - F - k2 z2 - c2 (v2 - u)`
 
+use super::columns::{column, OutputSet, Rule};
 use super::{VehicleSystem, G};
 use crate::actuator::Actuator;
 
@@ -49,20 +50,21 @@ impl QuarterCar {
             ("vehicle.suspension_stiffness", self.suspension_stiffness),
             ("vehicle.tire_stiffness", self.tire_stiffness),
         ];
-        for (key, v) in positive {
-            if !(v.is_finite() && v > 0.0) {
-                return Some(format!("{key} must be > 0"));
-            }
-        }
-        for (key, v) in [
+        let nonnegative = [
             ("vehicle.tire_damping", self.tire_damping),
             ("vehicle.passive_damping", self.passive_damping),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Some(format!("{key} must be >= 0"));
-            }
-        }
-        None
+        ];
+        super::first_invalid(&positive, &nonnegative)
+    }
+
+    /// Whether any damping acts (electrical, skyhook, parallel or tire): a
+    /// quarter car with positive masses and springs is then asymptotically
+    /// stable.
+    pub fn is_damped(&self, actuator: &Actuator) -> bool {
+        actuator.electrical_damping() > 0.0
+            || actuator.skyhook_gain > 0.0
+            || self.passive_damping > 0.0
+            || self.tire_damping > 0.0
     }
 
     /// State-space form with the actuator closed in.
@@ -141,18 +143,43 @@ impl QuarterCar {
     /// states `z1`, `z2` first, so travel and tire deflection read the same).
     fn write(&self, actuator: &Actuator, form: &Form, sys: &mut VehicleSystem) {
         let (m1, m2, k2) = (self.sprung_mass, self.unsprung_mass, self.tire_stiffness);
-        fill(&mut sys.a, form.rows.iter().flatten().copied());
-        fill(&mut sys.b, form.road);
-        fill(&mut sys.body_accel, form.body);
-        fill(&mut sys.tire_deflection, [0.0, 1.0, 0.0, 0.0]);
-        fill(&mut sys.travel, [1.0, 0.0, 0.0, 0.0]);
-        fill(&mut sys.relative_velocity, form.relative_velocity);
-        fill(&mut sys.force, form.force);
-        sys.power.resize(16, 0.0);
-        actuator.power_form(&form.force, &form.relative_velocity, &mut sys.power);
-        sys.tire_load_per_deflection = k2 / ((m1 + m2) * G);
+        sys.clear(4, 1);
+        for (dst, src) in sys.a.iter_mut().zip(form.rows.iter().flatten()) {
+            *dst = *src;
+        }
+        sys.b.copy_from_slice(&form.road);
+        sys.push_signal(&form.body);
+        sys.push_signal(&[0.0, 1.0, 0.0, 0.0]);
+        sys.push_signal(&[1.0, 0.0, 0.0, 0.0]);
+        sys.push_signal(&form.relative_velocity);
+        sys.push_signal(&form.force);
+        let f = extend(form.force);
+        let g = extend(form.relative_velocity);
+        actuator.power_form(&f, &g, sys.push_power());
+        sys.scales.push(k2 / ((m1 + m2) * G));
+        sys.actuators.push(actuator.signals(4, 3));
     }
 }
+
+/// A row over the states as a row over `ξ = [x; u]` (no feedthrough).
+fn extend(row: [f64; 4]) -> [f64; 5] {
+    [row[0], row[1], row[2], row[3], 0.0]
+}
+
+/// The quarter car's output columns (DESIGN.md §2), in CSV order.
+pub const COLUMNS: OutputSet = &[
+    column("a_rms", "m/s^2", Rule::Rms(0)),
+    column("a_w_rms", "m/s^2", Rule::WeightedRms),
+    column("tire_defl_rms", "m", Rule::Rms(1)),
+    column("tire_load_ratio", "-", Rule::RmsScaled(1, 0)),
+    column("travel_rms", "m", Rule::Rms(2)),
+    column("rel_vel_rms", "m/s", Rule::Rms(3)),
+    column("force_rms", "N", Rule::Rms(4)),
+    column("power_mean", "W", Rule::PowerMean(0)),
+    column("power_rms", "W", Rule::PowerRms(0)),
+    column("life_hours", "h", Rule::LifeHours(0)),
+    column("liftoff_probability", "-", Rule::Liftoff(1, 0)),
+];
 
 /// One state choice's rows over its four states.
 struct Form {
@@ -166,10 +193,4 @@ struct Form {
     relative_velocity: [f64; 4],
     /// Actuator force on the body, N.
     force: [f64; 4],
-}
-
-/// Replaces the contents of `v` (allocation-free once `v` has the capacity).
-fn fill(v: &mut Vec<f64>, values: impl IntoIterator<Item = f64>) {
-    v.clear();
-    v.extend(values);
 }

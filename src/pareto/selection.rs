@@ -4,7 +4,7 @@ use super::objective::{Objective, Sense};
 
 use crate::design::PARAMETERS;
 use crate::expr::Constraint;
-use crate::response::{Evaluation, Evaluator, OUTPUT_NAMES};
+use crate::response::{Evaluation, Evaluator};
 use crate::study::{Study, StudyError};
 
 /// A named constraint of `[constraints]` (or a `--where`).
@@ -56,9 +56,10 @@ impl Selection {
             return Ok(None);
         };
         let grid: Vec<&str> = study.axes.iter().map(|a| a.key.as_str()).collect();
-        let is_column = |name: &str| OUTPUT_NAMES.contains(&name) || grid.contains(&name);
+        let outputs = study.output_names();
+        let is_column = |name: &str| outputs.contains(&name) || grid.contains(&name);
         let columns_hint = || {
-            let mut all: Vec<&str> = OUTPUT_NAMES.to_vec();
+            let mut all: Vec<&str> = outputs.clone();
             all.extend(&grid);
             all.join(", ")
         };
@@ -124,11 +125,12 @@ impl Selection {
                         return Err(cx.error("baseline", format!("the baseline design: {why}")))
                     }
                 };
-                let mut values: Vec<(String, f64)> = OUTPUT_NAMES
+                let mut values: Vec<(String, f64)> = outputs
+                    .columns()
                     .iter()
                     .zip(outputs.values())
                     .filter(|(_, v)| v.is_finite())
-                    .map(|(n, v)| (n.to_string(), v))
+                    .map(|(c, v)| (c.name.to_string(), *v))
                     .collect();
                 for (p, _) in PARAMETERS {
                     if let Some(v) = design.get(p) {
@@ -209,10 +211,21 @@ impl Selection {
                 constraint,
             });
         }
-        let design_columns = header
+        // In regenopt's points.csv the grid columns come before `stable`
+        // and the outputs after `status`; in another table, every column
+        // that is no model's output.
+        let grid_end = match (
+            header.iter().position(|h| h == "stable"),
+            header.iter().any(|h| h == "status"),
+        ) {
+            (Some(i), true) => i,
+            _ => header.len(),
+        };
+        let outputs = crate::model::all_output_names();
+        let design_columns = header[..grid_end]
             .iter()
             .filter(|h| {
-                !OUTPUT_NAMES.contains(&h.as_str())
+                !outputs.contains(&h.as_str())
                     && h.as_str() != "stable"
                     && h.as_str() != "status"
                     && h.as_str() != "refined"

@@ -132,7 +132,7 @@ impl<'a> BandProblem<'a> {
             None => None,
             Some(b) => {
                 let b = spec.design_for(b, speed, road);
-                match quad.response(&b.vehicle.state_space(&b.actuator)) {
+                match quad.response(&b.vehicle, &b.vehicle.state_space(&b.actuator)) {
                     Evaluation::Stable(o) => Some(o),
                     Evaluation::Unstable => return Err("the baseline design is unstable".into()),
                     Evaluation::Invalid(r) | Evaluation::IllConditioned(r) => {
@@ -175,7 +175,10 @@ impl<'a> BandProblem<'a> {
         if let Some(reason) = d.invalidity() {
             return Err(reason);
         }
-        match self.quad.response(&d.vehicle.state_space(&d.actuator)) {
+        match self
+            .quad
+            .response(&d.vehicle, &d.vehicle.state_space(&d.actuator))
+        {
             Evaluation::Stable(o) => Ok(o),
             Evaluation::Unstable => Err(format!("unstable at R = {r} ohm, c_sky = {c_sky}")),
             Evaluation::Invalid(reason) | Evaluation::IllConditioned(reason) => Err(reason),

@@ -8,7 +8,6 @@ use crate::study::Study;
 use std::path::{Path, PathBuf};
 
 use crate::output::push_f64;
-use crate::response::OUTPUT_NAMES;
 
 /// Column names of `schedule.csv`.
 pub fn csv_header(spec: &ScheduleSpec) -> Vec<String> {
@@ -22,7 +21,13 @@ pub fn csv_header(spec: &ScheduleSpec) -> Vec<String> {
     if spec.skyhook.is_some() {
         h.push(SKYHOOK.to_string());
     }
-    h.extend(OUTPUT_NAMES.iter().map(|s| s.to_string()));
+    h.extend(
+        spec.base
+            .vehicle
+            .columns()
+            .iter()
+            .map(|c| c.name.to_string()),
+    );
     h.push("binding".into());
     h.push("status".into());
     h.push("curvature".into());
@@ -61,7 +66,7 @@ pub fn schedule_csv(s: &Schedule) -> Vec<u8> {
             if s.spec.skyhook.is_some() {
                 rec.push(r.map_or(String::new(), |r| float(r.skyhook_gain)));
             }
-            for k in 0..OUTPUT_NAMES.len() {
+            for k in 0..s.spec.base.vehicle.columns().len() {
                 rec.push(r.map_or(String::new(), |r| float(r.outputs.values()[k])));
             }
             rec.push(r.map_or(String::new(), |r| r.binding.join("; ")));
@@ -202,7 +207,14 @@ fn used_outputs(spec: &ScheduleSpec) -> Vec<&'static str> {
         .into_iter()
         .chain(spec.constraints.iter().flat_map(|c| c.variables()));
     for v in vars {
-        if let Some(name) = OUTPUT_NAMES.iter().find(|n| **n == v) {
+        if let Some(name) = spec
+            .base
+            .vehicle
+            .columns()
+            .iter()
+            .map(|c| &c.name)
+            .find(|n| **n == v)
+        {
             if !out.contains(name) {
                 out.push(name);
             }

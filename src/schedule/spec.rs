@@ -3,7 +3,6 @@
 use crate::design::{Design, RoadLevel, RoadSpec};
 use crate::expr::{Constraint, Expr};
 use crate::output::push_f64;
-use crate::response::OUTPUT_NAMES;
 use crate::road::iso8608_gq_n0;
 use crate::study::{Locator, Study, StudyError};
 use std::fmt;
@@ -160,19 +159,21 @@ fn number_pair(v: &toml::Value) -> Option<[f64; 2]> {
     }
 }
 
-fn is_known(name: &str) -> bool {
-    OUTPUT_NAMES.contains(&name)
+/// Whether `name` is a variable of a schedule goal or constraint for a
+/// model with the output columns `outputs`.
+fn is_known(outputs: &[&str], name: &str) -> bool {
+    outputs.contains(&name)
         || name == VARIABLE
         || name == SKYHOOK
         || name
             .strip_prefix("baseline.")
-            .is_some_and(|c| OUTPUT_NAMES.contains(&c))
+            .is_some_and(|c| outputs.contains(&c))
 }
 
-fn known_names() -> String {
+fn known_names(outputs: &[&str]) -> String {
     format!(
         "an output column ({}), baseline.<column>, {VARIABLE} or {SKYHOOK}",
-        OUTPUT_NAMES.join(", ")
+        outputs.join(", ")
     )
 }
 
@@ -388,10 +389,16 @@ impl ScheduleSpec {
             }
         };
         let goal_path = format!("schedule.{goal_key}");
+        let outputs = study.output_names();
+        let known = |name: &str| is_known(&outputs, name);
         let goal_text = text_of(goal_key, &t[goal_key])?;
         let goal = Goal {
-            expr: Expr::parse(&goal_text, is_known)
-                .map_err(|e| cx.error(&goal_path, format!("{e}; expected {}", known_names())))?,
+            expr: Expr::parse(&goal_text, known).map_err(|e| {
+                cx.error(
+                    &goal_path,
+                    format!("{e}; expected {}", known_names(&outputs)),
+                )
+            })?,
             text: goal_text.trim().to_string(),
             maximize,
         };
@@ -414,10 +421,14 @@ impl ScheduleSpec {
                                 format!("constraint {}: expected a string, found {c}", i + 1),
                             )
                         })?;
-                        Constraint::parse(text, is_known).map_err(|e| {
+                        Constraint::parse(text, known).map_err(|e| {
                             cx.error(
                                 "schedule.constraints",
-                                format!("constraint {}: {e}; expected {}", i + 1, known_names()),
+                                format!(
+                                    "constraint {}: {e}; expected {}",
+                                    i + 1,
+                                    known_names(&outputs)
+                                ),
                             )
                         })
                     })

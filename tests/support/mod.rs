@@ -428,15 +428,15 @@ impl RefOutputs {
 /// own `values()` helper, so a swapped field would show).
 pub fn lib_values(o: &regenopt::Outputs) -> [f64; 9] {
     [
-        o.a_rms,
-        o.a_w_rms,
-        o.tire_defl_rms,
-        o.tire_load_ratio,
-        o.travel_rms,
-        o.rel_vel_rms,
-        o.force_rms,
-        o.power_mean,
-        o.power_rms,
+        o.a_rms(),
+        o.a_w_rms(),
+        o.tire_defl_rms(),
+        o.tire_load_ratio(),
+        o.travel_rms(),
+        o.rel_vel_rms(),
+        o.force_rms(),
+        o.power_mean(),
+        o.power_rms(),
     ]
 }
 

@@ -7,21 +7,20 @@
 //! its line); values a grid produces are evaluated per point, and a point
 //! that is not physical is reported as such in its row.
 
+use super::error::StudyError;
+use super::locator::{expected_value, require, Locator};
 use crate::actuator::Actuator;
 use crate::design::{
     accessor, fit_invalidity, out_of_range, Accessor, Design, RoadLevel, RoadSpec, MAX_CUTOFF,
     PARAMETERS, SPEED_RANGE,
 };
-use crate::model::quarter::QuarterCar;
 use crate::response::EvalOptions;
-use crate::road::{iso8608_gq_n0, FilterFit, HarmonicRoad};
+use crate::road::{iso8608_gq_n0, FilterFit, HarmonicMode, HarmonicRoad};
 use serde::Deserialize;
-use std::collections::HashMap;
-use std::fmt;
 use std::path::Path;
 
 /// Version of [`Study::fingerprint`] (its `vN-` prefix).
-pub const FINGERPRINT_VERSION: u32 = 2;
+pub const FINGERPRINT_VERSION: u32 = 3;
 
 /// Largest grid a study may define (points): a product of axis lengths
 /// beyond it, or one that does not fit in the index type, is a study error.
@@ -31,58 +30,13 @@ pub const MAX_GRID_POINTS: usize = 1_000_000_000_000;
 /// range or a list).
 pub const MAX_AXIS_VALUES: usize = 10_000_000;
 
-/// A study-file error: where it is and what was expected.
-#[derive(Debug, Clone, PartialEq)]
-pub struct StudyError {
-    /// File name as given (or `<string>`).
-    pub file: String,
-    /// 1-based line, when known.
-    pub line: Option<usize>,
-    /// Dotted key path, when known.
-    pub key: Option<String>,
-    pub message: String,
-}
-
-impl fmt::Display for StudyError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.file)?;
-        if let Some(line) = self.line {
-            write!(f, ":{line}")?;
-        }
-        if let Some(key) = &self.key {
-            write!(f, ": key `{}`", one_line(key))?;
-        }
-        write!(f, ": {}", one_line(&self.message))
-    }
-}
-
-/// `text` with control characters (a newline inside a study string)
-/// escaped, so that an error is always one line.
-fn one_line(text: &str) -> std::borrow::Cow<'_, str> {
-    if !text.chars().any(char::is_control) {
-        return text.into();
-    }
-    text.chars()
-        .map(|c| {
-            if c.is_control() {
-                c.escape_default().to_string()
-            } else {
-                c.to_string()
-            }
-        })
-        .collect::<String>()
-        .into()
-}
-
-impl std::error::Error for StudyError {}
-
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct StudyFile {
     name: String,
     #[serde(default)]
     description: Option<String>,
-    vehicle: VehicleSection,
+    vehicle: toml::Table,
     actuator: ActuatorSection,
     road: RoadSection,
     #[serde(default)]
@@ -120,25 +74,6 @@ fn yes() -> bool {
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct VehicleSection {
-    #[serde(default = "quarter")]
-    model: String,
-    sprung_mass: f64,
-    unsprung_mass: f64,
-    suspension_stiffness: f64,
-    tire_stiffness: f64,
-    #[serde(default)]
-    tire_damping: f64,
-    #[serde(default)]
-    passive_damping: f64,
-}
-
-fn quarter() -> String {
-    "quarter".into()
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
 struct ActuatorSection {
     motor_constant: f64,
     #[serde(default)]
@@ -148,6 +83,20 @@ struct ActuatorSection {
     skyhook_gain: f64,
     #[serde(default = "one")]
     damping_multiplier: f64,
+    #[serde(default = "gsx20_rating")]
+    dynamic_load_rating: f64,
+    #[serde(default = "gsx20_lead")]
+    lead: f64,
+    #[serde(default)]
+    preload: f64,
+}
+
+fn gsx20_rating() -> f64 {
+    crate::life::GSX20_DYNAMIC_LOAD_RATING
+}
+
+fn gsx20_lead() -> f64 {
+    crate::life::GSX20_LEAD
 }
 
 fn one() -> f64 {
@@ -230,13 +179,18 @@ impl Study {
             cx.toml_error(e.inner(), Some(path))
         })?;
         let base = Design {
-            vehicle: vehicle(&raw.vehicle, &cx)?,
+            vehicle: super::vehicle::vehicle(&raw.vehicle, &cx)?,
             actuator: actuator(&raw.actuator, &cx)?,
             road: road(&raw.road, &cx)?,
         };
         if let Some(reason) = base.invalidity() {
             // Field checks above name the key; this catches combinations.
-            return Err(cx.error("road", reason));
+            let key = if reason.starts_with("road.mode") {
+                "road.mode"
+            } else {
+                "road"
+            };
+            return Err(cx.error(key, reason));
         }
         let axes = match &raw.grid {
             Some(table) => grid(table, &base, &cx)?,
@@ -280,7 +234,13 @@ impl Study {
             } => "iso8608",
             RoadSpec::Random { .. } => "power-law",
         };
-        let mut canonical = format!("regenopt-study-v{FINGERPRINT_VERSION}|road.kind={kind}");
+        let mut canonical = format!(
+            "regenopt-study-v{FINGERPRINT_VERSION}|vehicle.model={}|road.kind={kind}",
+            d.vehicle.name()
+        );
+        if let RoadSpec::Harmonic(h) = d.road {
+            let _ = write!(canonical, "|road.mode={}", h.mode.name());
+        }
         for (path, _) in PARAMETERS {
             if let Some(v) = d.get(path) {
                 let _ = write!(canonical, "|{path}={:016x}", v.to_bits());
@@ -331,6 +291,24 @@ impl Study {
             return Err(cx.error("baseline", reason));
         }
         Ok(Some(d))
+    }
+
+    /// Why `run` cannot evaluate this study, if it cannot: a random road on
+    /// a model whose outputs read the road velocity directly (infinite
+    /// variances). An error at `road.kind` and its line.
+    pub fn random_road_refusal(&self) -> Option<StudyError> {
+        let why = self.base.random_road_refusal()?;
+        Some(self.locator().error("road.kind", why))
+    }
+
+    /// The output columns of the study's model, in CSV order.
+    pub fn columns(&self) -> crate::model::OutputSet {
+        self.base.vehicle.columns()
+    }
+
+    /// The output column names of the study's model, in CSV order.
+    pub fn output_names(&self) -> Vec<&'static str> {
+        self.columns().iter().map(|c| c.name).collect()
     }
 
     /// Number of grid points (1 for a study without a grid).
@@ -407,195 +385,6 @@ impl GridPoints<'_> {
     }
 }
 
-/// Source text with a map from dotted key paths to lines.
-/// Source text of a study with a map from dotted key paths to lines, for
-/// error messages that name the key and its line.
-#[derive(Debug, Clone)]
-pub struct Locator {
-    file: String,
-    text: String,
-    lines: HashMap<String, usize>,
-    text_len: usize,
-    line_starts: Vec<usize>,
-}
-
-impl Locator {
-    /// Indexes `text` (the study file's contents); `file` names it in errors.
-    pub fn new(text: &str, file: &str) -> Result<Locator, StudyError> {
-        let line_starts: Vec<usize> = std::iter::once(0)
-            .chain(text.match_indices('\n').map(|(i, _)| i + 1))
-            .collect();
-        let mut cx = Locator {
-            file: file.to_string(),
-            text: text.to_string(),
-            lines: HashMap::new(),
-            text_len: text.len(),
-            line_starts,
-        };
-        let table = toml::de::DeTable::parse(text).map_err(|e| cx.toml_error(&e, None))?;
-        cx.index_table(table.get_ref(), "");
-        Ok(cx)
-    }
-
-    fn index_table(&mut self, table: &toml::de::DeTable<'_>, prefix: &str) {
-        for (key, value) in table {
-            let path = if prefix.is_empty() {
-                key.get_ref().to_string()
-            } else {
-                format!("{prefix}.{}", key.get_ref())
-            };
-            let line = self.line_of(key.span().start);
-            self.lines.entry(path.clone()).or_insert(line);
-            if let Some(inner) = value.get_ref().as_table() {
-                self.index_table(inner, &path);
-            }
-        }
-    }
-
-    fn line_of(&self, offset: usize) -> usize {
-        let offset = offset.min(self.text_len);
-        self.line_starts.partition_point(|&s| s <= offset)
-    }
-
-    /// Line of `path`, or of its nearest enclosing table.
-    pub fn line(&self, path: &str) -> Option<usize> {
-        let mut p = path;
-        loop {
-            if let Some(&l) = self.lines.get(p) {
-                return Some(l);
-            }
-            p = &p[..p.rfind('.')?];
-        }
-    }
-
-    /// An error about `key` (a dotted path), at its line (or its table's).
-    pub fn error(&self, key: &str, message: impl Into<String>) -> StudyError {
-        StudyError {
-            file: self.file.clone(),
-            line: self.line(key),
-            key: Some(key.to_string()),
-            message: message.into(),
-        }
-    }
-
-    fn toml_error(&self, e: &toml::de::Error, path: Option<String>) -> StudyError {
-        let message = plain_words(e.message().trim());
-        let path = path.filter(|p| !p.is_empty() && p != ".");
-        let mut line = e.span().map(|s| self.line_of(s.start));
-        let (key, message) = match (&path, missing_field(&message)) {
-            // toml reports a missing field at the document start: point at
-            // the section it is missing from instead.
-            (Some(p), Some(field)) => {
-                line = self.line(p).or(line);
-                let key = format!("{p}.{field}");
-                let message = format!(
-                    "missing required key `{field}`: expected {}",
-                    expected_value(&key)
-                );
-                (Some(key), message)
-            }
-            (None, Some(field)) => {
-                line = None;
-                let message = format!(
-                    "missing required {} `{field}`",
-                    if field == "name" { "key" } else { "section" }
-                );
-                (Some(field.to_string()), message)
-            }
-            _ if message.starts_with("duplicate key") => {
-                (e.span().map(|s| self.key_path_at(s.start, s.end)), message)
-            }
-            _ => (path, message),
-        };
-        StudyError {
-            file: self.file.clone(),
-            line,
-            key,
-            message,
-        }
-    }
-
-    /// Dotted path of the key written at `start..end`: its table header
-    /// (the nearest `[...]` line above) and the key text.
-    fn key_path_at(&self, start: usize, end: usize) -> String {
-        let key = self.text[start..end.min(self.text.len())]
-            .trim()
-            .trim_matches('"')
-            .to_string();
-        let header = self.text[..start]
-            .lines()
-            .rev()
-            .map(str::trim)
-            .find(|l| l.starts_with('['))
-            .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
-        match header {
-            Some(h) if !h.is_empty() => format!("{h}.{key}"),
-            _ => key,
-        }
-    }
-}
-
-/// serde's type names in words an engineer reads.
-fn plain_words(message: &str) -> String {
-    message
-        .replace("expected f64", "expected a number")
-        .replace("expected usize", "expected an integer")
-        .replace("expected a sequence", "expected a list")
-        .replace("expected a borrowed string", "expected a string")
-}
-
-/// What a key expects, for messages about missing keys.
-fn expected_value(key: &str) -> String {
-    match PARAMETERS.iter().find(|(p, _)| *p == key) {
-        Some((_, unit)) => format!("a number ({unit})"),
-        None => "a value (see the README's study-file reference)".into(),
-    }
-}
-
-fn missing_field(message: &str) -> Option<&str> {
-    let rest = message.strip_prefix("missing field `")?;
-    Some(&rest[..rest.find('`')?])
-}
-
-fn require(cx: &Locator, key: &str, v: f64, positive: bool, unit: &str) -> Result<f64, StudyError> {
-    let ok = v.is_finite() && if positive { v > 0.0 } else { v >= 0.0 };
-    if ok {
-        Ok(v)
-    } else {
-        let what = if positive { "> 0" } else { ">= 0" };
-        Err(cx.error(key, format!("expected a number {what} ({unit}), got {v}")))
-    }
-}
-
-fn vehicle(s: &VehicleSection, cx: &Locator) -> Result<QuarterCar, StudyError> {
-    if s.model != "quarter" {
-        return Err(cx.error(
-            "vehicle.model",
-            format!("unknown model \"{}\": expected \"quarter\"", s.model),
-        ));
-    }
-    Ok(QuarterCar {
-        sprung_mass: require(cx, "vehicle.sprung_mass", s.sprung_mass, true, "kg")?,
-        unsprung_mass: require(cx, "vehicle.unsprung_mass", s.unsprung_mass, true, "kg")?,
-        suspension_stiffness: require(
-            cx,
-            "vehicle.suspension_stiffness",
-            s.suspension_stiffness,
-            true,
-            "N/m",
-        )?,
-        tire_stiffness: require(cx, "vehicle.tire_stiffness", s.tire_stiffness, true, "N/m")?,
-        tire_damping: require(cx, "vehicle.tire_damping", s.tire_damping, false, "N s/m")?,
-        passive_damping: require(
-            cx,
-            "vehicle.passive_damping",
-            s.passive_damping,
-            false,
-            "N s/m",
-        )?,
-    })
-}
-
 fn actuator(s: &ActuatorSection, cx: &Locator) -> Result<Actuator, StudyError> {
     let a = Actuator {
         motor_constant: require(cx, "actuator.motor_constant", s.motor_constant, true, "N/A")?,
@@ -621,6 +410,15 @@ fn actuator(s: &ActuatorSection, cx: &Locator) -> Result<Actuator, StudyError> {
             false,
             "-",
         )?,
+        dynamic_load_rating: require(
+            cx,
+            "actuator.dynamic_load_rating",
+            s.dynamic_load_rating,
+            true,
+            "N",
+        )?,
+        lead: require(cx, "actuator.lead", s.lead, true, "m")?,
+        preload: require(cx, "actuator.preload", s.preload, false, "N")?,
     };
     if a.coil_resistance + a.load_resistance <= 0.0 {
         return Err(cx.error(
@@ -681,15 +479,17 @@ fn road(s: &RoadSection, cx: &Locator) -> Result<RoadSpec, StudyError> {
         })
     };
     if s.kind == "harmonic" {
-        if let Some(mode) = &s.mode {
-            if mode != "bounce" {
-                return Err(cx.error(
+        let mode = match &s.mode {
+            None => HarmonicMode::Bounce,
+            Some(name) => HarmonicMode::from_name(name).ok_or_else(|| {
+                cx.error(
                     "road.mode",
-                    format!("mode \"{mode}\" needs a half-car model; the quarter car has only \"bounce\""),
-                ));
-            }
-        }
+                    format!("unknown mode \"{name}\": expected \"bounce\", \"pitch\" or \"roll\""),
+                )
+            })?,
+        };
         return Ok(RoadSpec::Harmonic(HarmonicRoad {
+            mode,
             amplitude: require(
                 cx,
                 "road.amplitude",

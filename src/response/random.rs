@@ -1,122 +1,21 @@
-//! Outputs of one design point (DESIGN.md §2), from the stationary covariance
-//! of a random-road response or from the steady state of a harmonic one.
+//! Stationary random-road outputs: the structured fast kernel with its
+//! per-thread state ([`Evaluator`]) and the general dense route.
 
+use super::harmonic::{fill_resolvent_system, harmonic_inputs, harmonic_outputs};
+use super::outputs::{evaluate_columns, Distribution, Evaluation, Moments};
 use crate::covariance::kinematic::KinematicQuarter;
-use crate::covariance::lyapunov::{solve_lyapunov, spectral_abscissa, LyapunovError};
+use crate::covariance::lyapunov::{solve_lyapunov, LyapunovError};
 use crate::covariance::structured::{
     is_hurwitz, solve_blocks, BlockCovariance, Environment, Workspace,
 };
 use crate::linalg::solve_dense_in_place;
-use crate::model::VehicleSystem;
+use crate::model::{OutputSet, Vehicle, VehicleSystem};
 use crate::road::{HarmonicRoad, RandomRoad};
 use crate::statespace::Siso;
 use crate::weighting::{wk_filter, wk_response};
 use faer::Mat;
 use num_complex::Complex64;
-use std::f64::consts::{PI, SQRT_2};
-
-/// Output column names, in CSV order (after `stable`).
-pub const OUTPUT_NAMES: [&str; 9] = [
-    "a_rms",
-    "a_w_rms",
-    "tire_defl_rms",
-    "tire_load_ratio",
-    "travel_rms",
-    "rel_vel_rms",
-    "force_rms",
-    "power_mean",
-    "power_rms",
-];
-
-/// Stationary outputs of a stable design point (SI units).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Outputs {
-    /// RMS body acceleration, m/s².
-    pub a_rms: f64,
-    /// ISO 2631-1 Wk-weighted RMS body acceleration, m/s² (NaN if not computed).
-    pub a_w_rms: f64,
-    /// RMS dynamic tire deflection, m.
-    pub tire_defl_rms: f64,
-    /// RMS dynamic tire load over static tire load, –.
-    pub tire_load_ratio: f64,
-    /// RMS suspension deflection, m.
-    pub travel_rms: f64,
-    /// RMS relative velocity, m/s.
-    pub rel_vel_rms: f64,
-    /// RMS actuator force, N.
-    pub force_rms: f64,
-    /// Mean electrical power (net; negative = consumes), W.
-    pub power_mean: f64,
-    /// RMS of the instantaneous electrical power, W.
-    pub power_rms: f64,
-}
-
-impl Outputs {
-    /// Values in the order of [`OUTPUT_NAMES`].
-    pub fn values(&self) -> [f64; 9] {
-        [
-            self.a_rms,
-            self.a_w_rms,
-            self.tire_defl_rms,
-            self.tire_load_ratio,
-            self.travel_rms,
-            self.rel_vel_rms,
-            self.force_rms,
-            self.power_mean,
-            self.power_rms,
-        ]
-    }
-
-    /// The value of the output column `name`.
-    pub fn get(&self, name: &str) -> Option<f64> {
-        let i = OUTPUT_NAMES.iter().position(|n| *n == name)?;
-        Some(self.values()[i])
-    }
-}
-
-/// Result of evaluating one design point.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Evaluation {
-    /// Stable point with its outputs.
-    Stable(Outputs),
-    /// Some eigenvalue of A has non-negative real part.
-    Unstable,
-    /// Parameters are not physical (reason given).
-    Invalid(String),
-    /// Stable, but no route reached the stated accuracy
-    /// ([`ACCURACY`]); the outputs are withheld (reason given).
-    IllConditioned(String),
-}
-
-/// Relative accuracy every written output is held to: the fast kernel's
-/// result is accepted when its accuracy check passes, otherwise the
-/// accurate route's, otherwise the point is [`Evaluation::IllConditioned`].
-pub const ACCURACY: f64 = 1e-6;
-
-impl Evaluation {
-    /// The CSV `status`: `ok`, `unstable`, `invalid` or `ill_conditioned`.
-    pub fn status(&self) -> &'static str {
-        match self {
-            Evaluation::Stable(_) => "ok",
-            Evaluation::Unstable => "unstable",
-            Evaluation::Invalid(_) => "invalid",
-            Evaluation::IllConditioned(_) => "ill_conditioned",
-        }
-    }
-
-    /// The CSV `stable`: every eigenvalue of A has negative real part.
-    pub fn is_stable(&self) -> bool {
-        matches!(self, Evaluation::Stable(_) | Evaluation::IllConditioned(_))
-    }
-
-    /// The outputs, if the point is stable.
-    pub fn outputs(&self) -> Option<&Outputs> {
-        match self {
-            Evaluation::Stable(o) => Some(o),
-            _ => None,
-        }
-    }
-}
+use std::f64::consts::PI;
 
 /// Largest vehicle model the allocation-free output kernels accept.
 pub const MAX_VEHICLE_STATES: usize = 16;
@@ -199,7 +98,7 @@ pub fn augmented_system(
     let mut a = Mat::zeros(n, n);
     let mut noise = vec![0.0; n];
     for i in 0..nv {
-        let bi = vehicle.b[i];
+        let bi = vehicle.b(i, 0);
         for j in 0..nv {
             a[(i, j)] = vehicle.a(i, j);
         }
@@ -218,7 +117,7 @@ pub fn augmented_system(
         let o = nv + nf;
         for i in 0..nw {
             for j in 0..nv {
-                a[(o + i, j)] = w.b[i] * vehicle.body_accel[j];
+                a[(o + i, j)] = w.b[i] * vehicle.signal(0)[j];
             }
             for j in 0..nw {
                 a[(o + i, o + j)] = w.a[(i, j)];
@@ -228,16 +127,32 @@ pub fn augmented_system(
     (a, noise)
 }
 
+/// Why `vehicle` has no stationary random-road response of finite
+/// variance by these routes, if it has none: one road input and no direct
+/// feedthrough are needed (a white road velocity fed through is white).
+pub fn random_road_refusal(vehicle: &VehicleSystem) -> Option<&'static str> {
+    if vehicle.order() > MAX_VEHICLE_STATES {
+        Some("vehicle model too large")
+    } else if vehicle.inputs != 1 {
+        Some("random roads need a model with one road input")
+    } else if vehicle.has_feedthrough() {
+        Some("the road velocity feeds through to the outputs: infinite variance")
+    } else {
+        None
+    }
+}
+
 /// Stationary random-road outputs by the general route: one dense Lyapunov
 /// solve `A P + P Aᵀ + b bᵀ = 0` of the whole augmented system (faer).
 /// This is the reference the structured kernel is validated against.
 pub fn random_response(
     vehicle: &VehicleSystem,
+    columns: OutputSet,
     road: &RandomRoad,
     weighting: Option<&Siso>,
 ) -> Evaluation {
-    if vehicle.order() > MAX_VEHICLE_STATES {
-        return Evaluation::Invalid("vehicle model too large".into());
+    if let Some(why) = random_road_refusal(vehicle) {
+        return Evaluation::Invalid(why.into());
     }
     let deficit = road.low_frequency_deficit();
     let filter = road.shaping_filter();
@@ -260,7 +175,7 @@ pub fn random_response(
         }
         None => f64::NAN,
     };
-    outputs_from_covariance(vehicle, &p_vv, a_w_var, deficit)
+    outputs_from_covariance(vehicle, columns, &p_vv, a_w_var, deficit)
 }
 
 /// Outputs from the vehicle-block covariance `p_vv` of the fitted road
@@ -271,6 +186,7 @@ pub fn random_response(
 /// `a_w_rms` needs no such term.)
 pub fn outputs_from_covariance(
     vehicle: &VehicleSystem,
+    columns: OutputSet,
     p_vv: &[f64],
     a_w_var: f64,
     low_frequency_deficit: f64,
@@ -283,7 +199,7 @@ pub fn outputs_from_covariance(
         let p = &mut storage[..n * n];
         p.copy_from_slice(&p_vv[..n * n]);
         let mut x_dc = [0.0; MAX_VEHICLE_STATES];
-        for (x, b) in x_dc.iter_mut().zip(&vehicle.b) {
+        for (x, b) in x_dc.iter_mut().zip(&vehicle.b[..n]) {
             *x = -b;
         }
         match KinematicQuarter::from_row_major(&vehicle.a) {
@@ -304,14 +220,56 @@ pub fn outputs_from_covariance(
         }
         p
     };
-    let rms = |row: &[f64]| quad(row, p).max(0.0).sqrt();
-    let (mean, mean_sq) = quadratic_moments(&vehicle.power, p, n);
     let a_w_rms = if a_w_var.is_nan() {
         f64::NAN
     } else {
         a_w_var.max(0.0).sqrt()
     };
-    finish(vehicle, rms, a_w_rms, mean, mean_sq)
+    let moments = Covariance {
+        p,
+        dim: n,
+        stride: vehicle.extended(),
+        a_w_rms,
+    };
+    evaluate_columns(vehicle, columns, &moments)
+}
+
+/// A Gaussian response's covariance as [`Moments`]: `p` (row-major
+/// dim×dim) over the first `dim` entries of `ξ` (the states, or all of
+/// `ξ`); signals and forms must vanish beyond them. `stride` is the length
+/// of `ξ` the forms are laid out over.
+pub struct Covariance<'a> {
+    pub p: &'a [f64],
+    pub dim: usize,
+    pub stride: usize,
+    /// Wk-weighted RMS acceleration (NaN when not computed).
+    pub a_w_rms: f64,
+}
+
+impl Moments for Covariance<'_> {
+    fn rms(&self, row: &[f64]) -> f64 {
+        quad(&row[..self.dim], self.p).max(0.0).sqrt()
+    }
+
+    fn power(&self, q: &[f64]) -> (f64, f64) {
+        let (d, e) = (self.dim, self.stride);
+        if d == e {
+            return quadratic_moments(q, self.p, d);
+        }
+        let mut block = [0.0; MAX_VEHICLE_STATES * MAX_VEHICLE_STATES];
+        for i in 0..d {
+            block[i * d..(i + 1) * d].copy_from_slice(&q[i * e..i * e + d]);
+        }
+        quadratic_moments(&block[..d * d], self.p, d)
+    }
+
+    fn weighted_rms(&self) -> f64 {
+        self.a_w_rms
+    }
+
+    fn distribution(&self) -> Distribution {
+        Distribution::Gaussian
+    }
 }
 
 /// Road environments an [`Evaluator`] keeps.
@@ -368,9 +326,10 @@ impl Evaluator {
         self.options
     }
 
-    /// Random-road outputs of the vehicle in [`Evaluator::system`] (filled by
-    /// the model's `state_space_into`) on `road`.
-    pub fn random_response(&mut self, road: &RandomRoad) -> Evaluation {
+    /// Random-road outputs (the columns `columns`) of the vehicle in
+    /// [`Evaluator::system`] (filled by the model's `state_space_into`) on
+    /// `road`.
+    pub fn random_response(&mut self, road: &RandomRoad, columns: OutputSet) -> Evaluation {
         let weighted = self.options.weighted_acceleration;
         let cached = self
             .envs
@@ -394,20 +353,20 @@ impl Evaluator {
         };
         let (_, _, env, deficit) = &self.envs[slot];
         let sys = &self.system;
-        if sys.order() > MAX_VEHICLE_STATES {
-            return Evaluation::Invalid("vehicle model too large".into());
+        if let Some(why) = random_road_refusal(sys) {
+            return Evaluation::Invalid(why.into());
         }
         if !solve_blocks(
             env,
             &sys.a,
             &sys.b,
-            &sys.body_accel,
+            sys.state_signal(0),
             &mut self.ws,
             &mut self.cov,
         ) {
             return Evaluation::Unstable;
         }
-        outputs_from_covariance(sys, &self.cov.p_vv, self.cov.a_w_var, *deficit)
+        outputs_from_covariance(sys, columns, &self.cov.p_vv, self.cov.a_w_var, *deficit)
     }
 
     /// Harmonic steady-state outputs of the vehicle in [`Evaluator::system`]
@@ -415,7 +374,7 @@ impl Evaluator {
     /// the Routh–Hurwitz test of the random-road kernel, the state
     /// amplitudes by a complex solve on the stack, and Wk from its section
     /// formulas ([`wk_response`]).
-    pub fn harmonic_response(&mut self, road: &HarmonicRoad) -> Evaluation {
+    pub fn harmonic_response(&mut self, road: &HarmonicRoad, model: &Vehicle) -> Evaluation {
         let sys = &self.system;
         let n = sys.order();
         if n > MAX_VEHICLE_STATES {
@@ -429,14 +388,20 @@ impl Evaluator {
         let zero = Complex64::new(0.0, 0.0);
         let mut m = [[zero; MAX_VEHICLE_STATES]; MAX_VEHICLE_STATES];
         let mut x = [zero; MAX_VEHICLE_STATES];
-        let u = Complex64::new(omega * road.amplitude, 0.0);
-        fill_resolvent_system(sys, omega, u, &mut m[..n], &mut x[..n]);
+        let (inputs, e) = (sys.inputs, sys.extended());
+        if e > MAX_VEHICLE_STATES {
+            return Evaluation::Invalid("vehicle model too large".into());
+        }
+        let mut u = [zero; MAX_VEHICLE_STATES];
+        harmonic_inputs(model, road, &mut u[..inputs]);
+        fill_resolvent_system(sys, omega, &u[..inputs], &mut m[..n], &mut x[..n]);
         crate::linalg::complex_solve_in_place(&mut m[..n], &mut x[..n]);
+        x[n..e].copy_from_slice(&u[..inputs]);
         let wk_gain = self
             .options
             .weighted_acceleration
             .then(|| wk_response(omega).norm());
-        harmonic_outputs(sys, &x[..n], wk_gain)
+        harmonic_outputs(sys, model.columns(), &x[..e], wk_gain)
     }
 
     /// The vehicle system buffer that the next evaluation uses.
@@ -448,107 +413,4 @@ impl Evaluator {
     pub fn system(&self) -> &VehicleSystem {
         &self.system
     }
-}
-
-fn finish(
-    vehicle: &VehicleSystem,
-    rms: impl Fn(&[f64]) -> f64,
-    a_w_rms: f64,
-    power_mean: f64,
-    power_mean_sq: f64,
-) -> Evaluation {
-    let tire_defl_rms = rms(&vehicle.tire_deflection);
-    let out = Outputs {
-        a_rms: rms(&vehicle.body_accel),
-        a_w_rms,
-        tire_defl_rms,
-        tire_load_ratio: tire_defl_rms * vehicle.tire_load_per_deflection,
-        travel_rms: rms(&vehicle.travel),
-        rel_vel_rms: rms(&vehicle.relative_velocity),
-        force_rms: rms(&vehicle.force),
-        power_mean,
-        power_rms: power_mean_sq.max(0.0).sqrt(),
-    };
-    let all_finite = out
-        .values()
-        .iter()
-        .enumerate()
-        .all(|(i, v)| v.is_finite() || (i == 1 && v.is_nan()));
-    if all_finite {
-        Evaluation::Stable(out)
-    } else {
-        Evaluation::Invalid("non-finite output".into())
-    }
-}
-
-/// Fills `(jωI − A) X = b U` into `m` (rows of at least n entries) and
-/// `rhs` (n entries).
-pub(crate) fn fill_resolvent_system<R: AsMut<[Complex64]>>(
-    vehicle: &VehicleSystem,
-    omega: f64,
-    u: Complex64,
-    m: &mut [R],
-    rhs: &mut [Complex64],
-) {
-    let n = vehicle.order();
-    let s = Complex64::new(0.0, omega);
-    for (i, row) in m.iter_mut().enumerate() {
-        for (j, v) in row.as_mut()[..n].iter_mut().enumerate() {
-            *v = if i == j { s } else { Complex64::new(0.0, 0.0) } - vehicle.a(i, j);
-        }
-    }
-    for (r, b) in rhs.iter_mut().zip(&vehicle.b) {
-        *r = u * *b;
-    }
-}
-
-/// Complex state amplitudes `X` of the steady state under `u = Re(U e^{jωt})`:
-/// `(jωI - A) X = b U`.
-pub fn state_amplitudes(vehicle: &VehicleSystem, omega: f64, u: Complex64) -> Vec<Complex64> {
-    let n = vehicle.order();
-    let mut m = vec![vec![Complex64::new(0.0, 0.0); n]; n];
-    let mut x = vec![Complex64::new(0.0, 0.0); n];
-    fill_resolvent_system(vehicle, omega, u, &mut m, &mut x);
-    crate::linalg::complex_solve_in_place(&mut m, &mut x);
-    x
-}
-
-/// Steady-state harmonic outputs: RMS over one period, mean power over one
-/// period (general route: eigenvalues for stability, heap work arrays).
-pub fn harmonic_response(
-    vehicle: &VehicleSystem,
-    road: &HarmonicRoad,
-    weighting: Option<&Siso>,
-) -> Evaluation {
-    match spectral_abscissa(vehicle.a_mat().as_ref()) {
-        Ok(max_re) if max_re < 0.0 => {}
-        Ok(_) | Err(LyapunovError::NotStable { .. }) => return Evaluation::Unstable,
-        Err(e) => return Evaluation::Invalid(e.to_string()),
-    }
-    let omega = 2.0 * PI * road.frequency;
-    // y = Y sin ωt = Re(-jY e^{jωt}); magnitudes and powers do not depend
-    // on the phase reference, so take u = ẏ with amplitude ωY.
-    let x = state_amplitudes(vehicle, omega, Complex64::new(omega * road.amplitude, 0.0));
-    let wk_gain = weighting.map(|w| w.frequency_response(omega).norm());
-    harmonic_outputs(vehicle, &x, wk_gain)
-}
-
-/// Outputs of the steady state with state amplitudes `x` (per the road's
-/// velocity amplitude ωY) and Wk's gain `|Wk(jω)|` (None: not computed).
-fn harmonic_outputs(vehicle: &VehicleSystem, x: &[Complex64], wk_gain: Option<f64>) -> Evaluation {
-    let amp = |row: &[f64]| -> Complex64 { row.iter().zip(x).map(|(r, xi)| xi * *r).sum() };
-    let rms = |row: &[f64]| amp(row).norm() / SQRT_2;
-    let a_w_rms = wk_gain.map_or(f64::NAN, |g| g * rms(&vehicle.body_accel));
-    // p(t) = p0 + Re(p2 e^{2jωt}) with p0 = ½ Re(Xᴴ Q X), p2 = ½ Xᵀ Q X.
-    let n = vehicle.order();
-    let (mut xhqx, mut xtqx) = (Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0));
-    for i in 0..n {
-        for j in 0..n {
-            xhqx += x[i].conj() * x[j] * vehicle.q(i, j);
-            xtqx += x[i] * x[j] * vehicle.q(i, j);
-        }
-    }
-    let p0 = 0.5 * xhqx.re;
-    let p2 = 0.5 * xtqx.norm();
-    finish(vehicle, rms, a_w_rms, p0, p0 * p0 + 0.5 * p2 * p2)
 }

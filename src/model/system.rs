@@ -1,0 +1,139 @@
+//! The linear state-space form every vehicle model realises.
+
+/// Linear state-space form of a vehicle with its actuators closed in:
+/// `x' = A x + B u`, `u` the road velocities at the model's wheels (m/s,
+/// one per road input). Outputs are *signals*, rows over the extended
+/// vector `ξ = [x; u]` (a nonzero `u` part is direct feedthrough), and
+/// harvested powers are quadratic forms `p = ξᵀ Q ξ`. Matrices are
+/// row-major so that models refill a system in place without allocating.
+///
+/// Conventions the kernels rely on: signal 0 is the acceleration the
+/// ISO 2631 weighting applies to (body or seat point), and power form 0 is
+/// the total over every actuator.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct VehicleSystem {
+    /// System matrix A, n×n row-major.
+    pub a: Vec<f64>,
+    /// Road-velocity input matrix B, n×m row-major.
+    pub b: Vec<f64>,
+    /// Number of road inputs m.
+    pub inputs: usize,
+    /// Output signals, each a row of n + m entries over `ξ`.
+    pub signals: Vec<f64>,
+    /// Power quadratic forms over `ξ`, each (n+m)² row-major; form 0 is
+    /// the total, then one per actuator when the model has several.
+    pub powers: Vec<f64>,
+    /// Model constants the output rules use (e.g. the tire load per unit
+    /// deflection), indexed by the model's rules.
+    pub scales: Vec<f64>,
+    /// One entry per actuator: its force and relative-velocity signals and
+    /// its travel-life rating.
+    pub actuators: Vec<ActuatorSignals>,
+}
+
+/// Where an actuator's force and stroke velocity are among the signals,
+/// and what its roller screw is rated for (paper Eq. 7).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActuatorSignals {
+    /// Signal index of the actuator force F, N.
+    pub force: usize,
+    /// Signal index of the stroke (relative) velocity ż, m/s.
+    pub stroke_velocity: usize,
+    /// Dynamic load rating C, N.
+    pub dynamic_load_rating: f64,
+    /// Screw lead S, m.
+    pub lead: f64,
+    /// Static preload F_0, N.
+    pub preload: f64,
+}
+
+impl VehicleSystem {
+    /// Number of states n.
+    pub fn order(&self) -> usize {
+        self.b.len().checked_div(self.inputs).unwrap_or(0)
+    }
+
+    /// Length of the extended vector `ξ = [x; u]`.
+    pub fn extended(&self) -> usize {
+        self.order() + self.inputs
+    }
+
+    /// Entry (i, j) of A.
+    pub fn a(&self, i: usize, j: usize) -> f64 {
+        self.a[i * self.order() + j]
+    }
+
+    /// Entry (i, k) of B.
+    pub fn b(&self, i: usize, k: usize) -> f64 {
+        self.b[i * self.inputs + k]
+    }
+
+    /// Signal `s` as a row over `ξ`.
+    pub fn signal(&self, s: usize) -> &[f64] {
+        let e = self.extended();
+        &self.signals[s * e..(s + 1) * e]
+    }
+
+    /// Signal `s` restricted to the states (its part over `x`).
+    pub fn state_signal(&self, s: usize) -> &[f64] {
+        &self.signal(s)[..self.order()]
+    }
+
+    /// Power form `k` over `ξ`, (n+m)² row-major.
+    pub fn power(&self, k: usize) -> &[f64] {
+        let e = self.extended();
+        &self.powers[k * e * e..(k + 1) * e * e]
+    }
+
+    /// Whether any signal or power form reads the road input directly: such
+    /// a system has infinite variances on a white-velocity road.
+    pub fn has_feedthrough(&self) -> bool {
+        let (n, e) = (self.order(), self.extended());
+        let signal_d = self
+            .signals
+            .chunks(e)
+            .any(|r| r[n..].iter().any(|v| *v != 0.0));
+        let power_d = self
+            .powers
+            .chunks(e * e)
+            .any(|q| (0..e).any(|i| (0..e).any(|j| (i >= n || j >= n) && q[i * e + j] != 0.0)));
+        signal_d || power_d
+    }
+
+    /// A as a faer matrix (for the general solvers).
+    pub fn a_mat(&self) -> faer::Mat<f64> {
+        faer::Mat::from_fn(self.order(), self.order(), |i, j| self.a(i, j))
+    }
+
+    /// Empties the buffers (keeping their capacity) for a model to refill.
+    pub fn clear(&mut self, states: usize, inputs: usize) {
+        self.a.clear();
+        self.a.resize(states * states, 0.0);
+        self.b.clear();
+        self.b.resize(states * inputs, 0.0);
+        self.inputs = inputs;
+        self.signals.clear();
+        self.powers.clear();
+        self.scales.clear();
+        self.actuators.clear();
+    }
+
+    /// Appends a signal row over `ξ` (zero-padded to n + m).
+    pub fn push_signal(&mut self, row: &[f64]) -> usize {
+        let e = self.extended();
+        debug_assert!(row.len() <= e);
+        let index = self.signals.len() / e.max(1);
+        self.signals.extend_from_slice(row);
+        self.signals
+            .extend(std::iter::repeat_n(0.0, e - row.len().min(e)));
+        index
+    }
+
+    /// Appends a zero power form and returns it for filling.
+    pub fn push_power(&mut self) -> &mut [f64] {
+        let e = self.extended();
+        let start = self.powers.len();
+        self.powers.resize(start + e * e, 0.0);
+        &mut self.powers[start..]
+    }
+}

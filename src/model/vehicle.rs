@@ -1,0 +1,174 @@
+//! The models behind one interface: what the rest of regenopt knows of a
+//! vehicle.
+
+use super::columns::OutputSet;
+use super::half2dof::HalfCar2;
+use super::quarter::QuarterCar;
+use super::rig::Rig;
+use super::VehicleSystem;
+use crate::actuator::Actuator;
+use crate::road::HarmonicMode;
+use num_complex::Complex64;
+
+/// A vehicle model with its parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Vehicle {
+    /// The paper's quarter car (Fig. 1): `model = "quarter"`.
+    Quarter(QuarterCar),
+    /// The paper's 2-DOF half car (Fig. 2): `model = "half-2dof"`.
+    Half2Dof(HalfCar2),
+    /// The paper's regenerative rig (Sec. IV): `model = "rig"`.
+    Rig(Rig),
+}
+
+/// The structure a model declares, which picks its covariance kernel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Structure {
+    /// Four states in the quarter car's pattern, one road input, no
+    /// feedthrough: the closed-form kinematic kernel applies.
+    QuarterCar,
+    /// Anything else: the general dense route.
+    General,
+}
+
+/// Names of the models, as `vehicle.model` spells them.
+pub const MODEL_NAMES: [&str; 3] = ["quarter", "half-2dof", "rig"];
+
+/// Every output column name of every model (for tables not known to come
+/// from one model).
+pub fn all_output_names() -> Vec<&'static str> {
+    let mut names: Vec<&'static str> = Vec::new();
+    let sets = [
+        super::quarter::COLUMNS,
+        super::half2dof::COLUMNS,
+        super::rig::COLUMNS,
+    ];
+    for c in sets.iter().flat_map(|s| s.iter()) {
+        if !names.contains(&c.name) {
+            names.push(c.name);
+        }
+    }
+    names
+}
+
+impl From<QuarterCar> for Vehicle {
+    fn from(q: QuarterCar) -> Self {
+        Vehicle::Quarter(q)
+    }
+}
+
+impl Vehicle {
+    /// The quarter car, if this is one.
+    pub fn quarter(&self) -> Option<&QuarterCar> {
+        match self {
+            Vehicle::Quarter(q) => Some(q),
+            _ => None,
+        }
+    }
+
+    /// `vehicle.model` of this model.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Vehicle::Quarter(_) => "quarter",
+            Vehicle::Half2Dof(_) => "half-2dof",
+            Vehicle::Rig(_) => "rig",
+        }
+    }
+
+    /// The output columns this model writes, in CSV order.
+    pub fn columns(&self) -> OutputSet {
+        match self {
+            Vehicle::Quarter(_) => super::quarter::COLUMNS,
+            Vehicle::Half2Dof(_) => super::half2dof::COLUMNS,
+            Vehicle::Rig(_) => super::rig::COLUMNS,
+        }
+    }
+
+    /// The declared structure (which kernel evaluates it).
+    pub fn structure(&self) -> Structure {
+        match self {
+            Vehicle::Quarter(_) => Structure::QuarterCar,
+            _ => Structure::General,
+        }
+    }
+
+    /// Why the parameters are not physical, if they are not.
+    pub fn invalidity(&self) -> Option<String> {
+        match self {
+            Vehicle::Quarter(q) => q.invalidity(),
+            Vehicle::Half2Dof(h) => h.invalidity(),
+            Vehicle::Rig(r) => r.invalidity(),
+        }
+    }
+
+    /// Whether damping acts on every mode (the model is then
+    /// asymptotically stable).
+    pub fn is_damped(&self, actuator: &Actuator) -> bool {
+        match self {
+            Vehicle::Quarter(q) => q.is_damped(actuator),
+            Vehicle::Half2Dof(h) => h.is_damped(actuator),
+            Vehicle::Rig(r) => r.is_damped(actuator),
+        }
+    }
+
+    /// Writes the state-space form with `actuator` at every suspension.
+    pub fn state_space_into(&self, actuator: &Actuator, sys: &mut VehicleSystem) {
+        match self {
+            Vehicle::Quarter(q) => q.state_space_into(actuator, sys),
+            Vehicle::Half2Dof(h) => h.state_space_into(actuator, sys),
+            Vehicle::Rig(r) => r.state_space_into(actuator, sys),
+        }
+    }
+
+    /// The state-space form (allocating).
+    pub fn state_space(&self, actuator: &Actuator) -> VehicleSystem {
+        let mut sys = VehicleSystem::default();
+        self.state_space_into(actuator, &mut sys);
+        sys
+    }
+
+    /// Number of road inputs.
+    pub fn road_inputs(&self) -> usize {
+        match self {
+            Vehicle::Half2Dof(_) => 2,
+            _ => 1,
+        }
+    }
+
+    /// The harmonic modes this model can be excited in.
+    pub fn modes(&self) -> &'static [HarmonicMode] {
+        match self {
+            Vehicle::Half2Dof(_) => &[
+                HarmonicMode::Bounce,
+                HarmonicMode::Pitch,
+                HarmonicMode::Roll,
+            ],
+            _ => &[HarmonicMode::Bounce],
+        }
+    }
+
+    /// Road velocity at each input per unit road velocity at the first,
+    /// for a harmonic excitation in `mode` (the shaker rig: no delay).
+    pub fn harmonic_inputs(&self, mode: HarmonicMode, out: &mut [Complex64]) {
+        let one = Complex64::new(1.0, 0.0);
+        out[0] = one;
+        if let Vehicle::Half2Dof(_) = self {
+            out[1] = match mode {
+                HarmonicMode::Bounce => one,
+                HarmonicMode::Pitch | HarmonicMode::Roll => -one,
+            };
+        }
+    }
+
+    /// Road velocity at each input per unit road velocity at the first on
+    /// a random road at `speed` (m/s), at angular frequency `omega`: the
+    /// half car's rear end sees the front's track a wheelbase later,
+    /// `e^{−jωτ}` with `τ = (a + b)/V` exactly.
+    pub fn random_inputs(&self, speed: f64, omega: f64, out: &mut [Complex64]) {
+        out[0] = Complex64::new(1.0, 0.0);
+        if let Vehicle::Half2Dof(h) = self {
+            let tau = (h.front_distance + h.rear_distance) / speed;
+            out[1] = Complex64::from_polar(1.0, -omega * tau);
+        }
+    }
+}

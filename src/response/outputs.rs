@@ -1,0 +1,226 @@
+//! Outputs of one design point and how every column of a model's output
+//! set follows from the second-order statistics of its response.
+
+use crate::life::{
+    gaussian_cubic_mean, gaussian_mean_speed, life_hours, sinusoid_cubic_mean, sinusoid_mean_speed,
+};
+use crate::model::columns::admissible;
+use crate::model::{OutputSet, Rule, VehicleSystem};
+use smallvec::SmallVec;
+use std::f64::consts::SQRT_2;
+
+/// Stationary outputs of a stable design point: one value per column of
+/// its model's output set (SI units, see [`crate::model::Column::unit`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outputs {
+    columns: OutputSet,
+    values: SmallVec<[f64; 16]>,
+}
+
+impl Outputs {
+    /// Values in the order of [`Outputs::columns`].
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// The output set these values belong to.
+    pub fn columns(&self) -> OutputSet {
+        self.columns
+    }
+
+    /// The value of the output column `name`, if the model has it.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        let i = self.columns.iter().position(|c| c.name == name)?;
+        Some(self.values[i])
+    }
+
+    /// The value of column `name`, NaN if the model has none.
+    fn named(&self, name: &str) -> f64 {
+        self.get(name).unwrap_or(f64::NAN)
+    }
+
+    /// RMS body (or seat) acceleration, m/s².
+    pub fn a_rms(&self) -> f64 {
+        self.named("a_rms")
+    }
+    /// ISO 2631-1 Wk-weighted RMS acceleration, m/s² (NaN if not computed).
+    pub fn a_w_rms(&self) -> f64 {
+        self.named("a_w_rms")
+    }
+    /// RMS dynamic tire deflection, m (NaN for models without tires).
+    pub fn tire_defl_rms(&self) -> f64 {
+        self.named("tire_defl_rms")
+    }
+    /// RMS dynamic over static tire load, –.
+    pub fn tire_load_ratio(&self) -> f64 {
+        self.named("tire_load_ratio")
+    }
+    /// RMS suspension deflection, m.
+    pub fn travel_rms(&self) -> f64 {
+        self.named("travel_rms")
+    }
+    /// RMS relative velocity, m/s.
+    pub fn rel_vel_rms(&self) -> f64 {
+        self.named("rel_vel_rms")
+    }
+    /// RMS actuator force, N.
+    pub fn force_rms(&self) -> f64 {
+        self.named("force_rms")
+    }
+    /// Mean electrical power (net; negative = consumes), W.
+    pub fn power_mean(&self) -> f64 {
+        self.named("power_mean")
+    }
+    /// RMS of the instantaneous electrical power, W.
+    pub fn power_rms(&self) -> f64 {
+        self.named("power_rms")
+    }
+    /// L10 travel life of the actuator (the shortest), h.
+    pub fn life_hours(&self) -> f64 {
+        self.named("life_hours")
+    }
+}
+
+/// Result of evaluating one design point.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Evaluation {
+    /// Stable point with its outputs.
+    Stable(Outputs),
+    /// Some eigenvalue of A has non-negative real part.
+    Unstable,
+    /// Parameters are not physical (reason given).
+    Invalid(String),
+    /// Stable, but no route reached the stated accuracy
+    /// ([`ACCURACY`]); the outputs are withheld (reason given).
+    IllConditioned(String),
+}
+
+/// Relative accuracy every written output is held to: the fast kernel's
+/// result is accepted when its accuracy check passes, otherwise the
+/// accurate route's, otherwise the point is [`Evaluation::IllConditioned`].
+pub const ACCURACY: f64 = 1e-6;
+
+impl Evaluation {
+    /// The CSV `status`: `ok`, `unstable`, `invalid` or `ill_conditioned`.
+    pub fn status(&self) -> &'static str {
+        match self {
+            Evaluation::Stable(_) => "ok",
+            Evaluation::Unstable => "unstable",
+            Evaluation::Invalid(_) => "invalid",
+            Evaluation::IllConditioned(_) => "ill_conditioned",
+        }
+    }
+
+    /// The CSV `stable`: every eigenvalue of A has negative real part.
+    pub fn is_stable(&self) -> bool {
+        matches!(self, Evaluation::Stable(_) | Evaluation::IllConditioned(_))
+    }
+
+    /// The outputs, if the point is stable.
+    pub fn outputs(&self) -> Option<&Outputs> {
+        match self {
+            Evaluation::Stable(o) => Some(o),
+            _ => None,
+        }
+    }
+}
+
+/// The shape of the stationary response's distribution, which decides the
+/// nonlinear columns (life, lift-off) from the second moments.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Distribution {
+    /// Zero-mean Gaussian (random roads).
+    Gaussian,
+    /// A sinusoid (harmonic steady state).
+    Sinusoid,
+}
+
+/// Second-order statistics of one design's response.
+pub trait Moments {
+    /// RMS of the signal `row` (over `ξ = [x; u]`).
+    fn rms(&self, row: &[f64]) -> f64;
+    /// Mean and mean square of the power form `q` (over `ξ`).
+    fn power(&self, q: &[f64]) -> (f64, f64);
+    /// Wk-weighted RMS of signal 0 (NaN when not computed).
+    fn weighted_rms(&self) -> f64;
+    /// How the response is distributed.
+    fn distribution(&self) -> Distribution;
+}
+
+/// Every column of `columns` for `sys` from its statistics `m`;
+/// [`Evaluation::Invalid`] if a value is not admissible (non-finite).
+pub fn evaluate_columns(sys: &VehicleSystem, columns: OutputSet, m: &impl Moments) -> Evaluation {
+    let mut values: SmallVec<[f64; 16]> = SmallVec::with_capacity(columns.len());
+    // Mean and mean square of each power form, computed once.
+    let mut powers = [None; 8];
+    let mut power = |k: usize| match powers.get_mut(k) {
+        Some(Some(p)) => *p,
+        Some(slot) => *slot.insert(m.power(sys.power(k))),
+        None => m.power(sys.power(k)),
+    };
+    for c in columns {
+        values.push(match c.rule {
+            Rule::Rms(s) => m.rms(sys.signal(s)),
+            Rule::RmsScaled(s, k) => m.rms(sys.signal(s)) * sys.scales[k],
+            Rule::WeightedRms => m.weighted_rms(),
+            Rule::PowerMean(k) => power(k).0,
+            Rule::PowerRms(k) => power(k).1.max(0.0).sqrt(),
+            Rule::LifeHours(k) => life(sys, k, m),
+            Rule::Liftoff(s, k) => liftoff(m.rms(sys.signal(s)) * sys.scales[k], m.distribution()),
+            Rule::Max(_) | Rule::Min(_) => f64::NAN,
+        });
+    }
+    for (i, c) in columns.iter().enumerate() {
+        let fold = |of: &[usize], f: fn(f64, f64) -> f64, init: f64| {
+            of.iter().map(|&j| values[j]).fold(init, f)
+        };
+        match c.rule {
+            Rule::Max(of) => values[i] = fold(of, f64::max, f64::NEG_INFINITY),
+            Rule::Min(of) => values[i] = fold(of, f64::min, f64::INFINITY),
+            _ => {}
+        }
+    }
+    if columns.iter().zip(&values).all(|(c, v)| admissible(c, *v)) {
+        Evaluation::Stable(Outputs { columns, values })
+    } else {
+        Evaluation::Invalid("non-finite output".into())
+    }
+}
+
+/// L10 travel life of actuator `k`, hours.
+fn life(sys: &VehicleSystem, k: usize, m: &impl Moments) -> f64 {
+    let a = &sys.actuators[k];
+    let force = m.rms(sys.signal(a.force));
+    let stroke = m.rms(sys.signal(a.stroke_velocity));
+    let (cubic, speed) = match m.distribution() {
+        Distribution::Gaussian => (
+            gaussian_cubic_mean(a.preload, force),
+            gaussian_mean_speed(stroke),
+        ),
+        Distribution::Sinusoid => (
+            sinusoid_cubic_mean(a.preload, SQRT_2 * force),
+            sinusoid_mean_speed(stroke),
+        ),
+    };
+    life_hours(a.dynamic_load_rating, a.lead, cubic, speed)
+}
+
+/// Probability that a dynamic load with RMS `ratio` (relative to the static
+/// load) falls below −1: `Φ(−1/ratio)` for a Gaussian, the fraction of the
+/// period with `√2·ratio·sin φ < −1` for a sinusoid.
+pub fn liftoff(ratio: f64, distribution: Distribution) -> f64 {
+    if ratio == 0.0 {
+        return 0.0;
+    }
+    match distribution {
+        Distribution::Gaussian => 0.5 * libm::erfc(1.0 / (ratio * SQRT_2)),
+        Distribution::Sinusoid => {
+            let amplitude = SQRT_2 * ratio;
+            if amplitude <= 1.0 {
+                0.0
+            } else {
+                (1.0 / amplitude).acos() / std::f64::consts::PI
+            }
+        }
+    }
+}
