@@ -24,6 +24,10 @@ pub fn gaussian_cubic_mean(mean: f64, sigma: f64) -> f64 {
     if sigma == 0.0 {
         return mean.abs().powi(3);
     }
+    if mean == 0.0 {
+        // 2 √(2/π) σ³ (the common case: no preload).
+        return 2.0 * (2.0 / PI).sqrt() * sigma * sigma * sigma;
+    }
     let m = mean / sigma;
     let tail = (2.0 / PI).sqrt() * (2.0 + m * m) * (-0.5 * m * m).exp();
     let body = m * (m * m + 3.0) * libm::erf(m / SQRT_2);

@@ -8,7 +8,8 @@
 //! - harmonic (quarter car, rig, half-2dof per end): F(t) = F0 + F̂ sin(ωt+φ),
 //!   F̂ = √2 `force_rms`, time average of |F0 + F(t)|³ over a period by fine
 //!   sampling, E|ż| = (2/π) · √2 `rel_vel_rms`;
-//! for preloads 0, 500 N and 5000 N and non-default C and S; plus the
+//!
+//! For preloads 0, 500 N and 5000 N and non-default C and S; plus the
 //! stated figure L ≈ 5.24·10⁸ in at F_m = 500 N with the GSX20 defaults.
 
 mod reference;

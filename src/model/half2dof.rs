@@ -151,7 +151,7 @@ impl HalfCar2 {
 
 /// The half car's output columns: vehicle columns (the largest or the sum
 /// over the ends, the heave and rotation of the body), then per end.
-pub const COLUMNS: OutputSet = &[
+pub static COLUMNS: OutputSet = &[
     column("a_rms", "m/s^2", Rule::Rms(0)),
     column("a_w_rms", "m/s^2", Rule::WeightedRms),
     column("pitch_acc_rms", "rad/s^2", Rule::Rms(1)),

@@ -143,11 +143,8 @@ impl QuarterCar {
     /// states `z1`, `z2` first, so travel and tire deflection read the same).
     fn write(&self, actuator: &Actuator, form: &Form, sys: &mut VehicleSystem) {
         let (m1, m2, k2) = (self.sprung_mass, self.unsprung_mass, self.tire_stiffness);
-        sys.clear(4, 1);
-        for (dst, src) in sys.a.iter_mut().zip(form.rows.iter().flatten()) {
-            *dst = *src;
-        }
-        sys.b.copy_from_slice(&form.road);
+        let a: [f64; 16] = std::array::from_fn(|k| form.rows[k / 4][k % 4]);
+        sys.set_dynamics(&a, &form.road, 1);
         sys.push_signal(&form.body);
         sys.push_signal(&[0.0, 1.0, 0.0, 0.0]);
         sys.push_signal(&[1.0, 0.0, 0.0, 0.0]);
@@ -167,7 +164,7 @@ fn extend(row: [f64; 4]) -> [f64; 5] {
 }
 
 /// The quarter car's output columns (DESIGN.md §2), in CSV order.
-pub const COLUMNS: OutputSet = &[
+pub static COLUMNS: OutputSet = &[
     column("a_rms", "m/s^2", Rule::Rms(0)),
     column("a_w_rms", "m/s^2", Rule::WeightedRms),
     column("tire_defl_rms", "m", Rule::Rms(1)),

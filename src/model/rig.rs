@@ -73,7 +73,7 @@ impl Rig {
 }
 
 /// The rig's output columns.
-pub const COLUMNS: OutputSet = &[
+pub static COLUMNS: OutputSet = &[
     column("a_rms", "m/s^2", Rule::Rms(0)),
     column("a_w_rms", "m/s^2", Rule::WeightedRms),
     column("travel_rms", "m", Rule::Rms(1)),

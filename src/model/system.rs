@@ -18,6 +18,9 @@ pub struct VehicleSystem {
     pub b: Vec<f64>,
     /// Number of road inputs m.
     pub inputs: usize,
+    /// Number of states n (kept beside the matrices so that the hot loops
+    /// do not divide to find it).
+    states: usize,
     /// Output signals, each a row of n + m entries over `ξ`.
     pub signals: Vec<f64>,
     /// Power quadratic forms over `ξ`, each (n+m)² row-major; form 0 is
@@ -50,7 +53,7 @@ pub struct ActuatorSignals {
 impl VehicleSystem {
     /// Number of states n.
     pub fn order(&self) -> usize {
-        self.b.len().checked_div(self.inputs).unwrap_or(0)
+        self.states
     }
 
     /// Length of the extended vector `ξ = [x; u]`.
@@ -66,6 +69,17 @@ impl VehicleSystem {
     /// Entry (i, k) of B.
     pub fn b(&self, i: usize, k: usize) -> f64 {
         self.b[i * self.inputs + k]
+    }
+
+    /// Number of signals.
+    pub fn signal_count(&self) -> usize {
+        self.signals.len() / self.extended()
+    }
+
+    /// Number of power forms.
+    pub fn power_count(&self) -> usize {
+        let e = self.extended();
+        self.powers.len() / (e * e)
     }
 
     /// Signal `s` as a row over `ξ`.
@@ -105,12 +119,28 @@ impl VehicleSystem {
         faer::Mat::from_fn(self.order(), self.order(), |i, j| self.a(i, j))
     }
 
-    /// Empties the buffers (keeping their capacity) for a model to refill.
+    /// Empties the buffers (keeping their capacity) for a model to refill:
+    /// A and B zeroed to n×n and n×m, no signals, forms or actuators.
     pub fn clear(&mut self, states: usize, inputs: usize) {
         self.a.clear();
         self.a.resize(states * states, 0.0);
         self.b.clear();
         self.b.resize(states * inputs, 0.0);
+        self.start(states, inputs);
+    }
+
+    /// Sets A and B from rows (allocation-free once warm), with no signals,
+    /// forms or actuators yet.
+    pub fn set_dynamics(&mut self, a: &[f64], b: &[f64], inputs: usize) {
+        self.a.clear();
+        self.a.extend_from_slice(a);
+        self.b.clear();
+        self.b.extend_from_slice(b);
+        self.start(b.len() / inputs, inputs);
+    }
+
+    fn start(&mut self, states: usize, inputs: usize) {
+        self.states = states;
         self.inputs = inputs;
         self.signals.clear();
         self.powers.clear();
@@ -119,17 +149,17 @@ impl VehicleSystem {
     }
 
     /// Appends a signal row over `ξ` (zero-padded to n + m).
-    pub fn push_signal(&mut self, row: &[f64]) -> usize {
+    pub fn push_signal(&mut self, row: &[f64]) {
         let e = self.extended();
         debug_assert!(row.len() <= e);
-        let index = self.signals.len() / e.max(1);
         self.signals.extend_from_slice(row);
-        self.signals
-            .extend(std::iter::repeat_n(0.0, e - row.len().min(e)));
-        index
+        if row.len() < e {
+            self.signals.extend(std::iter::repeat_n(0.0, e - row.len()));
+        }
     }
 
-    /// Appends a zero power form and returns it for filling.
+    /// Appends a power form and returns it for filling: every entry must
+    /// be written (its previous contents are unspecified).
     pub fn push_power(&mut self) -> &mut [f64] {
         let e = self.extended();
         let start = self.powers.len();

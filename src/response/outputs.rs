@@ -5,19 +5,37 @@ use crate::life::{
     gaussian_cubic_mean, gaussian_mean_speed, life_hours, sinusoid_cubic_mean, sinusoid_mean_speed,
 };
 use crate::model::columns::admissible;
-use crate::model::{OutputSet, Rule, VehicleSystem};
+use crate::model::{ActuatorSignals, OutputSet, Rule, VehicleSystem};
 use smallvec::SmallVec;
 use std::f64::consts::SQRT_2;
+
+/// Columns an [`Outputs`] holds without a heap allocation: the quarter
+/// car's, so that its hot loop does not allocate (larger models spill).
+const INLINE_COLUMNS: usize = 11;
 
 /// Stationary outputs of a stable design point: one value per column of
 /// its model's output set (SI units, see [`crate::model::Column::unit`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outputs {
     columns: OutputSet,
-    values: SmallVec<[f64; 16]>,
+    values: SmallVec<[f64; INLINE_COLUMNS]>,
 }
 
 impl Outputs {
+    /// The outputs `values` of `columns` (one each), or
+    /// [`Evaluation::Invalid`] if a value is not admissible (non-finite).
+    pub fn from_values(columns: OutputSet, values: &[f64]) -> Evaluation {
+        debug_assert_eq!(columns.len(), values.len());
+        if columns.iter().zip(values).all(|(c, v)| admissible(c, *v)) {
+            Evaluation::Stable(Outputs {
+                columns,
+                values: SmallVec::from_slice(values),
+            })
+        } else {
+            Evaluation::Invalid("non-finite output".into())
+        }
+    }
+
     /// Values in the order of [`Outputs::columns`].
     pub fn values(&self) -> &[f64] {
         &self.values
@@ -150,26 +168,44 @@ pub trait Moments {
 /// Every column of `columns` for `sys` from its statistics `m`;
 /// [`Evaluation::Invalid`] if a value is not admissible (non-finite).
 pub fn evaluate_columns(sys: &VehicleSystem, columns: OutputSet, m: &impl Moments) -> Evaluation {
-    let mut values: SmallVec<[f64; 16]> = SmallVec::with_capacity(columns.len());
-    // Mean and mean square of each power form, computed once.
-    let mut powers = [None; 8];
-    let mut power = |k: usize| match powers.get_mut(k) {
-        Some(Some(p)) => *p,
-        Some(slot) => *slot.insert(m.power(sys.power(k))),
+    // Every signal's RMS and every form's moments up front, in straight
+    // loops (independent square roots overlap; several columns read one).
+    const SIGNALS: usize = 16;
+    const FORMS: usize = 4;
+    let mut signal_rms = [0.0; SIGNALS];
+    for (s, v) in signal_rms.iter_mut().enumerate().take(sys.signal_count()) {
+        *v = m.rms(sys.signal(s));
+    }
+    let mut form = [(0.0, 0.0); FORMS];
+    for (k, v) in form.iter_mut().enumerate().take(sys.power_count()) {
+        *v = m.power(sys.power(k));
+    }
+    let rms = |s: usize| match signal_rms.get(s) {
+        Some(v) => *v,
+        None => m.rms(sys.signal(s)),
+    };
+    let power = |k: usize| match form.get(k) {
+        Some(v) => *v,
         None => m.power(sys.power(k)),
     };
-    for c in columns {
-        values.push(match c.rule {
-            Rule::Rms(s) => m.rms(sys.signal(s)),
-            Rule::RmsScaled(s, k) => m.rms(sys.signal(s)) * sys.scales[k],
-            Rule::WeightedRms => m.weighted_rms(),
+    let distribution = m.distribution();
+    let weighted = m.weighted_rms();
+    let mut values: SmallVec<[f64; INLINE_COLUMNS]> = columns
+        .iter()
+        .map(|c| match c.rule {
+            Rule::Rms(s) => rms(s),
+            Rule::RmsScaled(s, k) => rms(s) * sys.scales[k],
+            Rule::WeightedRms => weighted,
             Rule::PowerMean(k) => power(k).0,
             Rule::PowerRms(k) => power(k).1.max(0.0).sqrt(),
-            Rule::LifeHours(k) => life(sys, k, m),
-            Rule::Liftoff(s, k) => liftoff(m.rms(sys.signal(s)) * sys.scales[k], m.distribution()),
+            Rule::LifeHours(k) => {
+                let a = &sys.actuators[k];
+                life(a, rms(a.force), rms(a.stroke_velocity), distribution)
+            }
+            Rule::Liftoff(s, k) => liftoff(rms(s) * sys.scales[k], distribution),
             Rule::Max(_) | Rule::Min(_) => f64::NAN,
-        });
-    }
+        })
+        .collect();
     for (i, c) in columns.iter().enumerate() {
         let fold = |of: &[usize], f: fn(f64, f64) -> f64, init: f64| {
             of.iter().map(|&j| values[j]).fold(init, f)
@@ -180,19 +216,13 @@ pub fn evaluate_columns(sys: &VehicleSystem, columns: OutputSet, m: &impl Moment
             _ => {}
         }
     }
-    if columns.iter().zip(&values).all(|(c, v)| admissible(c, *v)) {
-        Evaluation::Stable(Outputs { columns, values })
-    } else {
-        Evaluation::Invalid("non-finite output".into())
-    }
+    Outputs::from_values(columns, &values)
 }
 
-/// L10 travel life of actuator `k`, hours.
-fn life(sys: &VehicleSystem, k: usize, m: &impl Moments) -> f64 {
-    let a = &sys.actuators[k];
-    let force = m.rms(sys.signal(a.force));
-    let stroke = m.rms(sys.signal(a.stroke_velocity));
-    let (cubic, speed) = match m.distribution() {
+/// L10 travel life of actuator `a`, hours, from the RMS of its force (N)
+/// and stroke velocity (m/s).
+pub fn life(a: &ActuatorSignals, force: f64, stroke: f64, distribution: Distribution) -> f64 {
+    let (cubic, speed) = match distribution {
         Distribution::Gaussian => (
             gaussian_cubic_mean(a.preload, force),
             gaussian_mean_speed(stroke),

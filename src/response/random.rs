@@ -2,14 +2,14 @@
 //! per-thread state ([`Evaluator`]) and the general dense route.
 
 use super::harmonic::{fill_resolvent_system, harmonic_inputs, harmonic_outputs};
-use super::outputs::{evaluate_columns, Distribution, Evaluation, Moments};
+use super::outputs::{evaluate_columns, life, liftoff, Distribution, Evaluation, Moments, Outputs};
 use crate::covariance::kinematic::KinematicQuarter;
 use crate::covariance::lyapunov::{solve_lyapunov, LyapunovError};
 use crate::covariance::structured::{
     is_hurwitz, solve_blocks, BlockCovariance, Environment, Workspace,
 };
 use crate::linalg::solve_dense_in_place;
-use crate::model::{OutputSet, Vehicle, VehicleSystem};
+use crate::model::{quarter, OutputSet, Vehicle, VehicleSystem};
 use crate::road::{HarmonicRoad, RandomRoad};
 use crate::statespace::Siso;
 use crate::weighting::{wk_filter, wk_response};
@@ -49,6 +49,7 @@ fn quad_fixed<const N: usize>(row: &[f64], p: &[f64]) -> f64 {
 /// Mean and mean square of `p = xᵀ Q x` for zero-mean Gaussian `x` with
 /// covariance `P` (both row-major n×n): `E[p] = tr(QP)`,
 /// `E[p²] = 2 tr((QP)²) + tr(QP)²`.
+#[inline]
 fn quadratic_moments(q: &[f64], p: &[f64], n: usize) -> (f64, f64) {
     if n == 4 {
         return quadratic_moments_fixed::<4>(q, p);
@@ -192,10 +193,12 @@ pub fn outputs_from_covariance(
     low_frequency_deficit: f64,
 ) -> Evaluation {
     let n = vehicle.order();
-    let mut storage = [0.0; MAX_VEHICLE_STATES * MAX_VEHICLE_STATES];
+    // Written (and so zeroed) only when the deficit needs a copy.
+    let mut storage;
     let p = if low_frequency_deficit == 0.0 {
         &p_vv[..n * n]
     } else {
+        storage = [0.0; MAX_VEHICLE_STATES * MAX_VEHICLE_STATES];
         let p = &mut storage[..n * n];
         p.copy_from_slice(&p_vv[..n * n]);
         let mut x_dc = [0.0; MAX_VEHICLE_STATES];
@@ -231,7 +234,40 @@ pub fn outputs_from_covariance(
         stride: vehicle.extended(),
         a_w_rms,
     };
+    if std::ptr::eq(columns, quarter::COLUMNS) && n == 4 {
+        return quarter_columns(vehicle, &moments);
+    }
     evaluate_columns(vehicle, columns, &moments)
+}
+
+/// The quarter car's output set ([`quarter::COLUMNS`]) in straight-line
+/// code: the same arithmetic as [`evaluate_columns`] applies to its rules
+/// (bit for bit, a test checks it), without the rule dispatch, which costs
+/// the hot loop about a fifth of its time.
+pub fn quarter_columns(sys: &VehicleSystem, m: &Covariance) -> Evaluation {
+    let rms: [f64; 5] = std::array::from_fn(|s| m.rms(sys.signal(s)));
+    let (mean, mean_sq) = m.power(sys.power(0));
+    let ratio = rms[1] * sys.scales[0];
+    let a = &sys.actuators[0];
+    let values = [
+        rms[0],
+        m.a_w_rms,
+        rms[1],
+        ratio,
+        rms[2],
+        rms[3],
+        rms[4],
+        mean,
+        mean_sq.max(0.0).sqrt(),
+        life(
+            a,
+            rms[a.force],
+            rms[a.stroke_velocity],
+            Distribution::Gaussian,
+        ),
+        liftoff(ratio, Distribution::Gaussian),
+    ];
+    Outputs::from_values(quarter::COLUMNS, &values)
 }
 
 /// A Gaussian response's covariance as [`Moments`]: `p` (row-major
@@ -255,6 +291,11 @@ impl Moments for Covariance<'_> {
         let (d, e) = (self.dim, self.stride);
         if d == e {
             return quadratic_moments(q, self.p, d);
+        }
+        if d == 4 {
+            // The quarter car's state block, on a small stack array.
+            let block: [f64; 16] = std::array::from_fn(|k| q[(k / 4) * e + k % 4]);
+            return quadratic_moments_fixed::<4>(&block, self.p);
         }
         let mut block = [0.0; MAX_VEHICLE_STATES * MAX_VEHICLE_STATES];
         for i in 0..d {
@@ -353,8 +394,11 @@ impl Evaluator {
         };
         let (_, _, env, deficit) = &self.envs[slot];
         let sys = &self.system;
-        if let Some(why) = random_road_refusal(sys) {
-            return Evaluation::Invalid(why.into());
+        // The structured kernel's own shape check; feedthrough is the
+        // caller's to refuse (a model declaring the quarter car's
+        // structure has none).
+        if sys.order() > MAX_VEHICLE_STATES || sys.inputs != 1 {
+            return Evaluation::Invalid("not a single-input vehicle model".into());
         }
         if !solve_blocks(
             env,
@@ -412,5 +456,49 @@ impl Evaluator {
     /// The vehicle system buffer.
     pub fn system(&self) -> &VehicleSystem {
         &self.system
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The quarter car's straight-line outputs equal the rule-driven ones
+    /// bit for bit, across damping, skyhook, preload and roads.
+    #[test]
+    fn quarter_columns_equal_the_generic_rules() {
+        let mut ev = Evaluator::new();
+        for (i, w) in [2.0, 2.1, 2.6].into_iter().enumerate() {
+            let mut d = crate::bench::paper_design(w);
+            for (r, sky, preload) in [(0.5, 0.0, 0.0), (35.0, 800.0, 500.0), (400.0, 3000.0, 5e3)] {
+                d.actuator.load_resistance = r;
+                d.actuator.skyhook_gain = sky;
+                d.actuator.preload = preload + i as f64;
+                d.vehicle.state_space_into(&d.actuator, ev.system_mut());
+                let road = d.road.random_road().unwrap();
+                let Evaluation::Stable(fast) = ev.random_response(&road, quarter::COLUMNS) else {
+                    panic!("stable");
+                };
+                // The same covariance through the generic rules.
+                let sys = ev.system();
+                let p = &ev.cov.p_vv;
+                let deficit = road.low_frequency_deficit();
+                let m = Covariance {
+                    p,
+                    dim: 4,
+                    stride: 5,
+                    a_w_rms: fast.a_w_rms(),
+                };
+                if deficit == 0.0 {
+                    let Evaluation::Stable(generic) = evaluate_columns(sys, quarter::COLUMNS, &m)
+                    else {
+                        panic!("stable");
+                    };
+                    let bits =
+                        |o: &Outputs| o.values().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(&fast), bits(&generic), "w = {w}, R = {r}");
+                }
+            }
+        }
     }
 }

@@ -1,3 +1,10 @@
+#![allow(
+    // Written as nested index loops to read like the textbook algorithms.
+    clippy::needless_range_loop,
+    // `!(err <= tol)` on purpose: a NaN fails the check.
+    clippy::neg_cmp_op_on_partial_ord,
+    clippy::too_many_arguments
+)]
 //! Independent references shared by `tests/half2dof.rs`, `tests/rig.rs` and
 //! `tests/life_hours.rs`, plus the plumbing that drives the real CLI.
 //!
