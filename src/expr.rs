@@ -1,13 +1,23 @@
 //! The constraint language of `[constraints]`, `--where` and `[schedule]`:
 //! `EXPR OP EXPR` with `OP` one of `<=`, `>=`, `<`, `>` (the strict forms
-//! mean the same on continuous outputs), and `EXPR` arithmetic (`+ - * /`,
+//! mean the same on continuous outputs), `==` or `!=`, and `EXPR` arithmetic (`+ - * /`,
 //! parentheses, unary minus, numbers such as `0.0254` or `1e-3`) over
 //! variable names: output columns (`travel_rms`), grid columns
 //! (`actuator.load_resistance`) or, where a caller provides them, values of
 //! a reference design (`baseline.a_w_rms`).
 //!
 //! Examples: `tire_load_ratio <= 0.333`, `travel_rms * 3 <= 0.0254`,
-//! `power_mean >= 0`, `a_w_rms <= 1.05 * baseline.a_w_rms`.
+//! `power_mean >= 0`, `a_w_rms <= 1.05 * baseline.a_w_rms`,
+//! `actuator.motor_constant == 209.6`, `road.speed != 30`.
+//!
+//! **Equality of floats.** `a == b` holds when
+//! `|a − b| ≤ EQ_RELATIVE_TOLERANCE · max(|a|, |b|)` (1e-9: grid values read
+//! back from a CSV are exact, so this only forgives the rounding of
+//! arithmetic such as `0.1 * 3 == 0.3`); `0 == -0`. `a != b` is its negation.
+//! A missing value (an empty cell) satisfies neither.
+//!
+//! Unknown names are errors that suggest the closest known name
+//! ([`ParseError::suggest`], [`closest_name`]).
 
 use std::fmt;
 
@@ -27,6 +37,39 @@ pub enum Relation {
     AtMost,
     /// `>=` (or `>`)
     AtLeast,
+    /// `==` (within [`EQ_RELATIVE_TOLERANCE`])
+    Equal,
+    /// `!=` (not within [`EQ_RELATIVE_TOLERANCE`])
+    NotEqual,
+}
+
+/// Relative tolerance of `==` and `!=` (see the module docs).
+pub const EQ_RELATIVE_TOLERANCE: f64 = 1e-9;
+
+impl Relation {
+    /// Signed slack of `l OP r`: ≥ 0 when it holds (`r - l` for `<=`), and
+    /// strictly negative when it does not; NaN if a side is NaN.
+    pub fn slack(self, l: f64, r: f64) -> f64 {
+        match self {
+            Relation::AtMost => r - l,
+            Relation::AtLeast => l - r,
+            Relation::Equal | Relation::NotEqual => {
+                let tol = EQ_RELATIVE_TOLERANCE * l.abs().max(r.abs());
+                let d = (l - r).abs();
+                let s = if self == Relation::Equal {
+                    tol - d
+                } else {
+                    d - tol
+                };
+                if s == 0.0 && self == Relation::NotEqual {
+                    // Exactly at the tolerance (e.g. 0 != 0): does not hold.
+                    -f64::MIN_POSITIVE
+                } else {
+                    s
+                }
+            }
+        }
+    }
 }
 
 /// `lhs OP rhs`.
@@ -70,6 +113,77 @@ impl fmt::Display for ParseError {
 }
 
 impl std::error::Error for ParseError {}
+
+impl ParseError {
+    /// The unknown name this error is about, if it is an unknown-name error.
+    pub fn unknown_name(&self) -> Option<&str> {
+        let rest = self.message.strip_prefix("unknown column \"")?;
+        Some(&rest[..rest.find('"')?])
+    }
+
+    /// Adds `did you mean "X"?` for an unknown name, X the closest of
+    /// `candidates` ([`closest_name`]); other errors are returned unchanged.
+    pub fn suggest<'a>(mut self, candidates: impl IntoIterator<Item = &'a str>) -> ParseError {
+        if let Some(best) = self
+            .unknown_name()
+            .and_then(|n| closest_name(n, candidates))
+        {
+            self.message
+                .push_str(&format!(" (did you mean \"{best}\"?)"));
+        }
+        self
+    }
+}
+
+/// Edit distance (Levenshtein, case-insensitive, a transposition of two
+/// neighbours counting as one edit) between `a` and `b`.
+pub fn edit_distance(a: &str, b: &str) -> usize {
+    let a: Vec<char> = a.to_lowercase().chars().collect();
+    let b: Vec<char> = b.to_lowercase().chars().collect();
+    let mut prev2 = vec![0usize; b.len() + 1];
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for i in 1..=a.len() {
+        let mut cur = vec![i; b.len() + 1];
+        for j in 1..=b.len() {
+            let cost = usize::from(a[i - 1] != b[j - 1]);
+            cur[j] = (prev[j] + 1).min(cur[j - 1] + 1).min(prev[j - 1] + cost);
+            if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
+                cur[j] = cur[j].min(prev2[j - 2] + 1);
+            }
+        }
+        prev2 = std::mem::replace(&mut prev, cur);
+    }
+    prev[b.len()]
+}
+
+/// The candidate closest to `name`: the smallest [`edit_distance`], or,
+/// failing a close one, a candidate that contains `name` or that `name`
+/// contains (`power` → `power_mean`); the first in order on ties. `None`
+/// when nothing is within a third of the longer name's length (at least 2).
+pub fn closest_name<'a>(
+    name: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+) -> Option<&'a str> {
+    let mut best: Option<(usize, &'a str)> = None;
+    let mut containing: Option<&'a str> = None;
+    let lower = name.to_lowercase();
+    for c in candidates {
+        if c == name {
+            continue;
+        }
+        let d = edit_distance(name, c);
+        let limit = (name.chars().count().max(c.chars().count()) / 3).max(2);
+        if d <= limit && best.is_none_or(|(bd, _)| d < bd) {
+            best = Some((d, c));
+        }
+        let cl = c.to_lowercase();
+        if containing.is_none() && !lower.is_empty() && (cl.contains(&lower) || lower.contains(&cl))
+        {
+            containing = Some(c);
+        }
+    }
+    best.map(|(_, c)| c).or(containing)
+}
 
 impl Expr {
     /// Parses an expression; `is_known(name)` decides which variables exist.
@@ -148,11 +262,17 @@ impl Constraint {
                 p.pos += 1;
                 Relation::AtLeast
             }
-            _ => {
-                return Err(p.error(
-                    "expected a comparison <=, >=, < or > (e.g. \"tire_load_ratio <= 0.333\")",
-                ))
+            (Some('='), Some('=')) => {
+                p.pos += 2;
+                Relation::Equal
             }
+            (Some('!'), Some('=')) => {
+                p.pos += 2;
+                Relation::NotEqual
+            }
+            _ => return Err(p.error(
+                "expected a comparison <=, >=, <, >, == or != (e.g. \"tire_load_ratio <= 0.333\")",
+            )),
         };
         let rhs = p.expr(&is_known)?;
         p.skip_space();
@@ -171,10 +291,7 @@ impl Constraint {
     /// variable has no value.
     pub fn slack(&self, lookup: &impl Fn(&str) -> Option<f64>) -> f64 {
         let (l, r) = (self.lhs.eval(lookup), self.rhs.eval(lookup));
-        match self.relation {
-            Relation::AtMost => r - l,
-            Relation::AtLeast => l - r,
-        }
+        self.relation.slack(l, r)
     }
 
     /// Whether the constraint holds (false when a value is missing).
@@ -402,11 +519,87 @@ mod tests {
         assert_eq!(e.position, 0);
         let e = Constraint::parse("travel_rms = 1", known).unwrap_err();
         assert!(e.message.contains("expected a comparison"));
+        assert!(e.message.contains("=="));
         assert_eq!(e.position, 11);
         let e = Constraint::parse("travel_rms <= 1 2", known).unwrap_err();
         assert!(e.message.contains("unexpected text"));
         assert!(Constraint::parse("travel_rms <= (1", known).is_err());
         assert!(Constraint::parse("<= 1", known).is_err());
         assert!(Constraint::parse("travel_rms <= 1e", known).is_err());
+    }
+
+    #[test]
+    fn equality_has_a_relative_tolerance() {
+        let c = Constraint::parse("travel_rms == 0.3", known).unwrap();
+        assert_eq!(c.relation, Relation::Equal);
+        let at = |t: f64| move |n: &str| (n == "travel_rms").then_some(t);
+        assert!(c.holds(&at(0.3)));
+        assert!(
+            c.holds(&at(0.1 * 3.0)),
+            "0.1 * 3 rounds to 0.30000000000000004"
+        );
+        assert!(c.holds(&at(0.3 * (1.0 + 0.9e-9))));
+        assert!(!c.holds(&at(0.3 * (1.0 + 1.1e-9))));
+        assert!(!c.holds(&at(0.31)));
+        assert!(!c.holds(&|_| None), "a missing value is not equal");
+        let n = Constraint::parse("travel_rms != 0.3", known).unwrap();
+        assert_eq!(n.relation, Relation::NotEqual);
+        assert!(!n.holds(&at(0.3)));
+        assert!(!n.holds(&at(0.1 * 3.0)));
+        assert!(n.holds(&at(0.31)));
+        assert!(!n.holds(&|_| None), "a missing value is not unequal either");
+        let z = Constraint::parse("travel_rms == 0", known).unwrap();
+        assert!(z.holds(&at(0.0)) && z.holds(&at(-0.0)));
+        assert!(!z.holds(&at(1e-300)), "zero is equal only to zero");
+        let nz = Constraint::parse("travel_rms != 0", known).unwrap();
+        assert!(!nz.holds(&at(0.0)) && !nz.holds(&at(-0.0)));
+        assert!(nz.holds(&at(1e-300)));
+        assert!(Constraint::parse("travel_rms = = 1", known).is_err());
+        assert!(Constraint::parse("travel_rms ! 1", known).is_err());
+    }
+
+    #[test]
+    fn unknown_names_suggest_the_closest() {
+        let names = [
+            "travel_rms",
+            "power_mean",
+            "a_w_rms",
+            "actuator.load_resistance",
+        ];
+        let e = Constraint::parse("travel_rmss <= 1", known)
+            .unwrap_err()
+            .suggest(names);
+        assert!(
+            e.message.ends_with("(did you mean \"travel_rms\"?)"),
+            "{}",
+            e.message
+        );
+        let e = Constraint::parse("powr_mean >= 0", known)
+            .unwrap_err()
+            .suggest(names);
+        assert!(
+            e.message.contains("did you mean \"power_mean\""),
+            "{}",
+            e.message
+        );
+        let e = Constraint::parse("power >= 0", known)
+            .unwrap_err()
+            .suggest(names);
+        assert!(
+            e.message.contains("did you mean \"power_mean\""),
+            "{}",
+            e.message
+        );
+        let e = Constraint::parse("zzzzzzzz >= 0", known)
+            .unwrap_err()
+            .suggest(names);
+        assert!(!e.message.contains("did you mean"), "{}", e.message);
+        assert_eq!(
+            closest_name("actuator.load_resistence", names),
+            Some("actuator.load_resistance")
+        );
+        assert_eq!(closest_name("a_wrms", names), Some("a_w_rms"));
+        assert_eq!(edit_distance("ab", "ba"), 1);
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
     }
 }

@@ -6,7 +6,6 @@ use super::spec::{
 
 use crate::bandlimited::BandQuadrature;
 use crate::design::Design;
-use crate::expr::Relation;
 use crate::optim::{self, axis_simplex};
 use crate::response::{Evaluation, Outputs};
 
@@ -239,10 +238,7 @@ impl<'a> BandProblem<'a> {
         };
         for c in &self.spec.constraints {
             let (l, rr) = (c.lhs.eval(&look), c.rhs.eval(&look));
-            s.slack.push(match c.relation {
-                Relation::AtMost => rr - l,
-                Relation::AtLeast => l - rr,
-            });
+            s.slack.push(c.relation.slack(l, rr));
             s.size.push(l.abs() + rr.abs());
             s.lhs.push(l);
             s.rhs.push(rr);

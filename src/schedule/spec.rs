@@ -1,7 +1,7 @@
 //! The `[schedule]` section: constants, errors, the validated spec.
 
 use crate::design::{Design, RoadLevel, RoadSpec};
-use crate::expr::{Constraint, Expr};
+use crate::expr::{Constraint, Expr, Relation};
 use crate::output::push_f64;
 use crate::response::OUTPUT_NAMES;
 use crate::road::iso8608_gq_n0;
@@ -414,12 +414,19 @@ impl ScheduleSpec {
                                 format!("constraint {}: expected a string, found {c}", i + 1),
                             )
                         })?;
-                        Constraint::parse(text, is_known).map_err(|e| {
+                        let c = Constraint::parse(text, is_known).map_err(|e| {
                             cx.error(
                                 "schedule.constraints",
                                 format!("constraint {}: {e}; expected {}", i + 1, known_names()),
                             )
-                        })
+                        })?;
+                        if matches!(c.relation, Relation::Equal | Relation::NotEqual) {
+                            return Err(cx.error(
+                                "schedule.constraints",
+                                format!("constraint {}: a schedule's constraints bound a continuous R: use <=, >=, < or >, not == or !=", i + 1),
+                            ));
+                        }
+                        Ok(c)
                     })
                     .collect::<Result<Vec<Constraint>, StudyError>>()?
             }
