@@ -60,9 +60,40 @@ enum Command {
         /// Keep only rows satisfying a constraint, e.g. "tire_load_ratio <= 0.333" (repeatable: all must hold).
         #[arg(long = "where", value_name = "EXPR")]
         where_: Vec<String>,
+        /// One front per value of these columns (repeat, or separate with commas).
+        #[arg(long, value_name = "COL", value_delimiter = ',')]
+        by: Vec<String>,
         /// Output CSV; the picture is written beside it with extension .svg.
         #[arg(long)]
         out: PathBuf,
+    },
+    /// Draw any view of a results CSV as an SVG (e.g. power_mean vs R per k_a).
+    Plot {
+        /// Input CSV (e.g. DIR/points.csv or DIR/designs.csv).
+        points: PathBuf,
+        /// Column on the horizontal axis.
+        #[arg(long)]
+        x: String,
+        /// Column on the vertical axis.
+        #[arg(long)]
+        y: String,
+        /// Shade the markers by this column.
+        #[arg(long, value_name = "COL")]
+        color: Option<String>,
+        /// One line per value of this column.
+        #[arg(long, value_name = "COL")]
+        by: Option<String>,
+        /// Keep only rows satisfying a constraint (repeatable: all must hold).
+        #[arg(long = "where", value_name = "EXPR")]
+        where_: Vec<String>,
+        /// Output SVG file.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Write DIR/report.html: the study, summary, warnings, figures and tables of a result directory.
+    Report {
+        /// A directory written by run, merge or schedule.
+        dir: PathBuf,
     },
     /// Per-frequency-band load-resistance schedule from the study's [schedule]: DIR/schedule.csv and .svg.
     Schedule {
@@ -151,6 +182,7 @@ fn main() -> ExitCode {
             min,
             max,
             where_,
+            by,
             out,
         } => {
             // Objectives in command-line order, whichever flag gave them.
@@ -177,8 +209,45 @@ fn main() -> ExitCode {
             let objectives: Vec<(String, Sense)> =
                 objectives.into_iter().map(|(_, c, s)| (c, s)).collect();
             refuse_overwriting_input(&points, &out).and_then(|()| {
-                pareto_command(&points, &objectives, &where_, &out)
+                if by.is_empty() {
+                    pareto_command(&points, &objectives, &where_, &out)
+                        .map(|summary| eprintln!("{summary}"))
+                } else {
+                    regenopt::grouped::grouped_pareto_command(
+                        &points,
+                        &objectives,
+                        &where_,
+                        &by,
+                        &out,
+                    )
                     .map(|summary| eprintln!("{summary}"))
+                }
+            })
+        }
+        Command::Plot {
+            points,
+            x,
+            y,
+            color,
+            by,
+            where_,
+            out,
+        } => {
+            let req = regenopt::figures::PlotRequest {
+                x,
+                y,
+                color,
+                by,
+                wheres: where_,
+            };
+            regenopt::figures::plot_command(&points, &req, &out).map(|line| eprintln!("{line}"))
+        }
+        Command::Report { dir } => {
+            regenopt::report::report_command(&dir).map(|(path, warnings)| {
+                for w in &warnings {
+                    eprintln!("{w}");
+                }
+                eprintln!("report -> {}", path.display());
             })
         }
         Command::Schedule { study, out } => schedule(&study, &out),
@@ -212,7 +281,8 @@ fn main() -> ExitCode {
                     eprintln!("{front}");
                 }
             })
-            .map_err(|e| e.to_string()),
+            .map_err(|e| e.to_string())
+            .and_then(|()| print_lines(regenopt::postrun::after_merge(&dirs, &out))),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -248,7 +318,7 @@ fn usage_error(e: clap::Error) -> ExitCode {
     if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
         let _ = writeln!(
             std::io::stderr(),
-            "error: a subcommand is required: run, pareto, schedule, merge or bench (see regenopt --help)"
+            "error: a subcommand is required: run, pareto, plot, report, schedule, merge or bench (see regenopt --help)"
         );
         return ExitCode::from(2);
     }
@@ -347,6 +417,18 @@ fn run(
     if let Some(front) = &report.pareto {
         eprintln!("{front}");
     }
+    print_lines(regenopt::postrun::after_run(
+        out,
+        Some(&study),
+        shard.1 == 1,
+    ))
+}
+
+/// Prints the lines of a post-run step on stderr.
+fn print_lines(lines: Result<Vec<String>, String>) -> Result<(), String> {
+    for line in lines? {
+        eprintln!("{line}");
+    }
     Ok(())
 }
 
@@ -362,7 +444,7 @@ fn schedule(study_path: &Path, out: &Path) -> Result<(), String> {
         report.csv.display(),
         report.svg.display()
     );
-    Ok(())
+    print_lines(regenopt::postrun::after_schedule(out, &report.schedule))
 }
 
 /// Prints the benchmark table (markdown, to paste into an issue).

@@ -215,6 +215,13 @@ pub fn run_study_with(
     progress: impl FnMut(usize) + Send,
 ) -> Result<RunReport, RunError> {
     let selection = Selection::from_study(study).map_err(|e| RunError(e.to_string()))?;
+    let conditions =
+        crate::conditions::Conditions::from_study(study).map_err(|e| RunError(e.to_string()))?;
+    if refine > 0 && selection.as_ref().is_some_and(|s| s.input != "points.csv") {
+        return Err(RunError(
+            "--refine refines grid points: this front is over designs.csv ([conditions])".into(),
+        ));
+    }
     if refine > 0 {
         if selection.is_none() {
             return Err(RunError(format!(
@@ -235,9 +242,17 @@ pub fn run_study_with(
     }
     let mut lock = lock_run_dir(dir, settings.resume)?;
     let mut report = run_points(study, dir, settings, &mut lock, progress)?;
+    let whole = settings.shard.1 == 1;
+    crate::conditions::finish(dir, conditions.as_ref(), whole).map_err(RunError)?;
     if let Some(sel) = &selection {
-        let refine = (refine > 0).then_some((study, refine));
-        report.pareto = Some(run_front(dir, sel, &study.name, refine).map_err(RunError)?);
+        if whole || sel.input == "points.csv" {
+            let refine = (refine > 0).then_some((study, refine));
+            report.pareto = Some(run_front(dir, sel, &study.name, refine).map_err(RunError)?);
+        } else {
+            // A shard has part of each design's conditions: only the
+            // selection, for merge.
+            crate::pareto::write_selection(dir, sel).map_err(RunError)?;
+        }
     }
     Ok(report)
 }
@@ -456,9 +471,11 @@ pub fn merge_with_front(dirs: &[PathBuf], out: &Path) -> Result<MergeReport, Run
     }
     let shard_dirs: Vec<PathBuf> = shards.iter().map(|(_, d)| d.clone()).collect();
     let selection = shard_selection(&shard_dirs).map_err(RunError)?;
+    let conditions = crate::conditions::shard_conditions(&shard_dirs).map_err(RunError)?;
     let header = header.expect("at least one shard");
     let _out_lock = prepare_merge_output(out, &first)?;
     let rows = write_merged(&shards, &first, &header, out)?;
+    crate::conditions::finish(out, conditions.as_ref(), true).map_err(RunError)?;
     let pareto = match &selection {
         Some(sel) => Some(run_front(out, sel, &first.study, None).map_err(RunError)?),
         None => None,

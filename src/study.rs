@@ -97,6 +97,8 @@ struct StudyFile {
     constraints: Option<toml::Table>,
     #[serde(default)]
     schedule: Option<toml::Table>,
+    #[serde(default)]
+    conditions: Option<toml::Table>,
 }
 
 #[derive(Deserialize)]
@@ -207,6 +209,9 @@ pub struct Sections {
     pub objectives: Option<toml::Table>,
     pub constraints: Option<toml::Table>,
     pub schedule: Option<toml::Table>,
+    /// `[conditions]`: grid axes that are operating conditions
+    /// (validated by `crate::conditions`).
+    pub conditions: Option<toml::Table>,
 }
 
 impl Study {
@@ -255,6 +260,7 @@ impl Study {
                 objectives: raw.objectives,
                 constraints: raw.constraints,
                 schedule: raw.schedule,
+                conditions: raw.conditions,
             },
             file: file.to_string(),
             source: text.to_string(),

@@ -71,21 +71,26 @@ pub fn run_front(
     title: &str,
     refine: Option<(&Study, usize)>,
 ) -> Result<FrontSummary, String> {
-    let points = dir.join("points.csv");
+    let points = dir.join(&selection.input);
     let mut result = front_of_csv(&points, selection, &FrontOptions::default())?;
     let mut stats = None;
     if let Some((study, k)) = refine {
         let refinements = refine_front(study, selection, &result, k);
         stats = Some(apply_refinements(&mut result, selection, &refinements));
     }
-    let toml_path = dir.join(SELECTION_FILE);
-    write_atomic(&toml_path, selection.to_toml().as_bytes())
-        .map_err(|e| format!("{}: {e}", toml_path.display()))?;
+    write_selection(dir, selection)?;
     let files = write_front(&result, selection, &dir.join("pareto.csv"), title)?;
     let mut summary = FrontSummary::new(&result, selection);
     summary.files = files;
     summary.refine = stats;
     Ok(summary)
+}
+
+/// Writes `DIR/pareto.toml` (the selection) atomically.
+pub fn write_selection(dir: &Path, selection: &Selection) -> Result<(), String> {
+    let toml_path = dir.join(SELECTION_FILE);
+    write_atomic(&toml_path, selection.to_toml().as_bytes())
+        .map_err(|e| format!("{}: {e}", toml_path.display()))
 }
 
 /// The selection the shard directories share (their `pareto.toml`), if

@@ -53,7 +53,7 @@ pub use self::command::*;
 pub use self::front_csv::*;
 pub use self::nondominated::*;
 pub use self::objective::*;
-pub use self::plot::front_svg;
+pub use self::plot::{column_label, column_unit, front_svg};
 pub use self::refine::*;
 pub use self::selection::*;
 pub use self::summary::*;

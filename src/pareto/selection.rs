@@ -25,7 +25,14 @@ pub struct Selection {
     pub baseline: Option<Vec<(String, f64)>>,
     /// Design-variable columns, shown in summaries.
     pub design_columns: Vec<String>,
+    /// The file of the run directory the front is taken from:
+    /// `points.csv`, or `designs.csv` when the objectives and constraints
+    /// name its aggregated columns (a study with `[conditions]`).
+    pub input: String,
 }
+
+/// [`Selection::input`] of a front over grid points.
+pub const POINTS_INPUT: &str = "points.csv";
 
 /// The file `regenopt run` writes beside `pareto.csv` so that `merge` can
 /// take the same front without the study file.
@@ -56,7 +63,25 @@ impl Selection {
             return Ok(None);
         };
         let grid: Vec<&str> = study.axes.iter().map(|a| a.key.as_str()).collect();
-        let is_column = |name: &str| OUTPUT_NAMES.contains(&name) || grid.contains(&name);
+        // With [conditions], designs.csv's aggregated columns too.
+        let conditions = crate::conditions::Conditions::from_study(study)?;
+        let designs_header: Vec<String> = conditions
+            .as_ref()
+            .map(|c| c.designs_header(&crate::output::points_header(study)))
+            .unwrap_or_default();
+        let is_column = |name: &str| {
+            OUTPUT_NAMES.contains(&name)
+                || grid.contains(&name)
+                || designs_header.iter().any(|h| h == name)
+        };
+        let all_columns = || -> Vec<String> {
+            OUTPUT_NAMES
+                .iter()
+                .chain(&grid)
+                .map(|s| s.to_string())
+                .chain(designs_header.iter().cloned())
+                .collect()
+        };
         let columns_hint = || {
             let mut all: Vec<&str> = OUTPUT_NAMES.to_vec();
             all.extend(&grid);
@@ -75,8 +100,9 @@ impl Selection {
                 return Err(cx.error(
                     &key,
                     format!(
-                        "unknown column \"{column}\": expected an output or grid column ({})",
-                        columns_hint()
+                        "unknown column \"{column}\": expected an output or grid column ({}){}",
+                        columns_hint(),
+                        did_you_mean(column, &all_columns())
                     ),
                 ));
             }
@@ -151,19 +177,43 @@ impl Selection {
                         ),
                     ));
                 };
-                let constraint = parse_constraint(text, &is_column, baseline.as_deref())
-                    .map_err(|m| cx.error(&key, m))?;
+                let constraint =
+                    parse_constraint(text, &is_column, &all_columns(), baseline.as_deref())
+                        .map_err(|m| cx.error(&key, m))?;
                 constraints.push(NamedConstraint {
                     name: name.clone(),
                     constraint,
                 });
             }
         }
+        let input = crate::conditions::front_input(
+            &cx,
+            &designs_header,
+            &objs
+                .iter()
+                .map(|o| (format!("objectives.{}", o.column), vec![o.column.as_str()]))
+                .chain(constraints.iter().map(|c| {
+                    let vars = c.constraint.variables();
+                    let vars = vars
+                        .into_iter()
+                        .filter(|v| !v.starts_with("baseline."))
+                        .collect();
+                    (format!("constraints.{}", c.name), vars)
+                }))
+                .collect::<Vec<_>>(),
+        )?;
+        let design_columns = match &conditions {
+            Some(c) if input != POINTS_INPUT => {
+                c.design_axes().iter().map(|s| s.to_string()).collect()
+            }
+            _ => grid.iter().map(|s| s.to_string()).collect(),
+        };
         Ok(Some(Selection {
             objectives: objs,
             constraints,
             baseline,
-            design_columns: grid.iter().map(|s| s.to_string()).collect(),
+            design_columns,
+            input,
         }))
     }
 
@@ -186,7 +236,8 @@ impl Selection {
             };
             if !is_column(column) {
                 return Err(format!(
-                    "{flag} {column}: unknown column \"{column}\" (columns: {})",
+                    "{flag} {column}: unknown column \"{column}\"{} (columns: {})",
+                    did_you_mean(column, header),
                     header.join(", ")
                 ));
             }
@@ -202,8 +253,8 @@ impl Selection {
         }
         let mut constraints = Vec::new();
         for (i, text) in wheres.iter().enumerate() {
-            let constraint =
-                parse_constraint(text, &is_column, None).map_err(|m| format!("--where: {m}"))?;
+            let constraint = parse_constraint(text, &is_column, header, None)
+                .map_err(|m| format!("--where: {m}"))?;
             constraints.push(NamedConstraint {
                 name: format!("where{}", i + 1),
                 constraint,
@@ -225,6 +276,7 @@ impl Selection {
             constraints,
             baseline: None,
             design_columns,
+            input: POINTS_INPUT.into(),
         })
     }
 
@@ -240,6 +292,9 @@ impl Selection {
                     .collect(),
             ),
         );
+        if self.input != POINTS_INPUT {
+            t.insert("input".into(), self.input.clone().into());
+        }
         let mut o = toml::Table::new();
         for obj in &self.objectives {
             o.insert(obj.column.clone(), obj.sense.as_str().into());
@@ -303,7 +358,7 @@ impl Selection {
         };
         let mut constraints = Vec::new();
         for (name, text) in strings("constraints")? {
-            let constraint = parse_constraint(&text, &|_| true, baseline.as_deref())
+            let constraint = parse_constraint(&text, &|_| true, &[], baseline.as_deref())
                 .map_err(|m| bad(&format!("constraints.{name}: {m}")))?;
             constraints.push(NamedConstraint { name, constraint });
         }
@@ -318,11 +373,17 @@ impl Selection {
                 .collect::<Result<Vec<_>, _>>()?,
             _ => Vec::new(),
         };
+        let input = match t.get("input") {
+            None => POINTS_INPUT.to_string(),
+            Some(toml::Value::String(s)) => s.clone(),
+            Some(_) => return Err(bad("input is not a string")),
+        };
         Ok(Selection {
             objectives,
             constraints,
             baseline,
             design_columns,
+            input,
         })
     }
 
@@ -341,6 +402,7 @@ impl Selection {
 fn parse_constraint(
     text: &str,
     is_column: &dyn Fn(&str) -> bool,
+    candidates: &[String],
     baseline: Option<&[(String, f64)]>,
 ) -> Result<Constraint, String> {
     let known = |name: &str| match name.strip_prefix("baseline.") {
@@ -350,6 +412,11 @@ fn parse_constraint(
         _ => is_column(name),
     };
     Constraint::parse(text, known).map_err(|e| {
+        let mut names: Vec<String> = candidates.to_vec();
+        if let Some(b) = baseline {
+            names.extend(b.iter().map(|(n, _)| format!("baseline.{n}")));
+        }
+        let e = e.suggest(names.iter().map(String::as_str));
         let mut m = e.to_string();
         if e.message.contains("unknown column \"baseline.") {
             m.push_str(if baseline.is_none() {
@@ -360,4 +427,11 @@ fn parse_constraint(
         }
         m
     })
+}
+
+/// ` (did you mean "X"?)` for the closest of `candidates`, or nothing.
+pub fn did_you_mean(name: &str, candidates: &[String]) -> String {
+    crate::expr::closest_name(name, candidates.iter().map(String::as_str))
+        .map(|c| format!(" (did you mean \"{c}\"?)"))
+        .unwrap_or_default()
 }
