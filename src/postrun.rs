@@ -37,9 +37,15 @@ pub fn after_run(dir: &Path, study: Option<&Study>, whole: bool) -> Result<Vec<S
             run.path(DESIGNS_FILE).display()
         ));
     }
-    let title = study
-        .map(|s| s.name.clone())
-        .unwrap_or_else(|| dir.display().to_string());
+    // The study's name as run.toml records it: the same for a run and a
+    // merge of its shards.
+    let title = run
+        .manifest
+        .as_deref()
+        .and_then(|t| t.parse::<toml::Table>().ok())
+        .and_then(|t| t.get("study")?.as_str().map(str::to_string))
+        .or_else(|| study.map(|s| s.name.clone()))
+        .unwrap_or_default();
     if let Some(fig) = crate::figures::overview(&run, &title)? {
         let path = dir.join(OVERVIEW_FILE);
         write(&path, fig.render().as_bytes())?;
