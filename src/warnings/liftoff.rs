@@ -5,9 +5,10 @@
 //! the file has it (`liftoff_probability_max`, or `tire_load_ratio_max`,
 //! in `designs.csv`: the worst condition).
 //!
-//! Flagged above [`LIFTOFF_THRESHOLD`] = 10⁻³, i.e. `tire_load_ratio`
-//! above 0.324 (the usual road-holding limit 1/3 is P = 1.35·10⁻³): the
-//! tire leaves the road more than 0.1 % of the time. Checked over the
+//! Flagged above [`LIFTOFF_THRESHOLD`] = 1.35·10⁻³ = Φ(−3), the usual
+//! road-holding limit `tire_load_ratio ≤ 1/3` (the dynamic load stays
+//! within 3σ of the static load): the tire leaves the road more than
+//! 0.135 % of the time, so a design that meets that limit is never flagged. Checked over the
 //! Pareto front when there is one (the designs one would build), else over
 //! every stable row.
 
@@ -16,8 +17,9 @@ use crate::figures::number;
 use crate::rundir::RunDir;
 use crate::table::{stream, Layout};
 
-/// Probability of lift-off above which a design is flagged.
-pub const LIFTOFF_THRESHOLD: f64 = 1e-3;
+/// Probability of lift-off above which a design is flagged: Φ(−3)
+/// rounded up, i.e. `tire_load_ratio` > 1/3 (0.33337).
+pub const LIFTOFF_THRESHOLD: f64 = 1.35e-3;
 
 /// `erfc(x)` with fractional error below 1.2·10⁻⁷ everywhere (the
 /// Chebyshev fit of Numerical Recipes, `erfcc`).
