@@ -102,11 +102,15 @@ fn designs_are_duty_weighted_means_and_maxima_in_design_grid_order() {
         "35.0" => 0.7,
         _ => panic!("{s}"),
     };
-    let w_level = |g: &str| match g.parse::<f64>().unwrap() {
-        x if x == 64e-6 => 0.25,
-        x if x == 256e-6 => 0.5,
-        x if x == 1024e-6 => 0.25,
-        _ => panic!("{g}"),
+    let w_level = |g: &str| {
+        let x: f64 = g.parse().unwrap();
+        if x == 64e-6 || x == 1024e-6 {
+            0.25
+        } else if x == 256e-6 {
+            0.5
+        } else {
+            panic!("{g}")
+        }
     };
     let (sp, gq) = (col(&ph, "road.speed"), col(&ph, "road.gq_n0"));
     for (d, drow) in designs.iter().zip(&drows) {
