@@ -90,7 +90,7 @@ fn a_second_process_is_refused_and_a_killed_holder_does_not_block_resume() {
         &read(&reference.join("points.csv")),
         "resumed points.csv",
     );
-    assert_eq!(entries(&dir), ["points.csv", "run.toml"]);
+    assert_eq!(entries(&dir), RUN_FILES);
 }
 
 /// Two complete shards of the small study and the unsharded reference.
@@ -182,7 +182,7 @@ fn merge_verifies_every_shard_before_writing_anything() {
     let out = s.tmp.path().join("merged");
     assert_success(&merge(&s.dirs, &out), "merge of intact shards");
     assert_same_bytes(&read(&out.join("points.csv")), &s.reference, "merged");
-    assert_eq!(entries(&out), ["points.csv", "run.toml"]);
+    assert_eq!(entries(&out), RUN_FILES);
 }
 
 #[test]
@@ -194,7 +194,7 @@ fn a_merge_interrupted_before_its_rename_can_be_redone() {
     std::fs::rename(out.join("points.csv"), out.join("points.csv.partial")).unwrap();
     assert_success(&merge(&s.dirs, &out), "merge redone");
     assert_same_bytes(&read(&out.join("points.csv")), &s.reference, "redone merge");
-    assert_eq!(entries(&out), ["points.csv", "run.toml"]);
+    assert_eq!(entries(&out), RUN_FILES);
     // A finished merge is not overwritten.
     let before = snapshot(&out);
     assert_refused(&merge(&s.dirs, &out), "merge over a finished one");

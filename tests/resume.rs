@@ -65,7 +65,7 @@ fn reference_of(text: &str) -> Reference {
     let o = run(&study, &a, &["--threads", "2"]);
     let took = t.elapsed();
     assert_success(&o, "reference run");
-    assert_eq!(entries(&a), ["points.csv", "run.toml"]);
+    assert_eq!(entries(&a), RUN_FILES);
     Reference {
         bytes: read(&a.join("points.csv")),
         took,
@@ -151,8 +151,8 @@ fn resume_and_check(study: &Path, dir: &Path, threads: &str, reference: &[u8], w
     assert_success(&o, &format!("{what}: --resume"));
     assert_eq!(
         entries(dir),
-        ["points.csv", "run.toml"],
-        "{what}: after --resume the directory should hold exactly points.csv and run.toml (no points.csv.partial)"
+        RUN_FILES,
+        "{what}: after --resume the directory should hold exactly the files of a finished run (no points.csv.partial)"
     );
     assert_same_bytes(
         &read(&dir.join("points.csv")),
@@ -384,7 +384,7 @@ fn points_csv_is_never_half_written() {
         polls_with_data >= 1,
         "no poll saw committed rows in points.csv.partial while the run was in progress"
     );
-    assert_eq!(entries(&dir), ["points.csv", "run.toml"]);
+    assert_eq!(entries(&dir), RUN_FILES);
     assert_same_bytes(&read(&points), reference, "points.csv after the run");
 }
 
@@ -614,7 +614,7 @@ fn kill_before_run_toml_existed_leaves_nothing_to_resume() {
     // Run again without --resume: the stale partial is no obstacle and is
     // replaced; the result is the uninterrupted run's.
     assert_success(&run(&study, &dir, &["--threads", "2"]), "run again");
-    assert_eq!(entries(&dir), ["points.csv", "run.toml"]);
+    assert_eq!(entries(&dir), RUN_FILES);
     assert_same_bytes(
         &read(&dir.join("points.csv")),
         &small_reference().bytes,

@@ -110,7 +110,7 @@ fn check_split(n: usize) {
         let what = format!("shard {}/{n}", i + 1);
         assert_eq!(
             entries(dir),
-            ["points.csv", "run.toml"],
+            SHARD_FILES,
             "{what}: files of the shard directory"
         );
         let bytes = read(&dir.join("points.csv"));
@@ -152,7 +152,7 @@ fn check_split(n: usize) {
     assert_success(&o, &format!("merge of {n} shards"));
     assert_eq!(
         entries(&out),
-        ["points.csv", "run.toml"],
+        RUN_FILES,
         "N = {n}: files of the merged directory"
     );
     assert_same_bytes(

@@ -119,7 +119,7 @@ pub struct Panel {
 }
 
 /// Most characters of a legend entry (longer ones are shortened with …).
-const LEGEND_CHARS: usize = 22;
+const LEGEND_CHARS: usize = 40;
 
 fn fit(text: &str, n: usize) -> String {
     if text.chars().count() <= n {
@@ -145,7 +145,7 @@ const LEFT: f64 = 78.0;
 const BOTTOM: f64 = 46.0;
 const TOP: f64 = 30.0;
 const RIGHT: f64 = 18.0;
-const LEGEND: f64 = 150.0;
+const LEGEND: f64 = 110.0;
 const SCALE: f64 = 70.0;
 
 fn esc(s: &str) -> String {
@@ -403,8 +403,24 @@ fn filled_dot(svg: &mut String, x: f64, y: f64, color: &str, opacity: f64) {
 
 impl Panel {
     fn legend_width(&self) -> f64 {
+        let chars = self
+            .series
+            .iter()
+            .map(|s| s.name.chars().count())
+            .chain(self.limits.iter().map(|l| l.label.chars().count()))
+            .chain(std::iter::once(
+                self.legend_title.chars().count().saturating_sub(4),
+            ))
+            .max()
+            .unwrap_or(0)
+            .min(LEGEND_CHARS);
         let named = self.series.iter().any(|s| !s.name.is_empty()) || !self.limits.is_empty();
-        (if named { LEGEND } else { 0.0 })
+        let legend = if named {
+            LEGEND.max(40.0 + 6.2 * chars as f64)
+        } else {
+            0.0
+        };
+        legend
             + if self.color_scale.is_some() {
                 SCALE
             } else {

@@ -41,6 +41,7 @@
 mod bench;
 mod command;
 mod front_csv;
+mod limits;
 mod nondominated;
 mod objective;
 mod plot;
@@ -51,6 +52,7 @@ mod summary;
 pub use self::bench::*;
 pub use self::command::*;
 pub use self::front_csv::*;
+pub use self::limits::*;
 pub use self::nondominated::*;
 pub use self::objective::*;
 pub use self::plot::{column_label, column_unit, front_svg};

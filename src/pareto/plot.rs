@@ -66,6 +66,10 @@ struct Panel {
     background: Vec<(f64, f64)>,
     baseline: Option<(f64, f64)>,
     thinned: usize,
+    /// Constraint limits on x (vertical lines) and y (horizontal): value
+    /// and the constraint's text.
+    x_limits: Vec<(f64, String)>,
+    y_limits: Vec<(f64, String)>,
 }
 
 fn viridis(t: f64) -> RGBColor {
@@ -115,6 +119,35 @@ fn padded((lo, hi): (f64, f64)) -> std::ops::Range<f64> {
     let pad = (0.05 * (hi - lo)).max(1e-9 * scale);
     let pad = if pad > 0.0 { pad } else { 1e-12 };
     (lo - pad)..(hi + pad)
+}
+
+/// Tick labels for an axis spanning `r`: as many digits as its tick step
+/// needs, so that neighbouring ticks never get the same label.
+fn tick_format(r: &std::ops::Range<f64>) -> impl Fn(f64) -> String {
+    let step = (r.end - r.start) / 10.0;
+    let scale = r.start.abs().max(r.end.abs());
+    let step_exp = if step > 0.0 && step.is_finite() {
+        step.log10().floor() as i32
+    } else {
+        0
+    };
+    let scale_exp = if scale > 0.0 && scale.is_finite() {
+        scale.log10().floor() as i32
+    } else {
+        0
+    };
+    move |v: f64| {
+        if v == 0.0 || !v.is_finite() {
+            return format!("{v}");
+        }
+        if (-3..5).contains(&scale_exp) {
+            let decimals = (-step_exp).max(0) as usize;
+            format!("{v:.decimals$}")
+        } else {
+            let digits = (scale_exp - step_exp).clamp(0, 15) as usize;
+            format!("{v:.digits$e}")
+        }
+    }
 }
 
 /// Largest magnitude a plot axis shows (a quarter of f64::MAX, so that
@@ -185,7 +218,19 @@ fn panels(result: &FrontResult, selection: &Selection) -> Vec<Panel> {
             let baseline = selection
                 .baseline_value(objs[0])
                 .zip(selection.baseline_value(&y));
+            let limits_on = |col: &str| -> Vec<(f64, String)> {
+                selection
+                    .constraints
+                    .iter()
+                    .filter_map(|nc| {
+                        let (c, v) = super::limits::simple_limit(&nc.constraint, selection)?;
+                        (c == col && v.is_finite()).then(|| (v, nc.constraint.text.clone()))
+                    })
+                    .collect()
+            };
             Panel {
+                x_limits: limits_on(objs[0]),
+                y_limits: limits_on(&y),
                 x: objs[0].to_string(),
                 y,
                 colour,
@@ -204,18 +249,10 @@ fn draw_panel(area: &Area<'_>, p: &Panel) -> Result<(), String> {
     let err = |e: DrawingAreaErrorKind<_>| format!("drawing pareto.svg: {e}");
     let (w, _) = area.dim_in_pixel();
     let (chart_area, bar_area) = area.split_horizontally(w.saturating_sub(110));
-    let xs = p
-        .front
-        .iter()
-        .map(|f| f.0)
-        .chain(p.background.iter().map(|b| b.0))
-        .chain(p.baseline.map(|b| b.0));
-    let ys = p
-        .front
-        .iter()
-        .map(|f| f.1)
-        .chain(p.background.iter().map(|b| b.1))
-        .chain(p.baseline.map(|b| b.1));
+    // Zoomed to the front (and the baseline): the feasible rows behind it
+    // are drawn where they fall inside.
+    let xs = p.front.iter().map(|f| f.0).chain(p.baseline.map(|b| b.0));
+    let ys = p.front.iter().map(|f| f.1).chain(p.baseline.map(|b| b.1));
     let xr = padded(range_of(xs).unwrap_or((0.0, 1.0)));
     let yr = padded(range_of(ys).unwrap_or((0.0, 1.0)));
     let legend_at = emptiest_corner(p, &xr, &yr);
@@ -229,15 +266,17 @@ fn draw_panel(area: &Area<'_>, p: &Panel) -> Result<(), String> {
         .caption(caption, ("sans-serif", 16))
         .x_label_area_size(48)
         .y_label_area_size(78)
-        .build_cartesian_2d(xr, yr)
+        .build_cartesian_2d(xr.clone(), yr.clone())
         .map_err(err)?;
-    let fmt = |v: &f64| short(*v);
+    let (fx, fy) = (tick_format(&xr), tick_format(&yr));
+    let xfmt = |v: &f64| fx(*v);
+    let yfmt = |v: &f64| fy(*v);
     chart
         .configure_mesh()
         .x_desc(column_label(&p.x))
         .y_desc(column_label(&p.y))
-        .x_label_formatter(&fmt)
-        .y_label_formatter(&fmt)
+        .x_label_formatter(&xfmt)
+        .y_label_formatter(&yfmt)
         .axis_desc_style(("sans-serif", 14))
         .label_style(("sans-serif", 12))
         .max_light_lines(2)
@@ -251,6 +290,7 @@ fn draw_panel(area: &Area<'_>, p: &Panel) -> Result<(), String> {
             .draw_series(
                 p.background
                     .iter()
+                    .filter(|(x, y)| xr.contains(x) && yr.contains(y))
                     .map(|&(x, y)| Circle::new((x, y), 1, grey.filled())),
             )
             .map_err(err)?
@@ -297,13 +337,41 @@ fn draw_panel(area: &Area<'_>, p: &Panel) -> Result<(), String> {
             .map_err(err)?
             .label("baseline design")
             .legend(|(x, y)| Cross::new((x, y), 5, RED.stroke_width(2)));
-        chart
-            .draw_series(std::iter::once(Text::new(
-                "baseline",
-                (bx, by),
-                ("sans-serif", 12).into_font().color(&RED),
-            )))
-            .map_err(err)?;
+    }
+    // Constraint limits inside the zoomed axes, dashed (the legend names
+    // them; no text over the markers).
+    let dashed = |a: (f64, f64), b: (f64, f64)| {
+        DashedLineSeries::new(vec![a, b], 6, 4, RGBColor(200, 0, 0).stroke_width(2))
+    };
+    let mut labelled = false;
+    for (v, text) in &p.x_limits {
+        if xr.contains(v) {
+            let s = chart
+                .draw_series(dashed((*v, yr.start), (*v, yr.end)))
+                .map_err(err)?;
+            if !labelled {
+                s.label(format!("limit: {text}")).legend(|(x, y)| {
+                    PathElement::new(
+                        vec![(x - 8, y), (x + 8, y)],
+                        RGBColor(200, 0, 0).stroke_width(2),
+                    )
+                });
+                labelled = true;
+            }
+        }
+    }
+    for (v, text) in &p.y_limits {
+        if yr.contains(v) {
+            let s = chart
+                .draw_series(dashed((xr.start, *v), (xr.end, *v)))
+                .map_err(err)?;
+            s.label(format!("limit: {text}")).legend(|(x, y)| {
+                PathElement::new(
+                    vec![(x - 8, y), (x + 8, y)],
+                    RGBColor(200, 0, 0).stroke_width(2),
+                )
+            });
+        }
     }
     chart
         .configure_series_labels()

@@ -236,9 +236,9 @@ impl Selection {
             };
             if !is_column(column) {
                 return Err(format!(
-                    "{flag} {column}: unknown column \"{column}\"{} (columns: {})",
-                    did_you_mean(column, header),
-                    header.join(", ")
+                    "{flag} {column}: unknown column \"{column}\" (columns: {}){}",
+                    header.join(", "),
+                    did_you_mean(column, header)
                 ));
             }
             if objs.iter().any(|o| &o.column == column) {

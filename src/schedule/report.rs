@@ -78,118 +78,80 @@ pub fn schedule_csv(s: &Schedule) -> Vec<u8> {
 /// `schedule.svg`: the refined R against frequency (one step line per
 /// speed and road, log axes), the per-band optima as circles.
 pub fn schedule_svg(s: &Schedule) -> Result<String, String> {
-    use plotters::prelude::*;
-    let mut text = String::new();
-    let bands = &s.spec.bands;
-    let (f_lo, f_hi) = (bands[0][0], bands[bands.len() - 1][1]);
-    let mut rs: Vec<f64> = Vec::new();
-    for g in &s.groups {
-        for row in &g.rows {
-            if let (BandOutcome::Feasible(o), Some(r)) = (&row.outcome, &row.refined) {
-                rs.push(o.load_resistance());
-                rs.push(r.load_resistance);
-            }
-        }
-    }
-    let (r_min, r_max) = if rs.is_empty() {
-        (s.spec.search[0].exp(), s.spec.bounds[1])
-    } else {
-        let lo = rs.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = rs.iter().copied().fold(0.0, f64::max);
-        // Start at a power of ten: plotters labels a log axis from there.
-        (10f64.powf((lo / 1.2).log10().floor()), hi * 1.5)
+    use crate::figures::{Axis, Figure, Limit, Panel, Series, Shade, PALETTE};
+    let mut panel = Panel {
+        title: format!(
+            "{} {} per band",
+            if s.spec.goal.maximize { "max" } else { "min" },
+            s.spec.goal.text
+        ),
+        x: Axis {
+            label: "frequency band (Hz)".into(),
+            log: true,
+            range: Some([s.spec.bands[0][0], s.spec.bands[s.spec.bands.len() - 1][1]]),
+        },
+        y: Axis {
+            label: "load resistance R (ohm)".into(),
+            log: true,
+            range: None,
+        },
+        legend_title: "speed, road".into(),
+        ..Panel::default()
     };
-    {
-        let root = SVGBackend::with_string(&mut text, (900, 560)).into_drawing_area();
-        let e = |e: DrawingAreaErrorKind<_>| e.to_string();
-        root.fill(&WHITE).map_err(e)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                format!(
-                    "{}: {} {} per band (lines: refined, circles: per-band optimum)",
-                    s.name,
-                    if s.spec.goal.maximize { "max" } else { "min" },
-                    s.spec.goal.text
-                ),
-                ("sans-serif", 18),
-            )
-            .margin(15)
-            .x_label_area_size(45)
-            .y_label_area_size(65)
-            .build_cartesian_2d((f_lo..f_hi).log_scale(), (r_min..r_max).log_scale())
-            .map_err(e)?;
-        let label = |v: &f64| {
-            sig(*v)
-                .trim_end_matches('0')
-                .trim_end_matches('.')
-                .to_string()
-        };
-        chart
-            .configure_mesh()
-            .light_line_style(WHITE)
-            .bold_line_style(BLACK.mix(0.15))
-            .x_labels(12)
-            .y_labels(30)
-            .x_label_formatter(&label)
-            .y_label_formatter(&label)
-            .x_desc("frequency band, Hz")
-            .y_desc("load resistance R, ohm")
-            .draw()
-            .map_err(e)?;
-        for (gi, g) in s.groups.iter().enumerate() {
-            let color = Palette99::pick(gi).to_rgba();
-            let mut segments: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
-            for row in &g.rows {
-                match &row.refined {
-                    Some(r) => {
-                        let seg = segments.last_mut().expect("segment");
-                        seg.push((row.band[0], r.load_resistance));
-                        seg.push((row.band[1], r.load_resistance));
-                    }
-                    None => segments.push(Vec::new()),
-                }
-            }
-            let label = format!("{} m/s, {}", g.speed, g.road);
-            let mut labelled = false;
-            for seg in segments.into_iter().filter(|s| !s.is_empty()) {
-                let series = chart
-                    .draw_series(LineSeries::new(seg, color.stroke_width(2)))
-                    .map_err(e)?;
-                if !labelled {
-                    series.label(label.clone()).legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+    for (gi, g) in s.groups.iter().enumerate() {
+        // The refined schedule as steps (a gap at an infeasible band), the
+        // per-band optima as markers, the feasible intervals shaded.
+        let mut steps = Vec::new();
+        let mut optima = Vec::new();
+        for row in &g.rows {
+            match (&row.outcome, &row.refined) {
+                (BandOutcome::Feasible(o), Some(r)) => {
+                    steps.push([row.band[0], r.load_resistance]);
+                    steps.push([row.band[1], r.load_resistance]);
+                    optima.push([(row.band[0] * row.band[1]).sqrt(), o.load_resistance()]);
+                    panel.shades.push(Shade {
+                        x: row.band,
+                        y: [o.interval[0].exp(), o.interval[1].exp()],
+                        color: PALETTE[gi % PALETTE.len()].into(),
                     });
-                    labelled = true;
                 }
+                _ => steps.push([f64::NAN, f64::NAN]),
             }
-            let optima: Vec<(f64, f64)> = g
-                .rows
-                .iter()
-                .filter_map(|row| match &row.outcome {
-                    BandOutcome::Feasible(o) => {
-                        Some(((row.band[0] * row.band[1]).sqrt(), o.load_resistance()))
-                    }
-                    BandOutcome::Infeasible(_) => None,
-                })
-                .collect();
-            chart
-                .draw_series(
-                    optima
-                        .into_iter()
-                        .map(|p| Circle::new(p, 5, color.stroke_width(2))),
-                )
-                .map_err(e)?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .border_style(BLACK)
-            .background_style(WHITE.mix(0.85))
-            .draw()
-            .map_err(e)?;
-        root.present().map_err(e)?;
+        let mut line = Series::styled(
+            gi,
+            format!("{} m/s, {}: refined", g.speed, g.road),
+            steps,
+            true,
+        );
+        line.marker = crate::figures::Marker::None;
+        panel.series.push(line);
+        let mut opt = Series::styled(
+            gi,
+            format!("{} m/s, {}: band optimum", g.speed, g.road),
+            optima,
+            false,
+        );
+        opt.marker = crate::figures::Marker::Circle;
+        panel.series.push(opt);
     }
-    Ok(text)
+    for (v, what) in [(s.spec.bounds[0], "R_min"), (s.spec.bounds[1], "R_max")] {
+        if v > 0.0 {
+            panel.limits.push(Limit {
+                vertical: false,
+                value: v,
+                label: format!("bound {what} = {}", crate::figures::number(v, 4)),
+            });
+        }
+    }
+    let fig = Figure {
+        title: format!("{}: resistance schedule", s.name),
+        panels: vec![panel],
+        columns: 1,
+        plot_size: [620.0, 380.0],
+        notes: vec!["lines: refined R; circles: per-band optimum; shaded: each band's feasible R interval; dashed red: the bounds".into()],
+    };
+    Ok(fig.render())
 }
 
 /// Output columns the goal and constraints use, in order of appearance.

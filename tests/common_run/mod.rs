@@ -440,3 +440,10 @@ pub fn kill_at(mut r: Running, dir: &Path, at: KillAt, timeout: Duration) -> Kil
         manifest: manifest(dir),
     }
 }
+
+/// The files of a finished, unsharded run directory (or merge) of a study
+/// without `[objectives]` or `[conditions]` (README "What `run` writes").
+pub const RUN_FILES: [&str; 4] = ["overview.svg", "points.csv", "run-study.toml", "run.toml"];
+
+/// The files of a finished shard directory of such a study.
+pub const SHARD_FILES: [&str; 3] = ["points.csv", "run-study.toml", "run.toml"];
