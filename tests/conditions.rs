@@ -417,3 +417,64 @@ fn pareto_by_gives_one_front_per_group() {
         .unwrap();
     assert!(assert_refused(&o, "--by typo").contains("did you mean \"road.speed\""));
 }
+
+#[test]
+fn designs_csv_is_the_same_for_any_thread_count_and_after_a_killed_run_is_resumed() {
+    use std::time::{Duration, Instant};
+    let tmp = tempfile::tempdir().unwrap();
+    let grid = r#""road.speed" = [20.0, 35.0]
+"actuator.motor_constant" = { start = 100.0, stop = 300.0, count = 30 }
+"road.gq_n0" = [64e-6, 256e-6, 1024e-6]
+"actuator.load_resistance" = { start = 5.0, stop = 200.0, count = 100, scale = "log" }"#;
+    let base = study_text("cond-big", 280.0, grid).replace("class = \"C\"", "gq_n0 = 256e-6");
+    let path = write_study(
+        tmp.path(),
+        "s.toml",
+        &format!("{base}{CONDITIONS}{OBJECTIVES}"),
+    );
+    let reference = tmp.path().join("ref");
+    let t = Instant::now();
+    assert_success(&run(&path, &reference, &["--threads", "1"]), "reference");
+    let took = t.elapsed();
+    let three = tmp.path().join("three");
+    assert_success(&run(&path, &three, &["--threads", "3"]), "3 threads");
+    for f in ["designs.csv", "pareto.csv", "overview.svg"] {
+        assert_same_bytes(
+            &std::fs::read(three.join(f)).unwrap(),
+            &std::fs::read(reference.join(f)).unwrap(),
+            f,
+        );
+    }
+    // Killed as soon as run.toml exists, then resumed.
+    let dir = tmp.path().join("killed");
+    let r = spawn_run(
+        &path,
+        &dir,
+        &["--threads", "1"],
+        &tmp.path().join("k.log"),
+        slowdown_for(took),
+    );
+    let killed = kill_at(r, &dir, KillAt::ManifestExists, Duration::from_secs(120));
+    if killed.finished_first {
+        eprintln!("the run finished before the kill: resume not exercised");
+        return;
+    }
+    assert!(
+        !dir.join("designs.csv").exists(),
+        "no designs.csv before points.csv is complete"
+    );
+    assert_success(&run(&path, &dir, &["--resume"]), "--resume");
+    for f in [
+        "points.csv",
+        "designs.csv",
+        "pareto.csv",
+        "conditions.toml",
+        "overview.svg",
+    ] {
+        assert_same_bytes(
+            &std::fs::read(dir.join(f)).unwrap(),
+            &std::fs::read(reference.join(f)).unwrap(),
+            f,
+        );
+    }
+}

@@ -240,3 +240,27 @@ fn count_marker_paths(svg: &str) -> usize {
         .filter(|p| !p.split('>').next().unwrap().contains("stroke-opacity"))
         .count()
 }
+
+#[test]
+fn a_harmonic_study_gets_response_vs_frequency_panels() {
+    let tmp = tempfile::tempdir().unwrap();
+    let grid = "\"road.frequency\" = { start = 0.5, stop = 20.0, count = 30, scale = \"log\" }\n\"actuator.load_resistance\" = [10.0, 50.0]";
+    let text = study_text("harmonic", 280.0, grid).replace(
+        "kind = \"iso8608\"\nclass = \"C\"\nwaviness = 2.0\nspeed = 30.0",
+        "kind = \"harmonic\"\namplitude = 0.01\nfrequency = 2.0",
+    );
+    assert!(text.contains("kind = \"harmonic\""));
+    let path = write_study(tmp.path(), "h.toml", &text);
+    let out = tmp.path().join("h");
+    assert_success(&run(&path, &out, &[]), "harmonic run");
+    let svg = std::fs::read_to_string(out.join("overview.svg")).unwrap();
+    for o in ["a_rms", "travel_rms", "power_mean"] {
+        assert!(
+            svg.contains(&format!("{o} vs road.frequency</text>")),
+            "{o}"
+        );
+    }
+    // Log frequency axis: decade ticks 1 and 10 Hz, one line per R.
+    assert!(svg.contains(">road.frequency (Hz)</text>"));
+    assert!(svg.contains(">1</text>") && svg.contains(">10</text>"));
+}
