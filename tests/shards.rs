@@ -110,7 +110,11 @@ fn check_split(n: usize) {
         let what = format!("shard {}/{n}", i + 1);
         // Shard 1/1 is the whole grid: it gets the overview too.
         let expected: &[&str] = if n == 1 { &RUN_FILES } else { &SHARD_FILES };
-        assert_eq!(entries(dir), expected, "{what}: files of the shard directory");
+        assert_eq!(
+            entries(dir),
+            expected,
+            "{what}: files of the shard directory"
+        );
         let bytes = read(&dir.join("points.csv"));
         let (header, data) = split_header(&bytes);
         assert_same_bytes(header, ref_header, &format!("{what}: header"));

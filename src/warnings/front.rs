@@ -14,7 +14,7 @@
 //! when no row satisfies all of them the warning gives each constraint's
 //! count of rows it excludes.
 
-use super::Warning;
+use super::warning::Warning;
 use crate::figures::number;
 use crate::rundir::RunDir;
 use crate::table::{read_header_of, stream, Layout};

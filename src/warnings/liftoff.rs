@@ -12,7 +12,7 @@
 //! Pareto front when there is one (the designs one would build), else over
 //! every stable row.
 
-use super::Warning;
+use super::warning::Warning;
 use crate::figures::number;
 use crate::rundir::RunDir;
 use crate::table::{stream, Layout};

@@ -5,7 +5,7 @@
 //! to `DIR/schedule_loss.csv` and flagged above
 //! [`SCHEDULE_LOSS_THRESHOLD`] (10 %).
 
-use super::Warning;
+use super::warning::Warning;
 use crate::figures::number;
 use crate::output::{push_f64, write_atomic};
 use crate::schedule::{BandOutcome, Schedule, SKYHOOK, VARIABLE};
