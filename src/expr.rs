@@ -159,7 +159,8 @@ pub fn edit_distance(a: &str, b: &str) -> usize {
 /// The candidate closest to `name`: the smallest [`edit_distance`], or,
 /// failing a close one, a candidate that contains `name` or that `name`
 /// contains (`power` → `power_mean`); the first in order on ties. `None`
-/// when nothing is within a third of the longer name's length (at least 2).
+/// when nothing is within a third of the longer name's length (at least 2)
+/// edits, fewer than the name's own length; containment needs 4 characters.
 pub fn closest_name<'a>(
     name: &str,
     candidates: impl IntoIterator<Item = &'a str>,
@@ -173,11 +174,14 @@ pub fn closest_name<'a>(
         }
         let d = edit_distance(name, c);
         let limit = (name.chars().count().max(c.chars().count()) / 3).max(2);
-        if d <= limit && best.is_none_or(|(bd, _)| d < bd) {
+        // A suggestion must keep part of the name (`c` is not "close" to `a`).
+        if d <= limit && d < name.chars().count() && best.is_none_or(|(bd, _)| d < bd) {
             best = Some((d, c));
         }
         let cl = c.to_lowercase();
-        if containing.is_none() && !lower.is_empty() && (cl.contains(&lower) || lower.contains(&cl))
+        if containing.is_none()
+            && lower.chars().count() >= 4
+            && (cl.contains(&lower) || lower.contains(&cl))
         {
             containing = Some(c);
         }

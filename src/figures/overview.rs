@@ -66,10 +66,11 @@ pub fn overview(run: &RunDir, title: &str) -> Result<Option<Figure>, String> {
     let layout = Layout::of(&header);
     let na = layout.axes.len();
     let mut distinct: Vec<Vec<f64>> = vec![Vec::new(); na];
+    let mut seen: Vec<std::collections::HashSet<u64>> = vec![Default::default(); na];
     stream(&input, |v, _| {
         for (k, d) in distinct.iter_mut().enumerate() {
             let x = v[layout.axes[k]];
-            if x.is_finite() && d.len() < MAX_TRACKED && !d.contains(&x) {
+            if x.is_finite() && d.len() < MAX_TRACKED && seen[k].insert(x.to_bits()) {
                 d.push(x);
             }
         }
