@@ -108,9 +108,11 @@ fn check_split(n: usize) {
     let mut concatenated = Vec::with_capacity(ref_data.len());
     for (i, dir) in dirs.iter().enumerate() {
         let what = format!("shard {}/{n}", i + 1);
+        // Shard 1/1 is the whole grid: it gets the overview too.
+        let expected: &[&str] = if n == 1 { &RUN_FILES } else { &SHARD_FILES };
         assert_eq!(
             entries(dir),
-            ["points.csv", "run.toml"],
+            expected,
             "{what}: files of the shard directory"
         );
         let bytes = read(&dir.join("points.csv"));
@@ -152,7 +154,7 @@ fn check_split(n: usize) {
     assert_success(&o, &format!("merge of {n} shards"));
     assert_eq!(
         entries(&out),
-        ["points.csv", "run.toml"],
+        RUN_FILES,
         "N = {n}: files of the merged directory"
     );
     assert_same_bytes(

@@ -1,7 +1,7 @@
 //! The `[schedule]` section: constants, errors, the validated spec.
 
 use crate::design::{Design, RoadLevel, RoadSpec};
-use crate::expr::{Constraint, Expr};
+use crate::expr::{Constraint, Expr, Relation};
 use crate::output::push_f64;
 use crate::road::iso8608_gq_n0;
 use crate::study::{Locator, Study, StudyError};
@@ -421,7 +421,7 @@ impl ScheduleSpec {
                                 format!("constraint {}: expected a string, found {c}", i + 1),
                             )
                         })?;
-                        Constraint::parse(text, known).map_err(|e| {
+                        let c = Constraint::parse(text, known).map_err(|e| {
                             cx.error(
                                 "schedule.constraints",
                                 format!(
@@ -430,7 +430,14 @@ impl ScheduleSpec {
                                     known_names(&outputs)
                                 ),
                             )
-                        })
+                        })?;
+                        if matches!(c.relation, Relation::Equal | Relation::NotEqual) {
+                            return Err(cx.error(
+                                "schedule.constraints",
+                                format!("constraint {}: a schedule's constraints bound a continuous R: use <=, >=, < or >, not == or !=", i + 1),
+                            ));
+                        }
+                        Ok(c)
                     })
                     .collect::<Result<Vec<Constraint>, StudyError>>()?
             }
