@@ -33,6 +33,8 @@ pub struct Column {
     pub name: &'static str,
     /// Unit, as written in the README (`m/s^2`, `W`, `-`, ...).
     pub unit: &'static str,
+    /// What the column is, in words (axis labels, reports).
+    pub meaning: &'static str,
     pub rule: Rule,
 }
 
@@ -40,8 +42,18 @@ pub struct Column {
 pub type OutputSet = &'static [Column];
 
 /// Shorthand for the output-set tables of the models.
-pub const fn column(name: &'static str, unit: &'static str, rule: Rule) -> Column {
-    Column { name, unit, rule }
+pub const fn column(
+    name: &'static str,
+    unit: &'static str,
+    meaning: &'static str,
+    rule: Rule,
+) -> Column {
+    Column {
+        name,
+        unit,
+        meaning,
+        rule,
+    }
 }
 
 /// Whether `value` is an acceptable value of `column`: finite, except an

@@ -10,7 +10,7 @@ pub mod vehicle;
 
 pub use columns::{Column, OutputSet, Rule};
 pub use system::{ActuatorSignals, VehicleSystem};
-pub use vehicle::{all_output_names, Structure, Vehicle, MODEL_NAMES};
+pub use vehicle::{all_output_names, output_column, Structure, Vehicle, MODEL_NAMES};
 
 /// Standard gravity, m/s².
 pub const G: f64 = 9.80665;

@@ -165,17 +165,47 @@ fn extend(row: [f64; 4]) -> [f64; 5] {
 
 /// The quarter car's output columns (DESIGN.md §2), in CSV order.
 pub static COLUMNS: OutputSet = &[
-    column("a_rms", "m/s^2", Rule::Rms(0)),
-    column("a_w_rms", "m/s^2", Rule::WeightedRms),
-    column("tire_defl_rms", "m", Rule::Rms(1)),
-    column("tire_load_ratio", "-", Rule::RmsScaled(1, 0)),
-    column("travel_rms", "m", Rule::Rms(2)),
-    column("rel_vel_rms", "m/s", Rule::Rms(3)),
-    column("force_rms", "N", Rule::Rms(4)),
-    column("power_mean", "W", Rule::PowerMean(0)),
-    column("power_rms", "W", Rule::PowerRms(0)),
-    column("life_hours", "h", Rule::LifeHours(0)),
-    column("liftoff_probability", "-", Rule::Liftoff(1, 0)),
+    column("a_rms", "m/s^2", "RMS body acceleration", Rule::Rms(0)),
+    column(
+        "a_w_rms",
+        "m/s^2",
+        "Wk-weighted RMS body acceleration",
+        Rule::WeightedRms,
+    ),
+    column("tire_defl_rms", "m", "RMS tire deflection", Rule::Rms(1)),
+    column(
+        "tire_load_ratio",
+        "-",
+        "dynamic / static tire load",
+        Rule::RmsScaled(1, 0),
+    ),
+    column("travel_rms", "m", "RMS suspension travel", Rule::Rms(2)),
+    column("rel_vel_rms", "m/s", "RMS relative velocity", Rule::Rms(3)),
+    column("force_rms", "N", "RMS actuator force", Rule::Rms(4)),
+    column(
+        "power_mean",
+        "W",
+        "mean harvested power",
+        Rule::PowerMean(0),
+    ),
+    column(
+        "power_rms",
+        "W",
+        "RMS instantaneous power",
+        Rule::PowerRms(0),
+    ),
+    column(
+        "life_hours",
+        "h",
+        "actuator L10 travel life",
+        Rule::LifeHours(0),
+    ),
+    column(
+        "liftoff_probability",
+        "-",
+        "probability the tire leaves the road",
+        Rule::Liftoff(1, 0),
+    ),
 ];
 
 /// One state choice's rows over its four states.

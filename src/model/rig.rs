@@ -74,12 +74,37 @@ impl Rig {
 
 /// The rig's output columns.
 pub static COLUMNS: OutputSet = &[
-    column("a_rms", "m/s^2", Rule::Rms(0)),
-    column("a_w_rms", "m/s^2", Rule::WeightedRms),
-    column("travel_rms", "m", Rule::Rms(1)),
-    column("rel_vel_rms", "m/s", Rule::Rms(2)),
-    column("force_rms", "N", Rule::Rms(3)),
-    column("power_mean", "W", Rule::PowerMean(0)),
-    column("power_rms", "W", Rule::PowerRms(0)),
-    column("life_hours", "h", Rule::LifeHours(0)),
+    column(
+        "a_rms",
+        "m/s^2",
+        "RMS acceleration of the mass",
+        Rule::Rms(0),
+    ),
+    column(
+        "a_w_rms",
+        "m/s^2",
+        "Wk-weighted RMS body acceleration",
+        Rule::WeightedRms,
+    ),
+    column("travel_rms", "m", "RMS suspension travel", Rule::Rms(1)),
+    column("rel_vel_rms", "m/s", "RMS relative velocity", Rule::Rms(2)),
+    column("force_rms", "N", "RMS actuator force", Rule::Rms(3)),
+    column(
+        "power_mean",
+        "W",
+        "mean harvested power",
+        Rule::PowerMean(0),
+    ),
+    column(
+        "power_rms",
+        "W",
+        "RMS instantaneous power",
+        Rule::PowerRms(0),
+    ),
+    column(
+        "life_hours",
+        "h",
+        "actuator L10 travel life",
+        Rule::LifeHours(0),
+    ),
 ];

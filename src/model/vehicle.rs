@@ -34,21 +34,34 @@ pub enum Structure {
 /// Names of the models, as `vehicle.model` spells them.
 pub const MODEL_NAMES: [&str; 3] = ["quarter", "half-2dof", "rig"];
 
+/// Every model's output set.
+fn output_sets() -> [OutputSet; 3] {
+    [
+        super::quarter::COLUMNS,
+        super::half2dof::COLUMNS,
+        super::rig::COLUMNS,
+    ]
+}
+
 /// Every output column name of every model (for tables not known to come
 /// from one model).
 pub fn all_output_names() -> Vec<&'static str> {
     let mut names: Vec<&'static str> = Vec::new();
-    let sets = [
-        super::quarter::COLUMNS,
-        super::half2dof::COLUMNS,
-        super::rig::COLUMNS,
-    ];
-    for c in sets.iter().flat_map(|s| s.iter()) {
+    for c in output_sets().iter().flat_map(|s| s.iter()) {
         if !names.contains(&c.name) {
             names.push(c.name);
         }
     }
     names
+}
+
+/// The first model column named `name` (its unit and meaning), if any
+/// model has one.
+pub fn output_column(name: &str) -> Option<&'static super::Column> {
+    output_sets()
+        .into_iter()
+        .flat_map(|s| s.iter())
+        .find(|c| c.name == name)
 }
 
 impl From<QuarterCar> for Vehicle {

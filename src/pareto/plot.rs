@@ -18,32 +18,29 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 /// Meaning and unit of every output column (the README's table).
-pub const OUTPUT_UNITS: [(&str, &str, &str); 9] = [
-    ("a_rms", "RMS body acceleration", "m/s²"),
-    ("a_w_rms", "Wk-weighted RMS body acceleration", "m/s²"),
-    ("tire_defl_rms", "RMS tire deflection", "m"),
-    ("tire_load_ratio", "dynamic / static tire load", "–"),
-    ("travel_rms", "RMS suspension travel", "m"),
-    ("rel_vel_rms", "RMS relative velocity", "m/s"),
-    ("force_rms", "RMS actuator force", "N"),
-    ("power_mean", "mean harvested power", "W"),
-    ("power_rms", "RMS instantaneous power", "W"),
-];
-
-/// The unit of a column: an output column's, or a parameter's by its path.
+/// The unit of a column, as drawn: an output column's (from the model
+/// that has it), or a parameter's by its path.
 pub fn column_unit(name: &str) -> Option<&'static str> {
-    OUTPUT_UNITS
-        .iter()
-        .find(|(n, _, _)| *n == name)
-        .map(|(_, _, u)| *u)
+    crate::model::output_column(name)
+        .map(|c| drawn_unit(c.unit))
         .or_else(|| PARAMETERS.iter().find(|(p, _)| *p == name).map(|(_, u)| *u))
+}
+
+/// A unit as a figure shows it (superscripts, an en dash for none).
+fn drawn_unit(unit: &'static str) -> &'static str {
+    match unit {
+        "m/s^2" => "m/s²",
+        "rad/s^2" => "rad/s²",
+        "-" => "–",
+        other => other,
+    }
 }
 
 /// An axis label: `name — meaning (unit)` for output columns, `name (unit)`
 /// for parameters, the bare name otherwise.
 pub fn column_label(name: &str) -> String {
-    if let Some((_, meaning, unit)) = OUTPUT_UNITS.iter().find(|(n, _, _)| *n == name) {
-        return format!("{name} — {meaning} ({unit})");
+    if let Some(c) = crate::model::output_column(name) {
+        return format!("{name} — {} ({})", c.meaning, drawn_unit(c.unit));
     }
     match column_unit(name) {
         Some(unit) => format!("{name} ({unit})"),
