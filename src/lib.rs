@@ -22,6 +22,7 @@ pub mod model;
 pub mod optim;
 pub mod output;
 pub mod pareto;
+pub mod reproduce;
 pub mod response;
 pub mod road;
 pub mod run;
