@@ -83,6 +83,12 @@ enum Command {
     },
     /// Write (with --submit, submit) a Slurm job array of the study's shards and a merge job after it.
     Slurm(SlurmArgs),
+    /// Regenerate the paper's tables and figures and the comparison with it: DIR/README.md, DIR/comparison.csv, SVGs.
+    Reproduce {
+        /// Output directory (created if missing), e.g. results/paper.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Combine the complete shard directories of one study into one result.
     Merge {
         /// Shard run directories (any order).
@@ -200,6 +206,14 @@ fn main() -> ExitCode {
             })
             .map(|note| eprintln!("{note}"))
         }
+        Command::Reproduce { out } => regenopt::reproduce::reproduce(&out)
+            .map_err(|e| e.to_string())
+            .and_then(|paths| {
+                let mut stdout = std::io::stdout().lock();
+                paths.iter().try_for_each(|p| {
+                    writeln!(stdout, "{}", p.display()).or_else(ignore_broken_pipe)
+                })
+            }),
         Command::Merge { dirs, out } => merge_with_front(&dirs, &out)
             .map(|report| {
                 eprintln!(
