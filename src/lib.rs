@@ -27,6 +27,7 @@ pub mod output;
 pub mod pareto;
 pub mod postrun;
 pub mod report;
+pub mod reproduce;
 pub mod response;
 pub mod road;
 pub mod run;
