@@ -143,15 +143,19 @@ impl QuarterCar {
     /// states `z1`, `z2` first, so travel and tire deflection read the same).
     fn write(&self, actuator: &Actuator, form: &Form, sys: &mut VehicleSystem) {
         let (m1, m2, k2) = (self.sprung_mass, self.unsprung_mass, self.tire_stiffness);
-        let a: [f64; 16] = std::array::from_fn(|k| form.rows[k / 4][k % 4]);
-        sys.set_dynamics(&a, &form.road, 1);
-        sys.push_signal(&form.body);
-        sys.push_signal(&[0.0, 1.0, 0.0, 0.0]);
-        sys.push_signal(&[1.0, 0.0, 0.0, 0.0]);
-        sys.push_signal(&form.relative_velocity);
-        sys.push_signal(&form.force);
+        sys.set_dynamics(form.rows.as_flattened(), &form.road, 1);
         let f = extend(form.force);
         let g = extend(form.relative_velocity);
+        // Signals 0–4 over ξ: body acceleration, tire deflection, travel,
+        // relative velocity, force (one write: this runs once per point).
+        let rows = [
+            extend(form.body),
+            [0.0, 1.0, 0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0, 0.0, 0.0],
+            g,
+            f,
+        ];
+        sys.signals.extend_from_slice(rows.as_flattened());
         actuator.power_form(&f, &g, sys.push_power());
         sys.scales.push(k2 / ((m1 + m2) * G));
         sys.actuators.push(actuator.signals(4, 3));

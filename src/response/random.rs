@@ -245,7 +245,8 @@ pub fn outputs_from_covariance(
 /// (bit for bit, a test checks it), without the rule dispatch, which costs
 /// the hot loop about a fifth of its time.
 pub fn quarter_columns(sys: &VehicleSystem, m: &Covariance) -> Evaluation {
-    let rms: [f64; 5] = std::array::from_fn(|s| m.rms(sys.signal(s)));
+    let signal = |s: usize| m.rms(sys.signal(s));
+    let rms = [signal(0), signal(1), signal(2), signal(3), signal(4)];
     let (mean, mean_sq) = m.power(sys.power(0));
     let ratio = rms[1] * sys.scales[0];
     let a = &sys.actuators[0];
@@ -294,7 +295,10 @@ impl Moments for Covariance<'_> {
         }
         if d == 4 {
             // The quarter car's state block, on a small stack array.
-            let block: [f64; 16] = std::array::from_fn(|k| q[(k / 4) * e + k % 4]);
+            let mut block = [0.0; 16];
+            for (row, src) in block.chunks_exact_mut(4).zip(q.chunks(e)) {
+                row.copy_from_slice(&src[..4]);
+            }
             return quadratic_moments_fixed::<4>(&block, self.p);
         }
         let mut block = [0.0; MAX_VEHICLE_STATES * MAX_VEHICLE_STATES];
