@@ -2,7 +2,6 @@
 //! parameter paths that study grids use (`"actuator.load_resistance"`, ...).
 
 use crate::actuator::Actuator;
-use crate::model::columns::admissible;
 use crate::model::{Rule, Structure, Vehicle};
 use crate::response::{
     harmonic_response, random_response, EvalOptions, Evaluation, Evaluator, Outputs, ACCURACY,
@@ -112,10 +111,15 @@ fn within_fast_range(system: &crate::model::VehicleSystem) -> bool {
 /// finite, `a_w_rms` included when Wk is on.
 fn complete(e: &Evaluation, options: EvalOptions) -> bool {
     match e {
-        Evaluation::Stable(o) => o.columns().iter().zip(o.values()).all(|(c, v)| {
-            admissible(c, *v)
-                && (c.rule != Rule::WeightedRms || v.is_finite() || !options.weighted_acceleration)
-        }),
+        // Every value is admissible already (`Outputs::from_values` checks
+        // it); what remains is that a requested Wk RMS was computed.
+        Evaluation::Stable(o) => {
+            !options.weighted_acceleration
+                || o.columns()
+                    .iter()
+                    .zip(o.values())
+                    .all(|(c, v)| c.rule != Rule::WeightedRms || v.is_finite())
+        }
         _ => true,
     }
 }

@@ -283,6 +283,48 @@ pub fn copy_rows(src: &Path, header: &[u8], out: &mut impl Write) -> io::Result<
     io::copy(&mut rest, out)
 }
 
+/// The text of the small file `name` that shard directories `dirs` share,
+/// with the directory it was read from, if they have it. Errors if some
+/// have it and some do not (`has` says what it holds: "has a Pareto front"),
+/// or their copies differ (`differ`: "select different Pareto fronts").
+pub fn shared_shard_file<'a>(
+    dirs: &'a [PathBuf],
+    name: &str,
+    has: &str,
+    differ: &str,
+) -> Result<Option<(String, &'a PathBuf)>, String> {
+    let mut found: Option<(String, &PathBuf)> = None;
+    let mut without: Option<&PathBuf> = None;
+    for dir in dirs {
+        let path = dir.join(name);
+        if !path.exists() {
+            without = Some(dir);
+            continue;
+        }
+        let text =
+            std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        match &found {
+            None => found = Some((text, dir)),
+            Some((t, d)) if *t != text => {
+                return Err(format!(
+                    "{} and {} {differ} ({name} differs): were they run from the same study file?",
+                    d.display(),
+                    dir.display()
+                ))
+            }
+            _ => {}
+        }
+    }
+    match (found, without) {
+        (Some((_, d)), Some(w)) => Err(format!(
+            "{} {has} ({name}) but {} has none: were they run from the same study file?",
+            d.display(),
+            w.display()
+        )),
+        (found, _) => Ok(found),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::{push_f64, write_atomic};

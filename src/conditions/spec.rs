@@ -287,39 +287,17 @@ impl Conditions {
 /// if they have them. Errors if some have it and some do not, or they
 /// differ.
 pub fn shard_conditions(dirs: &[PathBuf]) -> Result<Option<Conditions>, String> {
-    let mut found: Option<(String, &PathBuf)> = None;
-    let mut without: Option<&PathBuf> = None;
-    for dir in dirs {
-        let path = dir.join(CONDITIONS_FILE);
-        if !path.exists() {
-            without = Some(dir);
-            continue;
-        }
-        let text =
-            std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-        match &found {
-            None => found = Some((text, dir)),
-            Some((t, d)) if *t != text => {
-                return Err(format!(
-                    "{} and {} have different operating conditions ({CONDITIONS_FILE} differs): were they run from the same study file?",
-                    d.display(),
-                    dir.display()
-                ))
-            }
-            _ => {}
-        }
-    }
-    match (found, without) {
-        (None, _) => Ok(None),
-        (Some((_, d)), Some(w)) => Err(format!(
-            "{} has operating conditions ({CONDITIONS_FILE}) but {} has none: were they run from the same study file?",
-            d.display(),
-            w.display()
-        )),
-        (Some((text, d)), None) => {
-            Conditions::from_toml(&text, &d.join(CONDITIONS_FILE).display().to_string()).map(Some)
-        }
-    }
+    let shared = crate::output::shared_shard_file(
+        dirs,
+        CONDITIONS_FILE,
+        "has operating conditions",
+        "have different operating conditions",
+    )?;
+    shared
+        .map(|(text, d)| {
+            Conditions::from_toml(&text, &d.join(CONDITIONS_FILE).display().to_string())
+        })
+        .transpose()
 }
 
 /// Which file a study's front is over: [`DESIGNS_FILE`] if any objective

@@ -96,39 +96,13 @@ pub fn write_selection(dir: &Path, selection: &Selection) -> Result<(), String> 
 /// The selection the shard directories share (their `pareto.toml`), if
 /// they have one. Errors if some have it and some do not, or they differ.
 pub fn shard_selection(dirs: &[PathBuf]) -> Result<Option<Selection>, String> {
-    let mut found: Option<(String, &PathBuf)> = None;
-    let mut without: Option<&PathBuf> = None;
-    for dir in dirs {
-        let path = dir.join(SELECTION_FILE);
-        if !path.exists() {
-            without = Some(dir);
-            continue;
-        }
-        let text =
-            std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-        match &found {
-            None => found = Some((text, dir)),
-            Some((t, d)) if *t != text => {
-                return Err(format!(
-                    "{} and {} select different Pareto fronts ({SELECTION_FILE} differs): were they run from the same study file?",
-                    d.display(),
-                    dir.display()
-                ))
-            }
-            _ => {}
-        }
-    }
-    match (found, without) {
-        (None, _) => Ok(None),
-        (Some((_, d)), Some(w)) => Err(format!(
-            "{} has a Pareto front ({SELECTION_FILE}) but {} has none: were they run from the same study file?",
-            d.display(),
-            w.display()
-        )),
-        (Some((text, d)), None) => Selection::from_toml(
-            &text,
-            &d.join(SELECTION_FILE).display().to_string(),
-        )
-        .map(Some),
-    }
+    let shared = crate::output::shared_shard_file(
+        dirs,
+        SELECTION_FILE,
+        "has a Pareto front",
+        "select different Pareto fronts",
+    )?;
+    shared
+        .map(|(text, d)| Selection::from_toml(&text, &d.join(SELECTION_FILE).display().to_string()))
+        .transpose()
 }
