@@ -291,3 +291,21 @@ pub static COLUMNS: OutputSet = &[
         Rule::LifeHours(1),
     ),
 ];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The vehicle columns that fold the ends name the per-end columns of
+    /// the same quantity (the indices are written by hand).
+    #[test]
+    fn folded_columns_point_at_their_per_end_columns() {
+        for c in COLUMNS.iter() {
+            if let Rule::Max(of) | Rule::Min(of) = c.rule {
+                let names: Vec<&str> = of.iter().map(|&i| COLUMNS[i].name).collect();
+                let want = [format!("{}_front", c.name), format!("{}_rear", c.name)];
+                assert_eq!(names, want, "{}", c.name);
+            }
+        }
+    }
+}
