@@ -17,7 +17,9 @@ fn design_point(c: &mut Criterion) {
             b.iter(|| {
                 let mut d = case.design;
                 i += 1;
-                d.actuator.load_resistance = 5.0 + (i % 1000) as f64 * 0.2;
+                d = d
+                    .with("actuator.load_resistance", 5.0 + (i % 1000) as f64 * 0.2)
+                    .unwrap();
                 black_box(d.evaluate_with(&mut ev))
             })
         });

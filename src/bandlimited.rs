@@ -298,14 +298,11 @@ impl BandQuadrature {
 /// Band-limited outputs of a design (random roads only): a one-off
 /// [`BandQuadrature`]. `weighted` decides whether `a_w_rms` is computed.
 pub fn band_response(design: &crate::Design, band: [f64; 2], weighted: bool) -> Evaluation {
-    if let Some(reason) = design.invalidity() {
-        return Evaluation::Invalid(reason);
-    }
-    let Some(road) = design.road.random_road() else {
+    let Some(road) = design.road().random_road() else {
         return Evaluation::Invalid("band-limited outputs need a random road".into());
     };
-    let system = design.vehicle.state_space(&design.actuator);
-    BandQuadrature::new(&road, band, weighted).response(&design.vehicle, &system)
+    let system = design.vehicle().state_space(design.actuator());
+    BandQuadrature::new(&road, band, weighted).response(design.vehicle(), &system)
 }
 
 #[cfg(test)]

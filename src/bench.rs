@@ -23,18 +23,17 @@ pub struct Case {
 }
 
 /// The paper's quarter car with the paper's actuator on a class C road.
+/// (`waviness` must lie in (1, 3).)
 pub fn paper_design(waviness: f64) -> Design {
-    Design {
-        vehicle: QuarterCar::paper().into(),
-        actuator: Actuator::default(),
-        road: RoadSpec::Random {
-            level: RoadLevel::GqN0(256e-6),
-            waviness,
-            speed: 30.0,
-            cutoff: 0.0,
-            fit: FilterFit::default(),
-        },
-    }
+    let road = RoadSpec::Random {
+        level: RoadLevel::GqN0(256e-6),
+        waviness,
+        speed: 30.0,
+        cutoff: 0.0,
+        fit: FilterFit::default(),
+    };
+    Design::new(QuarterCar::paper(), Actuator::default(), road)
+        .expect("the paper's design is valid")
 }
 
 /// White road and fitted w = 2.1 road, each with and without Wk.
@@ -87,10 +86,13 @@ pub fn rate(budget: Duration, mut f: impl FnMut(usize)) -> f64 {
 /// faer route as the baseline.
 pub fn single_point_rates(case: &Case, budget: Duration) -> (f64, f64) {
     let mut ev = Evaluator::with_options(case.options);
+    // Through the checked setter, as a grid over R sets it.
     let vary = |d: &Design, i: usize| {
-        let mut d = *d;
-        d.actuator.load_resistance = 5.0 + (i % 1000) as f64 * 0.2;
-        d
+        let actuator = Actuator {
+            load_resistance: 5.0 + (i % 1000) as f64 * 0.2,
+            ..*d.actuator()
+        };
+        d.with_actuator(actuator).expect("a positive resistance")
     };
     let fast = rate(budget, |i| {
         black_box(vary(&case.design, i).evaluate_with(&mut ev));

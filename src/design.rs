@@ -222,12 +222,120 @@ impl RoadSpec {
     }
 }
 
-/// A complete design point.
+/// A complete, valid design point: vehicle, actuator and road whose
+/// parameters are all physical (every constructor checks; there is no
+/// other way to build one), so evaluating it needs no further checks.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Design {
-    pub vehicle: Vehicle,
-    pub actuator: Actuator,
-    pub road: RoadSpec,
+    vehicle: Vehicle,
+    actuator: Actuator,
+    road: RoadSpec,
+}
+
+/// Why a design cannot be built: which part is not physical, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DesignError {
+    /// A `vehicle.*` parameter.
+    Vehicle(String),
+    /// An `actuator.*` parameter.
+    Actuator(String),
+    /// A `road.*` parameter.
+    Road(String),
+    /// The harmonic road's `road.mode` does not apply to the model.
+    Mode(String),
+    /// No parameter at this dotted path in this design.
+    UnknownParameter(String),
+}
+
+impl std::fmt::Display for DesignError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            DesignError::Vehicle(m)
+            | DesignError::Actuator(m)
+            | DesignError::Road(m)
+            | DesignError::Mode(m) => f.write_str(m),
+            DesignError::UnknownParameter(p) => write!(f, "no parameter {p} in this design"),
+        }
+    }
+}
+
+impl std::error::Error for DesignError {}
+
+/// The parts of a design a set of parameter paths touches: the checks a
+/// change of them needs.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Parts {
+    pub vehicle: bool,
+    pub actuator: bool,
+    pub road: bool,
+}
+
+impl Parts {
+    /// Every part.
+    pub const ALL: Parts = Parts {
+        vehicle: true,
+        actuator: true,
+        road: true,
+    };
+
+    /// The part the dotted parameter `path` belongs to.
+    pub fn of(path: &str) -> Parts {
+        Parts {
+            vehicle: path.starts_with("vehicle."),
+            actuator: path.starts_with("actuator."),
+            road: path.starts_with("road."),
+        }
+    }
+
+    /// Both sets of parts.
+    pub fn union(self, o: Parts) -> Parts {
+        Parts {
+            vehicle: self.vehicle || o.vehicle,
+            actuator: self.actuator || o.actuator,
+            road: self.road || o.road,
+        }
+    }
+}
+
+/// Parameter setters resolved once for a list of dotted paths (a study's
+/// grid axes): applying values needs no string matching, and only the parts
+/// the paths touch are checked again.
+#[derive(Debug, Clone)]
+pub struct Setters {
+    accessors: Vec<Option<Accessor>>,
+    parts: Parts,
+}
+
+impl Setters {
+    /// Setters of `paths` (a path this crate does not know sets nothing).
+    pub fn new<'a>(paths: impl IntoIterator<Item = &'a str>) -> Setters {
+        let mut parts = Parts::default();
+        let accessors = paths
+            .into_iter()
+            .map(|p| {
+                parts = parts.union(Parts::of(p));
+                accessor(p)
+            })
+            .collect();
+        Setters { accessors, parts }
+    }
+
+    /// `base` with path `k` set to `value(k)` for every path (a path the
+    /// design lacks is skipped), checked where it changed.
+    pub fn apply(
+        &self,
+        base: &Design,
+        value: impl Fn(usize) -> f64,
+    ) -> Result<Design, DesignError> {
+        let mut d = *base;
+        for (k, access) in self.accessors.iter().enumerate() {
+            if let Some(p) = access.and_then(|f| f(&mut d)) {
+                *p = value(k);
+            }
+        }
+        d.check(self.parts)?;
+        Ok(d)
+    }
 }
 
 /// Every scalar parameter path a grid may sweep, with its unit (each
@@ -269,13 +377,89 @@ pub const PARAMETERS: [(&str, &str); 33] = [
 ];
 
 impl Design {
-    /// Why this point is not physical, if it is not.
-    pub fn invalidity(&self) -> Option<String> {
-        self.vehicle
-            .invalidity()
-            .or_else(|| self.actuator.invalidity())
-            .or_else(|| self.road.invalidity())
-            .or_else(|| self.mode_refusal())
+    /// A design from its parts, if every parameter is physical and the
+    /// road's mode applies to the model.
+    pub fn new(
+        vehicle: impl Into<Vehicle>,
+        actuator: Actuator,
+        road: RoadSpec,
+    ) -> Result<Design, DesignError> {
+        let d = Design {
+            vehicle: vehicle.into(),
+            actuator,
+            road,
+        };
+        d.check(Parts::ALL)?;
+        Ok(d)
+    }
+
+    /// The vehicle model and its parameters.
+    pub fn vehicle(&self) -> &Vehicle {
+        &self.vehicle
+    }
+
+    /// The actuator at every suspension.
+    pub fn actuator(&self) -> &Actuator {
+        &self.actuator
+    }
+
+    /// The road.
+    pub fn road(&self) -> &RoadSpec {
+        &self.road
+    }
+
+    /// This design with another vehicle (checked).
+    pub fn with_vehicle(&self, vehicle: impl Into<Vehicle>) -> Result<Design, DesignError> {
+        Design::new(vehicle, self.actuator, self.road)
+    }
+
+    /// This design with another actuator (only the actuator is checked
+    /// again).
+    pub fn with_actuator(&self, actuator: Actuator) -> Result<Design, DesignError> {
+        let d = Design { actuator, ..*self };
+        d.check(Parts::of("actuator."))?;
+        Ok(d)
+    }
+
+    /// This design with another road (checked).
+    pub fn with_road(&self, road: RoadSpec) -> Result<Design, DesignError> {
+        Design::new(self.vehicle, self.actuator, road)
+    }
+
+    /// This design with the parameter at `path` set to `value` (checked).
+    /// Allocation-free unless it fails.
+    pub fn with(&self, path: &str, value: f64) -> Result<Design, DesignError> {
+        let mut d = *self;
+        let unknown = || DesignError::UnknownParameter(path.to_string());
+        *accessor(path).ok_or_else(unknown)?(&mut d).ok_or_else(unknown)? = value;
+        d.check(Parts::of(path))?;
+        Ok(d)
+    }
+
+    /// The checks of `parts`, and the mode check if the vehicle or road
+    /// changed.
+    fn check(&self, parts: Parts) -> Result<(), DesignError> {
+        if parts.vehicle {
+            if let Some(why) = self.vehicle.invalidity() {
+                return Err(DesignError::Vehicle(why));
+            }
+        }
+        if parts.actuator {
+            if let Some(why) = self.actuator.invalidity() {
+                return Err(DesignError::Actuator(why));
+            }
+        }
+        if parts.road {
+            if let Some(why) = self.road.invalidity() {
+                return Err(DesignError::Road(why));
+            }
+        }
+        if parts.vehicle || parts.road {
+            if let Some(why) = self.mode_refusal() {
+                return Err(DesignError::Mode(why));
+            }
+        }
+        Ok(())
     }
 
     /// Why the harmonic road's mode does not apply to this model, if not.
@@ -312,7 +496,7 @@ impl Design {
     }
 
     /// Evaluates the point: stationary random-road statistics or the
-    /// harmonic steady state. Never panics on unphysical parameters.
+    /// harmonic steady state (the design is valid by construction).
     pub fn evaluate(&self) -> Evaluation {
         self.evaluate_with(&mut Evaluator::new())
     }
@@ -320,9 +504,6 @@ impl Design {
     /// [`Design::evaluate`] with a reusable per-thread [`Evaluator`]: the
     /// structured covariance kernel, allocation-free once warm.
     pub fn evaluate_with(&self, ev: &mut Evaluator) -> Evaluation {
-        if let Some(reason) = self.invalidity() {
-            return Evaluation::Invalid(reason);
-        }
         self.vehicle
             .state_space_into(&self.actuator, ev.system_mut());
         let columns = self.vehicle.columns();
@@ -377,9 +558,6 @@ impl Design {
     /// The same outputs by the general route (one dense faer Lyapunov solve
     /// of the whole augmented system): the reference for the fast kernel.
     pub fn evaluate_reference(&self) -> Evaluation {
-        if let Some(reason) = self.invalidity() {
-            return Evaluation::Invalid(reason);
-        }
         let system = self.vehicle.state_space(&self.actuator);
         let wk = wk_filter();
         match self.road {
@@ -397,9 +575,6 @@ impl Design {
     /// kernel's accuracy check fails (extreme damping); harmonic roads are
     /// solved directly and need no second route.
     pub fn evaluate_accurate(&self, options: EvalOptions) -> Evaluation {
-        if let Some(reason) = self.invalidity() {
-            return Evaluation::Invalid(reason);
-        }
         let mut system = crate::model::VehicleSystem::default();
         match &self.vehicle {
             Vehicle::Quarter(q) => q.relative_state_space_into(&self.actuator, &mut system),
@@ -423,17 +598,6 @@ impl Design {
         d.parameter_mut(path).is_some()
     }
 
-    /// Sets the parameter at `path`. Returns false if there is none.
-    pub fn set(&mut self, path: &str, value: f64) -> bool {
-        match self.parameter_mut(path) {
-            Some(p) => {
-                *p = value;
-                true
-            }
-            None => false,
-        }
-    }
-
     /// The value of the parameter at `path`.
     pub fn get(&self, path: &str) -> Option<f64> {
         let mut d = *self;
@@ -444,7 +608,7 @@ impl Design {
 /// A resolved parameter path: the parameter of a design, if the design has
 /// it (`road.gq_n0` exists only on an ISO 8608-level random road, ...).
 /// Resolving once lets the sweep set grid values without matching strings.
-pub type Accessor = fn(&mut Design) -> Option<&mut f64>;
+type Accessor = fn(&mut Design) -> Option<&mut f64>;
 
 fn quarter(d: &mut Design) -> Option<&mut crate::model::quarter::QuarterCar> {
     match &mut d.vehicle {
@@ -468,7 +632,7 @@ fn rig(d: &mut Design) -> Option<&mut crate::model::rig::Rig> {
 }
 
 /// The accessor of the parameter at `path` (one of [`PARAMETERS`]).
-pub fn accessor(path: &str) -> Option<Accessor> {
+fn accessor(path: &str) -> Option<Accessor> {
     // The expected type gives each closure the higher-ranked signature.
     fn of(f: Accessor) -> Accessor {
         f
@@ -560,14 +724,43 @@ mod tests {
 
     #[test]
     fn accessors_reach_the_field_they_name() {
-        let mut d = crate::bench::paper_design(2.0);
-        assert!(d.set("actuator.load_resistance", 12.5));
-        assert_eq!(d.actuator.load_resistance, 12.5);
-        assert!(d.set("road.speed", 7.0));
-        assert!(matches!(d.road, RoadSpec::Random { speed, .. } if speed == 7.0));
+        let d = crate::bench::paper_design(2.0);
+        let d = d.with("actuator.load_resistance", 12.5).unwrap();
+        assert_eq!(d.actuator().load_resistance, 12.5);
+        let d = d.with("road.speed", 7.0).unwrap();
+        assert!(matches!(d.road(), RoadSpec::Random { speed, .. } if *speed == 7.0));
         // A power-law level is not an ISO 8608 level, a random road has no amplitude.
-        assert!(!d.set("road.roughness", 1e-6));
-        assert!(!d.set("road.amplitude", 0.01));
+        let unknown = |p: &str| DesignError::UnknownParameter(p.to_string());
+        assert_eq!(
+            d.with("road.roughness", 1e-6),
+            Err(unknown("road.roughness"))
+        );
+        assert_eq!(
+            d.with("road.amplitude", 0.01),
+            Err(unknown("road.amplitude"))
+        );
         assert_eq!(d.get("vehicle.sprung_mass"), Some(280.0));
+    }
+
+    #[test]
+    fn no_design_with_an_unphysical_part_can_be_built() {
+        let d = crate::bench::paper_design(2.0);
+        let e = d.with("actuator.load_resistance", -1.0).unwrap_err();
+        assert!(matches!(e, DesignError::Actuator(_)), "{e:?}");
+        let e = d.with("vehicle.sprung_mass", 0.0).unwrap_err();
+        assert!(matches!(e, DesignError::Vehicle(_)), "{e:?}");
+        let e = d.with("road.speed", 1e-310).unwrap_err();
+        assert!(e.to_string().contains("road.speed"), "{e}");
+        let bad = Actuator {
+            motor_constant: 0.0,
+            ..*d.actuator()
+        };
+        assert!(d.with_actuator(bad).is_err());
+        assert!(Design::new(*d.vehicle(), bad, *d.road()).is_err());
+        // Grid setters check only what they touch, and catch it there.
+        let setters = Setters::new(["actuator.load_resistance", "road.speed"]);
+        assert!(setters.apply(&d, |k| [10.0, 20.0][k]).is_ok());
+        assert!(setters.apply(&d, |k| [10.0, 0.0][k]).is_err());
+        assert!(setters.apply(&d, |k| [-10.0, 20.0][k]).is_err());
     }
 }

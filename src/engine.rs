@@ -131,7 +131,10 @@ impl<'a> Workers<'a> {
                     let index = first + i;
                     *slot = PointResult {
                         index,
-                        evaluation: self.points.design(index).evaluate_with(ev),
+                        evaluation: match self.points.design(index) {
+                            Ok(design) => design.evaluate_with(ev),
+                            Err(why) => Evaluation::Invalid(why.to_string()),
+                        },
                     };
                 }
             });

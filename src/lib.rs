@@ -33,6 +33,7 @@ pub mod road;
 pub mod run;
 pub mod rundir;
 pub mod schedule;
+pub mod special;
 pub mod statespace;
 pub mod study;
 pub mod table;

@@ -64,17 +64,16 @@ fn params() -> impl Strategy<Value = Params> {
 }
 
 fn design(p: &Params, csky: f64) -> Design {
-    Design {
-        vehicle: QuarterCar {
+    Design::new(
+        QuarterCar {
             sprung_mass: p.m1,
             unsprung_mass: p.m2,
             suspension_stiffness: p.k1,
             tire_stiffness: p.k2,
             tire_damping: 0.0,
             passive_damping: 0.0,
-        }
-        .into(),
-        actuator: Actuator {
+        },
+        Actuator {
             motor_constant: p.ka,
             coil_resistance: 0.0,
             load_resistance: p.r,
@@ -82,14 +81,15 @@ fn design(p: &Params, csky: f64) -> Design {
             damping_multiplier: 1.0,
             ..Actuator::default()
         },
-        road: RoadSpec::Random {
+        RoadSpec::Random {
             level: RoadLevel::GqN0(256e-6),
             waviness: 2.0,
             speed: 30.0,
             cutoff: 0.0,
             fit: FilterFit::default(),
         },
-    }
+    )
+    .unwrap()
 }
 
 fn evaluate(d: &Design, wk: bool) -> Evaluation {

@@ -151,17 +151,16 @@ fn assert_outputs_are_the_library_values(header: &[String], row: &[String], d: &
 
 /// The quickstart's base design, written here from the study file's values.
 fn quickstart_base() -> Design {
-    Design {
-        vehicle: QuarterCar {
+    Design::new(
+        QuarterCar {
             sprung_mass: 280.0,
             unsprung_mass: 28.0,
             suspension_stiffness: 16000.0,
             tire_stiffness: 128000.0,
             tire_damping: 0.0,
             passive_damping: 0.0,
-        }
-        .into(),
-        actuator: Actuator {
+        },
+        Actuator {
             motor_constant: 209.6,
             coil_resistance: 0.0,
             load_resistance: 35.0,
@@ -169,14 +168,15 @@ fn quickstart_base() -> Design {
             damping_multiplier: 1.0,
             ..Actuator::default()
         },
-        road: RoadSpec::Random {
+        RoadSpec::Random {
             level: RoadLevel::GqN0(256e-6),
             waviness: 2.0,
             speed: 30.0,
             cutoff: 0.0,
             fit: FilterFit::default(),
         },
-    }
+    )
+    .unwrap()
 }
 
 #[test]
@@ -255,9 +255,9 @@ fn quickstart_run_contract() {
                 // sample of rows with the library evaluated at those values.
                 if (i + j + k) % 11 == 0 {
                     let mut d = base;
-                    d.actuator.motor_constant = g[0];
-                    d.actuator.load_resistance = g[1];
-                    d.actuator.skyhook_gain = g[2];
+                    d = d.with("actuator.motor_constant", g[0]).unwrap();
+                    d = d.with("actuator.load_resistance", g[1]).unwrap();
+                    d = d.with("actuator.skyhook_gain", g[2]).unwrap();
                     assert_outputs_are_the_library_values(&header, row, &d, &cx);
                 }
                 index += 1;
@@ -455,7 +455,7 @@ fn multi_chunk_grid_is_in_grid_order() {
     let b = expected_range(2.0, 400.0, n2, true);
     let c = expected_range(0.0, 1900.0, n3, false);
     let mut base = quickstart_base();
-    base.actuator.load_resistance = 35.0;
+    base = base.with("actuator.load_resistance", 35.0).unwrap();
     let mut index = 0;
     for &x in &a {
         for &y in &b {
@@ -476,9 +476,9 @@ fn multi_chunk_grid_is_in_grid_order() {
                     .any(|b| index + 10 >= *b && index < b + 10);
                 if near_boundary || index % 797 == 0 {
                     let mut d = base;
-                    assert!(d.set("vehicle.sprung_mass", g[0]));
-                    d.actuator.load_resistance = g[1];
-                    d.actuator.skyhook_gain = g[2];
+                    d = d.with("vehicle.sprung_mass", g[0]).unwrap();
+                    d = d.with("actuator.load_resistance", g[1]).unwrap();
+                    d = d.with("actuator.skyhook_gain", g[2]).unwrap();
                     assert_outputs_are_the_library_values(&header, row, &d, &cx);
                 }
                 index += 1;

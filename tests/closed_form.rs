@@ -60,17 +60,16 @@ impl Case {
         // R chosen so that n k_a² / (r_c + R) = ce.
         let load = self.n * self.ka * self.ka / self.ce - self.rc;
         assert!(load > 0.0, "bad case {self:?}");
-        Design {
-            vehicle: QuarterCar {
+        Design::new(
+            QuarterCar {
                 sprung_mass: self.m1,
                 unsprung_mass: self.m2,
                 suspension_stiffness: self.k1,
                 tire_stiffness: self.k2,
                 tire_damping: 0.0,
                 passive_damping: self.cp,
-            }
-            .into(),
-            actuator: Actuator {
+            },
+            Actuator {
                 motor_constant: self.ka,
                 coil_resistance: self.rc,
                 load_resistance: load,
@@ -78,8 +77,9 @@ impl Case {
                 damping_multiplier: self.n,
                 ..Actuator::default()
             },
-            road: white_road(self.gq, self.speed),
-        }
+            white_road(self.gq, self.speed),
+        )
+        .unwrap()
     }
 
     fn evaluate(&self) -> Outputs {
@@ -356,7 +356,7 @@ fn quadrature_reference_reproduces_closed_form() {
             ..base()
         };
         let d = c.design();
-        let car = Car::new(d.vehicle.quarter().unwrap(), &d.actuator);
+        let car = Car::new(d.vehicle().quarter().unwrap(), d.actuator());
         let road = RefRoad::iso(c.gq, 2.0, c.speed, 0.0);
         let r = support::random_reference(&car, &road);
         let e = rel(r.get("power_mean"), c.expected());

@@ -141,7 +141,9 @@ fn mutated_study_files_never_panic_and_errors_are_one_line() {
                     // The base design and the first grid point evaluate
                     // (a status, never a panic).
                     let _ = study.base.evaluate();
-                    let _ = study.design(0).evaluate();
+                    if let Ok(d) = study.design(0) {
+                        let _ = d.evaluate();
+                    }
                 }
                 Err(e) => {
                     let line = e.to_string();

@@ -26,15 +26,16 @@ fn paper_actuator() -> Actuator {
 }
 
 fn design(vehicle: QuarterCar, actuator: Actuator, amplitude: f64, frequency: f64) -> Design {
-    Design {
-        vehicle: vehicle.into(),
+    Design::new(
+        vehicle,
         actuator,
-        road: RoadSpec::Harmonic(HarmonicRoad {
+        RoadSpec::Harmonic(HarmonicRoad {
             amplitude,
             frequency,
             mode: Default::default(),
         }),
-    }
+    )
+    .unwrap()
 }
 
 fn evaluate(d: &Design) -> Outputs {
@@ -267,14 +268,14 @@ fn study_grid_order_and_log_range() {
     for &k in &ka {
         for &r in &load {
             for &f in &freq {
-                let d = study.design(index);
-                assert_eq!(d.actuator.motor_constant, k, "point {index}");
+                let d = study.design(index).unwrap();
+                assert_eq!(d.actuator().motor_constant, k, "point {index}");
                 assert!(
-                    rel(d.actuator.load_resistance, r) < 1e-14,
+                    rel(d.actuator().load_resistance, r) < 1e-14,
                     "point {index}: R {}",
-                    d.actuator.load_resistance
+                    d.actuator().load_resistance
                 );
-                match d.road {
+                match d.road() {
                     RoadSpec::Harmonic(h) => {
                         assert!(
                             rel(h.frequency, f) < 1e-14,
@@ -286,12 +287,12 @@ fn study_grid_order_and_log_range() {
                     _ => panic!("harmonic road expected"),
                 }
                 // Unswept values are the base design's.
-                assert_eq!(d.actuator.coil_resistance, 0.5);
-                assert_eq!(d.vehicle, QuarterCar::paper().into());
+                assert_eq!(d.actuator().coil_resistance, 0.5);
+                assert_eq!(*d.vehicle(), QuarterCar::paper().into());
                 // And the point evaluates to the reference.
                 let o = lib_values(&evaluate(&d));
                 let r_ref = support::harmonic_reference(
-                    &Car::new(d.vehicle.quarter().unwrap(), &d.actuator),
+                    &Car::new(d.vehicle().quarter().unwrap(), d.actuator()),
                     0.01,
                     f,
                 );
@@ -307,6 +308,6 @@ fn study_grid_order_and_log_range() {
         }
     }
     // The middle of the log range is the geometric mean, to the last bits.
-    let mid = study.design(4).actuator.load_resistance;
+    let mid = study.design(4).unwrap().actuator().load_resistance;
     assert!(rel(mid, 50.0) < 1e-14, "log midpoint {mid}");
 }

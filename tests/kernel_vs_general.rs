@@ -30,8 +30,8 @@ fn random_design(rng: &mut StdRng, waviness: f64, cutoff: f64) -> Design {
     let c_e = log_uniform(rng, 100.0, 40_000.0);
     let load_resistance =
         (damping_multiplier * motor_constant * motor_constant / c_e - coil_resistance).max(0.01);
-    Design {
-        vehicle: QuarterCar {
+    Design::new(
+        QuarterCar {
             sprung_mass: log_uniform(rng, 150.0, 600.0),
             unsprung_mass: log_uniform(rng, 15.0, 80.0),
             suspension_stiffness: log_uniform(rng, 5e3, 5e4),
@@ -46,9 +46,8 @@ fn random_design(rng: &mut StdRng, waviness: f64, cutoff: f64) -> Design {
             } else {
                 log_uniform(rng, 100.0, 5000.0)
             },
-        }
-        .into(),
-        actuator: Actuator {
+        },
+        Actuator {
             motor_constant,
             coil_resistance,
             load_resistance,
@@ -60,14 +59,15 @@ fn random_design(rng: &mut StdRng, waviness: f64, cutoff: f64) -> Design {
             damping_multiplier,
             ..Actuator::default()
         },
-        road: RoadSpec::Random {
+        RoadSpec::Random {
             level: RoadLevel::GqN0(log_uniform(rng, 16e-6, 4096e-6)),
             waviness,
             speed: log_uniform(rng, 5.0, 60.0),
             cutoff,
             fit: FilterFit::default(),
         },
-    }
+    )
+    .unwrap()
 }
 
 fn compare(d: &Design, tol: f64) -> f64 {
@@ -117,13 +117,15 @@ fn extreme_damping_sweep_kernel_matches_general_solver() {
     // Passive damping 200–40 000 N s/m: the range where an unbalanced solve lost digits.
     let mut rng = StdRng::seed_from_u64(13);
     let mut d = random_design(&mut rng, 2.0, 0.0);
-    d.vehicle = QuarterCar::paper().into();
-    d.actuator.skyhook_gain = 0.0;
+    d = d.with_vehicle(QuarterCar::paper()).unwrap();
+    d = d.with("actuator.skyhook_gain", 0.0).unwrap();
     for i in 0..=40 {
-        assert!(d.set(
-            "vehicle.passive_damping",
-            200.0 * 200f64.powf(i as f64 / 40.0)
-        ));
+        d = d
+            .with(
+                "vehicle.passive_damping",
+                200.0 * 200f64.powf(i as f64 / 40.0),
+            )
+            .unwrap();
         compare(&d, 1e-11);
     }
 }
@@ -133,16 +135,14 @@ fn stability_verdicts_agree() {
     // No damping at all: marginally stable (undamped modes) -> unstable verdict from both.
     let mut rng = StdRng::seed_from_u64(14);
     let mut d = random_design(&mut rng, 2.0, 0.0);
-    assert!(d.set("vehicle.passive_damping", 0.0));
-    assert!(d.set("vehicle.tire_damping", 0.0));
-    d.actuator.skyhook_gain = 0.0;
-    d.actuator.damping_multiplier = 0.0;
+    d = d.with("vehicle.passive_damping", 0.0).unwrap();
+    d = d.with("vehicle.tire_damping", 0.0).unwrap();
+    d = d.with("actuator.skyhook_gain", 0.0).unwrap();
+    d = d.with("actuator.damping_multiplier", 0.0).unwrap();
     assert_eq!(d.evaluate(), Evaluation::Unstable);
     assert_eq!(d.evaluate_reference(), Evaluation::Unstable);
     for w in [2.0, 2.1] {
-        if let RoadSpec::Random { waviness, .. } = &mut d.road {
-            *waviness = w;
-        }
+        d = d.with("road.waviness", w).unwrap();
         assert_eq!(d.evaluate(), Evaluation::Unstable);
         assert_eq!(d.evaluate_reference(), Evaluation::Unstable);
     }

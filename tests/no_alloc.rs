@@ -74,19 +74,23 @@ fn warm_evaluator_does_not_allocate() {
         );
         let ((), n) = counted(|| {
             for i in 0..1000 {
-                d.actuator.load_resistance = 5.0 + i as f64 * 0.2;
-                d.actuator.skyhook_gain = (i % 7) as f64 * 300.0;
+                d = d
+                    .with("actuator.load_resistance", 5.0 + i as f64 * 0.2)
+                    .unwrap();
+                d = d
+                    .with("actuator.skyhook_gain", (i % 7) as f64 * 300.0)
+                    .unwrap();
                 assert!(d.evaluate_with(&mut ev).outputs().is_some());
             }
         });
         assert_eq!(n, 0, "{}: {n} allocations in 1000 points", case.name);
         // Unstable points (no damping at all) cost nothing either.
-        d.actuator.damping_multiplier = 0.0;
-        d.actuator.skyhook_gain = 0.0;
+        d = d.with("actuator.damping_multiplier", 0.0).unwrap();
+        d = d.with("actuator.skyhook_gain", 0.0).unwrap();
         let (e, n) = counted(|| d.evaluate_with(&mut ev));
         assert_eq!((e, n), (Evaluation::Unstable, 0), "{}", case.name);
         // The counter does see allocations: the general route makes many.
-        d.actuator.damping_multiplier = 1.0;
+        d = d.with("actuator.damping_multiplier", 1.0).unwrap();
         let (e, n) = counted(|| d.evaluate_reference());
         assert!(e.outputs().is_some() && n > 0);
     }
@@ -95,15 +99,15 @@ fn warm_evaluator_does_not_allocate() {
 /// A random-road design at `speed` on the paper's class C road of `waviness`.
 fn at_speed(waviness: f64, speed: f64) -> Design {
     let mut d = paper_design(waviness);
-    assert!(d.set("road.speed", speed));
+    d = d.with("road.speed", speed).unwrap();
     d
 }
 
 #[test]
 fn road_axis_costs_nothing_on_cache_hits_and_one_environment_per_miss() {
     for case in cases() {
-        let waviness = match case.design.road {
-            RoadSpec::Random { waviness, .. } => waviness,
+        let waviness = match case.design.road() {
+            RoadSpec::Random { waviness, .. } => *waviness,
             RoadSpec::Harmonic(_) => unreachable!(),
         };
         let mut ev = Evaluator::with_options(case.options);
@@ -118,7 +122,9 @@ fn road_axis_costs_nothing_on_cache_hits_and_one_environment_per_miss() {
         let ((), hits) = counted(|| {
             for i in 0..800 {
                 let mut d = at_speed(waviness, speeds[(i * 7) % 16]);
-                d.actuator.load_resistance = 5.0 + i as f64 * 0.25;
+                d = d
+                    .with("actuator.load_resistance", 5.0 + i as f64 * 0.25)
+                    .unwrap();
                 assert!(d.evaluate_with(&mut ev).outputs().is_some());
             }
         });
@@ -147,21 +153,25 @@ fn harmonic_points_do_not_allocate() {
             weighted_acceleration,
         });
         let mut d = paper_design(2.0);
-        d.road = RoadSpec::Harmonic(HarmonicRoad {
-            amplitude: 0.01,
-            frequency: 2.0,
-            mode: Default::default(),
-        });
+        d = d
+            .with_road(RoadSpec::Harmonic(HarmonicRoad {
+                amplitude: 0.01,
+                frequency: 2.0,
+                mode: Default::default(),
+            }))
+            .unwrap();
         assert!(d.evaluate_with(&mut ev).outputs().is_some());
         let ((), n) = counted(|| {
             for i in 0..1000 {
-                assert!(d.set("road.frequency", 0.5 + i as f64 * 0.03));
-                d.actuator.load_resistance = 5.0 + (i % 40) as f64 * 5.0;
+                d = d.with("road.frequency", 0.5 + i as f64 * 0.03).unwrap();
+                d = d
+                    .with("actuator.load_resistance", 5.0 + (i % 40) as f64 * 5.0)
+                    .unwrap();
                 assert!(d.evaluate_with(&mut ev).outputs().is_some());
             }
         });
         assert_eq!(n, 0, "Wk {weighted_acceleration}: {n} allocations");
-        d.actuator.damping_multiplier = 0.0;
+        d = d.with("actuator.damping_multiplier", 0.0).unwrap();
         let (e, n) = counted(|| d.evaluate_with(&mut ev));
         assert_eq!((e, n), (Evaluation::Unstable, 0));
     }
@@ -177,10 +187,9 @@ fn an_invalid_point_allocates_only_its_reason() {
         ("actuator.load_resistance", -2.0),
         ("road.speed", 0.0),
     ] {
-        let mut bad = d;
-        assert!(bad.set(path, value));
-        let (e, n) = counted(|| bad.evaluate_with(&mut ev));
-        assert!(matches!(e, Evaluation::Invalid(_)), "{path}");
+        // An invalid design cannot be built: the setter refuses it.
+        let (e, n) = counted(|| d.with(path, value));
+        assert!(e.is_err(), "{path}");
         // The reason's String (formatted: at most one regrowth).
         assert!((1..=2).contains(&n), "{path}: {n} allocations");
     }
@@ -247,7 +256,7 @@ fn sweep_allocations(
 /// and work arrays): what a pool thread pays once per sweep.
 fn warm_up_allocations(study: &Study) -> usize {
     let mut ev = Evaluator::with_options(study.options);
-    counted(|| study.design(0).evaluate_with(&mut ev)).1
+    counted(|| study.design(0).unwrap().evaluate_with(&mut ev)).1
 }
 
 #[test]

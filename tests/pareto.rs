@@ -548,7 +548,7 @@ fn refined_designs_are_feasible_off_grid_and_strictly_dominate_their_start() {
             regenopt::output::push_f64(&mut line, v);
             line.push(b',');
         }
-        match study.design(i).evaluate_with(&mut ev) {
+        match study.design(i).unwrap().evaluate_with(&mut ev) {
             Evaluation::Stable(o) => {
                 line.extend_from_slice(b"true,ok");
                 for v in o.values() {
@@ -612,7 +612,7 @@ fn refined_designs_are_feasible_off_grid_and_strictly_dominate_their_start() {
                 a.lo,
                 a.hi
             );
-            d.set(&a.key, x);
+            d = d.with(&a.key, x).unwrap();
         }
         // Off the grid: not every coordinate is one of its axis's values.
         let on_grid = axes.iter().all(|a| {

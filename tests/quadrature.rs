@@ -69,10 +69,10 @@ impl Case {
     }
 
     fn design(&self) -> Design {
-        Design {
-            vehicle: self.vehicle.into(),
-            actuator: self.actuator,
-            road: RoadSpec::Random {
+        Design::new(
+            self.vehicle,
+            self.actuator,
+            RoadSpec::Random {
                 level: match self.level {
                     Level::Gq(g) => RoadLevel::GqN0(g),
                     Level::Csp(c) => RoadLevel::PowerLaw(c),
@@ -82,7 +82,8 @@ impl Case {
                 cutoff: self.cutoff,
                 fit: self.fit,
             },
-        }
+        )
+        .unwrap()
     }
 
     fn road(&self) -> RefRoad {
@@ -538,7 +539,7 @@ fn library_exact_road_psd_matches_reference() {
     // The library's own exact spectrum (used nowhere in the covariance route,
     // but it states the convention) against the reference's.
     for c in fitted_cases().iter().chain(rational_cases().iter()) {
-        let lib = c.design().road.random_road().expect("random road");
+        let lib = c.design().road().random_road().expect("random road");
         let r = c.road();
         for i in 0..=40 {
             let f = 1e-4 * 10f64.powf(i as f64 / 5.0);

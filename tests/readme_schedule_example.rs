@@ -95,7 +95,7 @@ fn readme_example_schedule_is_what_the_shipped_study_gives() {
     // The tire-load ratio at R_max in the wheel-hop band, and its range
     // over the refined values.
     let mut d = Study::from_toml(&text, STUDY).unwrap().base;
-    d.actuator.load_resistance = 500.0;
+    d = d.with("actuator.load_resistance", 500.0).unwrap();
     let band = schedule.groups[0].rows[wheel_hop].band;
     let at_max = regenopt::bandlimited::band_response(&d, band, true);
     let ratio = at_max.outputs().expect("stable").tire_load_ratio();

@@ -207,7 +207,7 @@ fn road_velocity_psd(d: &Design, f: f64) -> f64 {
         speed,
         cutoff,
         ..
-    } = d.road
+    } = *d.road()
     else {
         panic!("random road")
     };
@@ -227,8 +227,8 @@ fn n0_pow(n0: f64, w: f64) -> f64 {
 
 /// Band-limited outputs by adaptive quadrature of the 2-DOF response.
 fn reference_outputs(d: &Design, band: [f64; 2]) -> Vec<(&'static str, f64)> {
-    let v = d.vehicle.quarter().expect("a quarter car");
-    let a = &d.actuator;
+    let v = d.vehicle().quarter().expect("a quarter car");
+    let a = d.actuator();
     let (m1, m2, k1, k2, c2, cp) = (
         v.sprung_mass,
         v.unsprung_mass,
@@ -317,11 +317,11 @@ fn band_limited_outputs_match_adaptive_quadrature() {
     .unwrap()
     .base;
     let with = |mut d: Design, r: f64, csky: f64, c2: f64, cp: f64, n: f64| {
-        d.actuator.load_resistance = r;
-        d.actuator.skyhook_gain = csky;
-        assert!(d.set("vehicle.tire_damping", c2));
-        assert!(d.set("vehicle.passive_damping", cp));
-        d.actuator.damping_multiplier = n;
+        d = d.with("actuator.load_resistance", r).unwrap();
+        d = d.with("actuator.skyhook_gain", csky).unwrap();
+        d = d.with("vehicle.tire_damping", c2).unwrap();
+        d = d.with("vehicle.passive_damping", cp).unwrap();
+        d = d.with("actuator.damping_multiplier", n).unwrap();
         d
     };
     let cases = [
@@ -354,8 +354,8 @@ fn band_limited_outputs_match_adaptive_quadrature() {
             assert!(
                 err <= BAND_LIMITED_TOLERANCE,
                 "{name} on {band:?} Hz (R = {}, c_sky = {}): {g} vs {w} (rel {err:.1e})",
-                d.actuator.load_resistance,
-                d.actuator.skyhook_gain
+                d.actuator().load_resistance,
+                d.actuator().skyhook_gain
             );
         }
     }
@@ -365,11 +365,11 @@ fn band_limited_outputs_match_adaptive_quadrature() {
 #[test]
 fn band_limited_covariances_add_over_adjacent_bands() {
     let d = study(SMOOTH_HIGHWAY).base;
-    let road = d.road.random_road().unwrap();
-    let sys = d.vehicle.state_space(&d.actuator);
+    let road = d.road().random_road().unwrap();
+    let sys = d.vehicle().state_space(d.actuator());
     let cov = |band: [f64; 2]| {
         regenopt::bandlimited::BandQuadrature::new(&road, band, true)
-            .covariance(&d.vehicle, &sys)
+            .covariance(d.vehicle(), &sys)
             .unwrap()
     };
     let (a, b, whole) = (cov([0.5, 1.5]), cov([1.5, 4.0]), cov([0.5, 4.0]));

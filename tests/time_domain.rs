@@ -218,17 +218,18 @@ fn dot(a: &[f64; 4], b: &[f64; 4]) -> f64 {
 }
 
 fn library(case: &Case) -> Outputs {
-    let d = Design {
-        vehicle: case.vehicle.into(),
-        actuator: case.actuator,
-        road: RoadSpec::Random {
+    let d = Design::new(
+        case.vehicle,
+        case.actuator,
+        RoadSpec::Random {
             level: RoadLevel::GqN0(case.gq_n0),
             waviness: 2.0,
             speed: case.speed,
             cutoff: 0.0,
             fit: FilterFit::default(),
         },
-    };
+    )
+    .unwrap();
     match d.evaluate() {
         Evaluation::Stable(o) => o,
         other => panic!("{}: library evaluation is not stable: {other:?}", case.name),

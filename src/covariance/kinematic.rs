@@ -195,7 +195,14 @@ impl KinematicQuarter {
     pub fn lyapunov(&self, s: &[f64; 16]) -> [f64; 16] {
         let [a20, a22, a23, a30, a31, a32, a33] = self.entries();
         let s = |i: usize, j: usize| s[i * 4 + j];
-        let [p00, p01, p11, p30] = [0, 1, 2, 3].map(Affine::unknown);
+        // Arrays written out, not `.map`ped: the hot loop must not depend
+        // on whether the compiler inlines the iterator adapters.
+        let [p00, p01, p11, p30] = [
+            Affine::unknown(0),
+            Affine::unknown(1),
+            Affine::unknown(2),
+            Affine::unknown(3),
+        ];
         let p31 = Affine::constant(-0.5 * s(1, 1));
         let p20 = p30 - 0.5 * s(0, 0);
         let p21 = p31 - p30 - s(0, 1);
@@ -227,7 +234,14 @@ impl KinematicQuarter {
         }
         let u = solve_array(m, rhs);
         let [v00, v01, v11, v30] = u;
-        let [v20, v21, v22, v31, v32, v33] = [p20, p21, p22, p31, p32, p33].map(|e| e.at(&u));
+        let [v20, v21, v22, v31, v32, v33] = [
+            p20.at(&u),
+            p21.at(&u),
+            p22.at(&u),
+            p31.at(&u),
+            p32.at(&u),
+            p33.at(&u),
+        ];
         [
             v00, v01, v20, v30, //
             v01, v11, v21, v31, //
@@ -260,14 +274,28 @@ impl Affine {
 impl Add for Affine {
     type Output = Affine;
     fn add(self, o: Affine) -> Affine {
-        Affine(std::array::from_fn(|k| self.0[k] + o.0[k]))
+        let (a, b) = (self.0, o.0);
+        Affine([
+            a[0] + b[0],
+            a[1] + b[1],
+            a[2] + b[2],
+            a[3] + b[3],
+            a[4] + b[4],
+        ])
     }
 }
 
 impl Sub for Affine {
     type Output = Affine;
     fn sub(self, o: Affine) -> Affine {
-        Affine(std::array::from_fn(|k| self.0[k] - o.0[k]))
+        let (a, b) = (self.0, o.0);
+        Affine([
+            a[0] - b[0],
+            a[1] - b[1],
+            a[2] - b[2],
+            a[3] - b[3],
+            a[4] - b[4],
+        ])
     }
 }
 
@@ -292,7 +320,8 @@ impl Sub<f64> for Affine {
 impl Mul<f64> for Affine {
     type Output = Affine;
     fn mul(self, f: f64) -> Affine {
-        Affine(self.0.map(|c| c * f))
+        let a = self.0;
+        Affine([a[0] * f, a[1] * f, a[2] * f, a[3] * f, a[4] * f])
     }
 }
 

@@ -370,10 +370,11 @@ fn solve_blocks_kinematic(
         }
     }
     let d2 = env.d * env.d;
-    let s: [f64; 16] = std::array::from_fn(|k| {
+    let mut s = [0.0; 16];
+    for (k, sk) in s.iter_mut().enumerate() {
         let (i, j) = (k / 4, k % 4);
-        b[i] * h[j] + h[i] * b[j] + d2 * b[i] * b[j]
-    });
+        *sk = b[i] * h[j] + h[i] * b[j] + d2 * b[i] * b[j];
+    }
     let p = quarter.lyapunov(&s);
     out.p_vv.clear();
     out.p_vv.extend_from_slice(&p);
@@ -446,7 +447,10 @@ fn solve_p_vf_4(
                 s
             }
         };
-        let r = std::array::from_fn(|i| -b[i] * env.g[k] - coupling[i]);
+        let mut r = [0.0; 4];
+        for (i, ri) in r.iter_mut().enumerate() {
+            *ri = -b[i] * env.g[k] - coupling[i];
+        }
         let x = shifted(akk, r);
         p_vf[4 * k..4 * k + 4].copy_from_slice(&x);
         if let Some(gains) = &env.cascade_gains {
@@ -631,13 +635,17 @@ fn kinematic_block_row(
     let nw = w.n;
     let rhs = |a: usize| -> [f64; 4] {
         let r = start + a;
-        std::array::from_fn(|c| {
+        // A loop, not `array::from_fn`: whether the compiler inlines that
+        // closure decided ~500 instructions per point.
+        let mut out = [0.0; 4];
+        for (c, o) in out.iter_mut().enumerate() {
             let mut v = -ws.tmp[r * 4 + c];
             for col in 0..start {
                 v -= w.a[r * nw + col] * ws.p_wv[col * 4 + c];
             }
-            v
-        })
+            *o = v;
+        }
+        out
     };
     let a = |i: usize, j: usize| w.a[(start + i) * nw + start + j];
     if size == 1 {

@@ -208,14 +208,14 @@ impl Problem<'_> {
 
     fn evaluate(&self, x: &[f64]) -> Option<Trial> {
         let mut design = self.study.base;
-        for (a, &v) in self.axes.iter().zip(x) {
-            design.set(&a.key, v);
-        }
         // Fixed axes (one value) are at the base or their single value.
         for axis in &self.study.axes {
             if !self.axes.iter().any(|a| a.key == axis.key) {
-                design.set(&axis.key, axis.values[0]);
+                design = design.with(&axis.key, axis.values[0]).ok()?;
             }
+        }
+        for (a, &v) in self.axes.iter().zip(x) {
+            design = design.with(&a.key, v).ok()?;
         }
         let outputs = match design.evaluate_with(&mut self.evaluator.borrow_mut()) {
             Evaluation::Stable(o) => o,

@@ -14,6 +14,9 @@ pub enum ReproduceError {
         status: &'static str,
         reason: String,
     },
+    /// A design point the reproduction builds is not physical.
+    #[error("{0}")]
+    Design(#[from] crate::design::DesignError),
     /// A root or minimum could not be found.
     #[error("{what}: {reason}")]
     Search { what: String, reason: String },

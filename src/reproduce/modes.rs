@@ -33,15 +33,15 @@ pub fn end_powers(
     frequency: f64,
     amplitude: f64,
 ) -> Result<(f64, f64), ReproduceError> {
-    let design = Design {
-        vehicle: Vehicle::Half2Dof(car),
-        actuator: paper::lossless_damper(paper::c_eq()),
-        road: RoadSpec::Harmonic(HarmonicRoad {
+    let design = Design::new(
+        Vehicle::Half2Dof(car),
+        paper::lossless_damper(paper::c_eq()),
+        RoadSpec::Harmonic(HarmonicRoad {
             amplitude,
             frequency,
             mode,
         }),
-    };
+    )?;
     let what = format!("half-2dof {} at {frequency} Hz", mode.name());
     let o = super::error::stable(design.evaluate(), &what)?;
     Ok((
@@ -65,15 +65,15 @@ pub fn per_wheel(
 
 /// Eq. 3: the quarter car with tire (Fig. 1) on a harmonic road, W.
 pub fn quarter_power(frequency: f64, amplitude: f64) -> Result<f64, ReproduceError> {
-    let design = Design {
-        vehicle: paper::quarter_car().into(),
-        actuator: paper::lossless_damper(paper::c_eq()),
-        road: RoadSpec::Harmonic(HarmonicRoad {
+    let design = Design::new(
+        paper::quarter_car(),
+        paper::lossless_damper(paper::c_eq()),
+        RoadSpec::Harmonic(HarmonicRoad {
             amplitude,
             frequency,
             mode: HarmonicMode::Bounce,
         }),
-    };
+    )?;
     let what = format!("quarter car at {frequency} Hz");
     let o = super::error::stable(design.evaluate(), &what)?;
     super::error::column(&o, "power_mean", &what)

@@ -57,15 +57,15 @@ pub struct RigCurves {
 }
 
 fn rig_point(eta: f64, frequency: f64, amplitude: f64) -> Result<(f64, f64), ReproduceError> {
-    let design = Design {
-        vehicle: Vehicle::Rig(rig(eta)),
-        actuator: actuator(),
-        road: RoadSpec::Harmonic(HarmonicRoad {
+    let design = Design::new(
+        Vehicle::Rig(rig(eta)),
+        actuator(),
+        RoadSpec::Harmonic(HarmonicRoad {
             amplitude,
             frequency,
             mode: HarmonicMode::Bounce,
         }),
-    };
+    )?;
     let what = format!("rig at {frequency} Hz");
     let o = stable(design.evaluate(), &what)?;
     Ok((

@@ -23,15 +23,15 @@ pub struct RandomRoadPoint {
 }
 
 /// The design of Sec. VI at control parameter `n` (and `actuator` as given).
-pub fn design(n: f64, actuator: Actuator) -> Design {
-    Design {
-        vehicle: paper::quarter_car().into(),
-        actuator: Actuator {
+pub fn design(n: f64, actuator: Actuator) -> Result<Design, ReproduceError> {
+    Ok(Design::new(
+        paper::quarter_car(),
+        Actuator {
             damping_multiplier: n,
             ..actuator
         },
-        road: paper::smooth_highway(),
-    }
+        paper::smooth_highway(),
+    )?)
 }
 
 /// Sec. VI E at `n`: lossless damper c_eq = 2ζ√(k1 m1), c = n c_eq.
@@ -42,7 +42,7 @@ pub fn random_road(n: f64) -> Result<RandomRoadPoint, ReproduceError> {
 /// Sec. VI E at `n` with another actuator (the 35 Ω reading).
 pub fn random_road_with(n: f64, actuator: Actuator) -> Result<RandomRoadPoint, ReproduceError> {
     let what = format!("quarter car on the smooth highway, n = {n}");
-    let o = stable(design(n, actuator).evaluate(), &what)?;
+    let o = stable(design(n, actuator)?.evaluate(), &what)?;
     let c = |name: &str| column(&o, name, &what);
     Ok(RandomRoadPoint {
         n,

@@ -25,11 +25,11 @@ pub fn actuator(coil: f64, skyhook: f64) -> Actuator {
 
 /// (net mean power W, Wk-weighted RMS acceleration m/s²) at `skyhook`.
 pub fn balance(coil: f64, skyhook: f64) -> Result<(f64, f64), ReproduceError> {
-    let design = Design {
-        vehicle: paper::quarter_car().into(),
-        actuator: actuator(coil, skyhook),
-        road: paper::smooth_highway(),
-    };
+    let design = Design::new(
+        paper::quarter_car(),
+        actuator(coil, skyhook),
+        paper::smooth_highway(),
+    )?;
     let what = format!("self-powered balance, r_c = {coil} ohm, c_sky = {skyhook} N s/m");
     let o = stable(design.evaluate(), &what)?;
     Ok((

@@ -96,18 +96,18 @@ pub struct TrendCurves {
 
 /// The quarter car at `frequency`, Y = 5 mm, c = n c_eq.
 fn point(n: f64, frequency: f64) -> Result<[f64; 3], ReproduceError> {
-    let design = Design {
-        vehicle: paper::quarter_car().into(),
-        actuator: Actuator {
+    let design = Design::new(
+        paper::quarter_car(),
+        Actuator {
             damping_multiplier: n,
             ..paper::lossless_damper(paper::c_eq())
         },
-        road: RoadSpec::Harmonic(HarmonicRoad {
+        RoadSpec::Harmonic(HarmonicRoad {
             amplitude: paper::AMPLITUDE,
             frequency,
             mode: HarmonicMode::Bounce,
         }),
-    };
+    )?;
     let what = format!("quarter car, harmonic {frequency} Hz, n = {n}");
     let o = stable(design.evaluate(), &what)?;
     let mut out = [0.0; 3];

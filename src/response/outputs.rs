@@ -11,7 +11,14 @@ use std::f64::consts::SQRT_2;
 
 /// Columns an [`Outputs`] holds without a heap allocation: the quarter
 /// car's, so that its hot loop does not allocate (larger models spill).
-const INLINE_COLUMNS: usize = 11;
+pub const INLINE_COLUMNS: usize = 11;
+
+/// Whether every value is admissible for its column: all finite is the
+/// common case, checked first without reading the rules.
+fn all_admissible(columns: OutputSet, values: &[f64]) -> bool {
+    values.iter().fold(true, |ok, v| ok & v.is_finite())
+        || columns.iter().zip(values).all(|(c, v)| admissible(c, *v))
+}
 
 /// Stationary outputs of a stable design point: one value per column of
 /// its model's output set (SI units, see [`crate::model::Column::unit`]).
@@ -26,10 +33,25 @@ impl Outputs {
     /// [`Evaluation::Invalid`] if a value is not admissible (non-finite).
     pub fn from_values(columns: OutputSet, values: &[f64]) -> Evaluation {
         debug_assert_eq!(columns.len(), values.len());
-        if columns.iter().zip(values).all(|(c, v)| admissible(c, *v)) {
+        if all_admissible(columns, values) {
             Evaluation::Stable(Outputs {
                 columns,
                 values: SmallVec::from_slice(values),
+            })
+        } else {
+            Evaluation::Invalid("non-finite output".into())
+        }
+    }
+
+    /// [`Outputs::from_values`] for an output set of exactly
+    /// [`INLINE_COLUMNS`] columns (the quarter car's), moved in without a
+    /// copy loop.
+    pub fn from_inline(columns: OutputSet, values: [f64; INLINE_COLUMNS]) -> Evaluation {
+        debug_assert_eq!(columns.len(), INLINE_COLUMNS);
+        if all_admissible(columns, &values) {
+            Evaluation::Stable(Outputs {
+                columns,
+                values: SmallVec::from_buf(values),
             })
         } else {
             Evaluation::Invalid("non-finite output".into())
@@ -243,7 +265,7 @@ pub fn liftoff(ratio: f64, distribution: Distribution) -> f64 {
         return 0.0;
     }
     match distribution {
-        Distribution::Gaussian => 0.5 * libm::erfc(1.0 / (ratio * SQRT_2)),
+        Distribution::Gaussian => 0.5 * crate::special::erfc(1.0 / (ratio * SQRT_2)),
         Distribution::Sinusoid => {
             let amplitude = SQRT_2 * ratio;
             if amplitude <= 1.0 {

@@ -2,7 +2,9 @@
 //! per-thread state ([`Evaluator`]) and the general dense route.
 
 use super::harmonic::{fill_resolvent_system, harmonic_inputs, harmonic_outputs};
-use super::outputs::{evaluate_columns, life, liftoff, Distribution, Evaluation, Moments, Outputs};
+use super::outputs::{
+    evaluate_columns, life, liftoff, Distribution, Evaluation, Moments, Outputs, INLINE_COLUMNS,
+};
 use crate::covariance::kinematic::KinematicQuarter;
 use crate::covariance::lyapunov::{solve_lyapunov, LyapunovError};
 use crate::covariance::structured::{
@@ -73,11 +75,19 @@ fn quadratic_moments(q: &[f64], p: &[f64], n: usize) -> (f64, f64) {
 
 /// [`quadratic_moments`] with the order known at compile time.
 fn quadratic_moments_fixed<const N: usize>(q: &[f64], p: &[f64]) -> (f64, f64) {
-    let (q, p) = (&q[..N * N], &p[..N * N]);
+    quadratic_moments_strided::<N>(q, N, p)
+}
+
+/// [`quadratic_moments_fixed`] of the leading N×N block of a form laid out
+/// with row length `stride` (the states' block of a form over `ξ`), read
+/// in place.
+fn quadratic_moments_strided<const N: usize>(q: &[f64], stride: usize, p: &[f64]) -> (f64, f64) {
+    let p = &p[..N * N];
     let mut m = [[0.0; N]; N];
     for (i, row) in m.iter_mut().enumerate() {
+        let qi = &q[i * stride..i * stride + N];
         for (j, v) in row.iter_mut().enumerate() {
-            *v = (0..N).map(|k| q[i * N + k] * p[k * N + j]).sum();
+            *v = (0..N).map(|k| qi[k] * p[k * N + j]).sum();
         }
     }
     let trace: f64 = (0..N).map(|i| m[i][i]).sum();
@@ -250,7 +260,7 @@ pub fn quarter_columns(sys: &VehicleSystem, m: &Covariance) -> Evaluation {
     let (mean, mean_sq) = m.power(sys.power(0));
     let ratio = rms[1] * sys.scales[0];
     let a = &sys.actuators[0];
-    let values = [
+    let values: [f64; INLINE_COLUMNS] = [
         rms[0],
         m.a_w_rms,
         rms[1],
@@ -268,7 +278,7 @@ pub fn quarter_columns(sys: &VehicleSystem, m: &Covariance) -> Evaluation {
         ),
         liftoff(ratio, Distribution::Gaussian),
     ];
-    Outputs::from_values(quarter::COLUMNS, &values)
+    Outputs::from_inline(quarter::COLUMNS, values)
 }
 
 /// A Gaussian response's covariance as [`Moments`]: `p` (row-major
@@ -294,12 +304,8 @@ impl Moments for Covariance<'_> {
             return quadratic_moments(q, self.p, d);
         }
         if d == 4 {
-            // The quarter car's state block, on a small stack array.
-            let mut block = [0.0; 16];
-            for (row, src) in block.chunks_exact_mut(4).zip(q.chunks(e)) {
-                row.copy_from_slice(&src[..4]);
-            }
-            return quadratic_moments_fixed::<4>(&block, self.p);
+            // The quarter car's state block, read in place.
+            return quadratic_moments_strided::<4>(q, e, self.p);
         }
         let mut block = [0.0; MAX_VEHICLE_STATES * MAX_VEHICLE_STATES];
         for i in 0..d {
@@ -475,11 +481,11 @@ mod tests {
         for (i, w) in [2.0, 2.1, 2.6].into_iter().enumerate() {
             let mut d = crate::bench::paper_design(w);
             for (r, sky, preload) in [(0.5, 0.0, 0.0), (35.0, 800.0, 500.0), (400.0, 3000.0, 5e3)] {
-                d.actuator.load_resistance = r;
-                d.actuator.skyhook_gain = sky;
-                d.actuator.preload = preload + i as f64;
-                d.vehicle.state_space_into(&d.actuator, ev.system_mut());
-                let road = d.road.random_road().unwrap();
+                d = d.with("actuator.load_resistance", r).unwrap();
+                d = d.with("actuator.skyhook_gain", sky).unwrap();
+                d = d.with("actuator.preload", preload + i as f64).unwrap();
+                d.vehicle().state_space_into(d.actuator(), ev.system_mut());
+                let road = d.road().random_road().unwrap();
                 let Evaluation::Stable(fast) = ev.random_response(&road, quarter::COLUMNS) else {
                     panic!("stable");
                 };

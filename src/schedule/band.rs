@@ -4,8 +4,9 @@ use super::spec::{
     sig, RoadCase, ScheduleSpec, CURVATURE_STEP, SCAN_2D, SCAN_POINTS, SKYHOOK, VARIABLE,
 };
 
+use crate::actuator::Actuator;
 use crate::bandlimited::BandQuadrature;
-use crate::design::Design;
+use crate::design::{Design, DesignError};
 use crate::optim::{self, axis_simplex};
 use crate::response::{Evaluation, Outputs};
 
@@ -121,17 +122,21 @@ impl<'a> BandProblem<'a> {
         road: &RoadCase,
         band: [f64; 2],
     ) -> Result<BandProblem<'a>, String> {
-        let design = spec.design_for(spec.base, speed, road);
+        let design = spec
+            .design_for(spec.base, speed, road)
+            .map_err(|e| e.to_string())?;
         let random = design
-            .road
+            .road()
             .random_road()
             .ok_or("a schedule needs a random road")?;
         let quad = BandQuadrature::new(&random, band, spec.weighted);
         let baseline = match spec.baseline {
             None => None,
             Some(b) => {
-                let b = spec.design_for(b, speed, road);
-                match quad.response(&b.vehicle, &b.vehicle.state_space(&b.actuator)) {
+                let b = spec
+                    .design_for(b, speed, road)
+                    .map_err(|e| format!("the baseline design: {e}"))?;
+                match quad.response(b.vehicle(), &b.vehicle().state_space(b.actuator())) {
                     Evaluation::Stable(o) => Some(o),
                     Evaluation::Unstable => return Err("the baseline design is unstable".into()),
                     Evaluation::Invalid(r) | Evaluation::IllConditioned(r) => {
@@ -151,16 +156,17 @@ impl<'a> BandProblem<'a> {
     }
 
     /// The design at `R` (ohm) and `c_sky` (N s/m).
-    pub fn design(&self, r: f64, c_sky: f64) -> Design {
-        let mut d = self.design;
-        d.actuator.load_resistance = r;
-        d.actuator.skyhook_gain = c_sky;
-        d
+    pub fn design(&self, r: f64, c_sky: f64) -> Result<Design, DesignError> {
+        self.design.with_actuator(Actuator {
+            load_resistance: r,
+            skyhook_gain: c_sky,
+            ..*self.design.actuator()
+        })
     }
 
     /// The base `c_sky` (used when it is not a decision variable).
     pub fn base_skyhook(&self) -> f64 {
-        self.design.actuator.skyhook_gain
+        self.design.actuator().skyhook_gain
     }
 
     /// The baseline design's band-limited outputs, if there is a baseline.
@@ -170,13 +176,10 @@ impl<'a> BandProblem<'a> {
 
     /// Band-limited outputs at `R`, `c_sky`.
     pub fn outputs(&self, r: f64, c_sky: f64) -> Result<Outputs, String> {
-        let d = self.design(r, c_sky);
-        if let Some(reason) = d.invalidity() {
-            return Err(reason);
-        }
+        let d = self.design(r, c_sky).map_err(|e| e.to_string())?;
         match self
             .quad
-            .response(&d.vehicle, &d.vehicle.state_space(&d.actuator))
+            .response(d.vehicle(), &d.vehicle().state_space(d.actuator()))
         {
             Evaluation::Stable(o) => Ok(o),
             Evaluation::Unstable => Err(format!("unstable at R = {r} ohm, c_sky = {c_sky}")),

@@ -191,8 +191,7 @@ fn refine_group(
             load_resistance: r,
             electrical_damping: problem
                 .design(r, opt.skyhook_gain)
-                .actuator
-                .electrical_damping(),
+                .map_or(f64::NAN, |d| d.actuator().electrical_damping()),
             skyhook_gain: opt.skyhook_gain,
             outputs,
             binding,

@@ -23,7 +23,7 @@ pub fn csv_header(spec: &ScheduleSpec) -> Vec<String> {
     }
     h.extend(
         spec.base
-            .vehicle
+            .vehicle()
             .columns()
             .iter()
             .map(|c| c.name.to_string()),
@@ -66,7 +66,7 @@ pub fn schedule_csv(s: &Schedule) -> Vec<u8> {
             if s.spec.skyhook.is_some() {
                 rec.push(r.map_or(String::new(), |r| float(r.skyhook_gain)));
             }
-            for k in 0..s.spec.base.vehicle.columns().len() {
+            for k in 0..s.spec.base.vehicle().columns().len() {
                 rec.push(r.map_or(String::new(), |r| float(r.outputs.values()[k])));
             }
             rec.push(r.map_or(String::new(), |r| r.binding.join("; ")));
@@ -171,7 +171,7 @@ fn used_outputs(spec: &ScheduleSpec) -> Vec<&'static str> {
     for v in vars {
         if let Some(name) = spec
             .base
-            .vehicle
+            .vehicle()
             .columns()
             .iter()
             .map(|c| &c.name)

@@ -1,6 +1,6 @@
 //! The `[schedule]` section: constants, errors, the validated spec.
 
-use crate::design::{Design, RoadLevel, RoadSpec};
+use crate::design::{Design, DesignError, RoadLevel, RoadSpec};
 use crate::expr::{Constraint, Expr, Relation};
 use crate::output::push_f64;
 use crate::road::iso8608_gq_n0;
@@ -214,7 +214,7 @@ impl ScheduleSpec {
         }
         let RoadSpec::Random {
             level, speed, fit, ..
-        } = study.base.road
+        } = *study.base.road()
         else {
             return Err(cx.error(
                 "road.kind",
@@ -316,7 +316,7 @@ impl ScheduleSpec {
                 ),
             ));
         }
-        let r_c = study.base.actuator.coil_resistance;
+        let r_c = study.base.actuator().coil_resistance;
         let x_lo = if bounds[0] > 0.0 {
             bounds[0].ln()
         } else if r_c > 0.0 && ZERO_R_FRACTION * r_c < bounds[1] {
@@ -524,16 +524,21 @@ impl ScheduleSpec {
     }
 
     /// The base design on `road` at `speed`.
-    pub fn design_for(&self, design: Design, speed: f64, road: &RoadCase) -> Design {
-        let mut d = design;
+    pub fn design_for(
+        &self,
+        design: Design,
+        speed: f64,
+        road: &RoadCase,
+    ) -> Result<Design, DesignError> {
+        let mut r = *design.road();
         if let RoadSpec::Random {
             level, speed: v, ..
-        } = &mut d.road
+        } = &mut r
         {
             *level = road.level;
             *v = speed;
         }
-        d
+        design.with_road(r)
     }
 }
 

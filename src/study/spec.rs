@@ -11,7 +11,7 @@ use super::error::StudyError;
 use super::locator::{expected_value, require, Locator};
 use crate::actuator::Actuator;
 use crate::design::{
-    accessor, fit_invalidity, out_of_range, Accessor, Design, RoadLevel, RoadSpec, MAX_CUTOFF,
+    fit_invalidity, out_of_range, Design, DesignError, RoadLevel, RoadSpec, Setters, MAX_CUTOFF,
     PARAMETERS, SPEED_RANGE,
 };
 use crate::response::EvalOptions;
@@ -183,20 +183,21 @@ impl Study {
             let path = e.path().to_string();
             cx.toml_error(e.inner(), Some(path))
         })?;
-        let base = Design {
-            vehicle: super::vehicle::vehicle(&raw.vehicle, &cx)?,
-            actuator: actuator(&raw.actuator, &cx)?,
-            road: road(&raw.road, &cx)?,
-        };
-        if let Some(reason) = base.invalidity() {
+        let base = Design::new(
+            super::vehicle::vehicle(&raw.vehicle, &cx)?,
+            actuator(&raw.actuator, &cx)?,
+            road(&raw.road, &cx)?,
+        )
+        .map_err(|e| {
             // Field checks above name the key; this catches combinations.
-            let key = if reason.starts_with("road.mode") {
-                "road.mode"
-            } else {
-                "road"
+            let key = match e {
+                DesignError::Vehicle(_) => "vehicle",
+                DesignError::Actuator(_) => "actuator",
+                DesignError::Mode(_) => "road.mode",
+                DesignError::Road(_) | DesignError::UnknownParameter(_) => "road",
             };
-            return Err(cx.error(key, reason));
-        }
+            cx.error(key, e.to_string())
+        })?;
         let axes = match &raw.grid {
             Some(table) => grid(table, &base, &cx)?,
             None => Vec::new(),
@@ -232,7 +233,7 @@ impl Study {
     pub fn fingerprint(&self) -> String {
         use std::fmt::Write as _;
         let d = &self.base;
-        let kind = match d.road {
+        let kind = match d.road() {
             RoadSpec::Harmonic(_) => "harmonic",
             RoadSpec::Random {
                 level: RoadLevel::GqN0(_),
@@ -242,9 +243,9 @@ impl Study {
         };
         let mut canonical = format!(
             "regenopt-study-v{FINGERPRINT_VERSION}|vehicle.model={}|road.kind={kind}",
-            d.vehicle.name()
+            d.vehicle().name()
         );
-        if let RoadSpec::Harmonic(h) = d.road {
+        if let RoadSpec::Harmonic(h) = d.road() {
             let _ = write!(canonical, "|road.mode={}", h.mode.name());
         }
         for (path, _) in PARAMETERS {
@@ -252,7 +253,7 @@ impl Study {
                 let _ = write!(canonical, "|{path}={:016x}", v.to_bits());
             }
         }
-        if let RoadSpec::Random { fit, .. } = d.road {
+        if let RoadSpec::Random { fit, .. } = d.road() {
             let [lo, hi] = fit.band.map(f64::to_bits);
             let _ = write!(canonical, "|road.band={lo:016x},{hi:016x}");
         }
@@ -289,12 +290,10 @@ impl Study {
             let path = format!("baseline.{key}");
             let v = number(value)
                 .ok_or_else(|| cx.error(&path, format!("expected a number, found {value}")))?;
-            if !d.set(key, v) {
-                return Err(cx.error(&path, "not a parameter of this study (use a dotted path like \"actuator.skyhook_gain\")"));
-            }
-        }
-        if let Some(reason) = d.invalidity() {
-            return Err(cx.error("baseline", reason));
+            d = d.with(key, v).map_err(|e| match e {
+                DesignError::UnknownParameter(_) => cx.error(&path, "not a parameter of this study (use a dotted path like \"actuator.skyhook_gain\")"),
+                other => cx.error("baseline", other.to_string()),
+            })?;
         }
         Ok(Some(d))
     }
@@ -309,7 +308,7 @@ impl Study {
 
     /// The output columns of the study's model, in CSV order.
     pub fn columns(&self) -> crate::model::OutputSet {
-        self.base.vehicle.columns()
+        self.base.vehicle().columns()
     }
 
     /// The output column names of the study's model, in CSV order.
@@ -336,8 +335,9 @@ impl Study {
         axis[(index / stride) % axis.len()]
     }
 
-    /// The design at grid point `index`.
-    pub fn design(&self, index: usize) -> Design {
+    /// The design at grid point `index`, or why its parameters are not
+    /// physical.
+    pub fn design(&self, index: usize) -> Result<Design, DesignError> {
         self.points().design(index)
     }
 
@@ -352,7 +352,7 @@ impl Study {
         GridPoints {
             study: self,
             strides,
-            accessors: self.axes.iter().map(|a| accessor(&a.key)).collect(),
+            setters: Setters::new(self.axes.iter().map(|a| a.key.as_str())),
         }
     }
 }
@@ -363,7 +363,7 @@ impl Study {
 pub struct GridPoints<'a> {
     study: &'a Study,
     strides: Vec<usize>,
-    accessors: Vec<Option<Accessor>>,
+    setters: Setters,
 }
 
 impl GridPoints<'_> {
@@ -379,15 +379,11 @@ impl GridPoints<'_> {
     }
 
     /// The design at grid point `index` (an axis the base design lacks is
-    /// skipped; validation rejects such studies).
-    pub fn design(&self, index: usize) -> Design {
-        let mut d = self.study.base;
-        for (k, access) in self.accessors.iter().enumerate() {
-            if let Some(p) = access.and_then(|f| f(&mut d)) {
-                *p = self.value(index, k);
-            }
-        }
-        d
+    /// skipped; validation rejects such studies), checked in the parts the
+    /// axes touch.
+    pub fn design(&self, index: usize) -> Result<Design, DesignError> {
+        self.setters
+            .apply(&self.study.base, |k| self.value(index, k))
     }
 }
 

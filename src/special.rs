@@ -1,0 +1,141 @@
+//! Special functions of the output columns.
+
+/// The complementary error function `erfc(x) = (2/√π) ∫ₓ^∞ e^{−t²} dt`,
+/// relative error below 1e-13 wherever the result is a normal number
+/// (x < 26.5; the tests hold it there).
+///
+/// For `1.25 ≤ x < 28` (every lift-off probability that matters) it is
+/// FreeBSD's rational approximation (`s_erf.c`, the one `libm::erfc` uses)
+/// with a single exponential: `e^{−x² − 0.5625 + R/S} / x`. FreeBSD spreads
+/// the exponent over two exponentials to reach one ulp; one exponential
+/// rounds the exponent once (absolute error ≤ ulp(x²)/2 ≈ 6e-14 at x = 26,
+/// which is the result's relative error) and halves the cost. Outside
+/// that range it is `libm::erfc` itself. Pure IEEE arithmetic, so the
+/// bits do not depend on the platform.
+pub fn erfc(x: f64) -> f64 {
+    if !(1.25..28.0).contains(&x) {
+        return libm::erfc(x);
+    }
+    let s = 1.0 / (x * x);
+    let (r, q) = if x < 1.0 / 0.35 {
+        (
+            RA[0]
+                + s * (RA[1]
+                    + s * (RA[2]
+                        + s * (RA[3] + s * (RA[4] + s * (RA[5] + s * (RA[6] + s * RA[7])))))),
+            1.0 + s
+                * (SA[0]
+                    + s * (SA[1]
+                        + s * (SA[2]
+                            + s * (SA[3] + s * (SA[4] + s * (SA[5] + s * (SA[6] + s * SA[7]))))))),
+        )
+    } else {
+        (
+            RB[0] + s * (RB[1] + s * (RB[2] + s * (RB[3] + s * (RB[4] + s * (RB[5] + s * RB[6]))))),
+            1.0 + s
+                * (SB[0]
+                    + s * (SB[1]
+                        + s * (SB[2] + s * (SB[3] + s * (SB[4] + s * (SB[5] + s * SB[6])))))),
+        )
+    };
+    // z is x with its low 32 bits cleared, so z² and −z² − 0.5625 are
+    // exact and x² = z² + (x − z)(x + z) splits into an exact part and a
+    // small one: only the final sum rounds (≤ ulp(x²)/2 in the exponent).
+    let z = f64::from_bits(x.to_bits() & 0xffff_ffff_0000_0000);
+    libm::exp((-z * z - 0.5625) + ((z - x) * (z + x) + r / q)) / x
+}
+
+// (The digits are the source's, kept so they can be compared with it.)
+// Coefficients of FreeBSD /usr/src/lib/msun/src/s_erf.c:
+// Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+// Developed at SunPro, a Sun Microsystems, Inc. business. Permission to
+// use, copy, modify, and distribute this software is freely granted,
+// provided that this notice is preserved.
+
+#[allow(clippy::excessive_precision)]
+/// erfc on [1.25, 1/0.35]: numerator.
+const RA: [f64; 8] = [
+    -9.86494403484714822705e-03,
+    -6.93858572707181764372e-01,
+    -1.05586262253232909814e+01,
+    -6.23753324503260060396e+01,
+    -1.62396669462573470355e+02,
+    -1.84605092906711035994e+02,
+    -8.12874355063065934246e+01,
+    -9.81432934416914548592e+00,
+];
+#[allow(clippy::excessive_precision)]
+/// erfc on [1.25, 1/0.35]: denominator.
+const SA: [f64; 8] = [
+    1.96512716674392571292e+01,
+    1.37657754143519042600e+02,
+    4.34565877475229228821e+02,
+    6.45387271733267880336e+02,
+    4.29008140027567833386e+02,
+    1.08635005541779435134e+02,
+    6.57024977031928170135e+00,
+    -6.04244152148580987438e-02,
+];
+#[allow(clippy::excessive_precision)]
+/// erfc on [1/0.35, 28]: numerator.
+const RB: [f64; 7] = [
+    -9.86494292470009928597e-03,
+    -7.99283237680523006574e-01,
+    -1.77579549177547519889e+01,
+    -1.60636384855821916062e+02,
+    -6.37566443368389627722e+02,
+    -1.02509513161107724954e+03,
+    -4.83519191608651397019e+02,
+];
+#[allow(clippy::excessive_precision)]
+/// erfc on [1/0.35, 28]: denominator.
+const SB: [f64; 7] = [
+    3.03380607434824582924e+01,
+    3.25792512996573918826e+02,
+    1.53672958608443695994e+03,
+    3.19985821950859553908e+03,
+    2.55305040643316442583e+03,
+    4.74528541206955367215e+02,
+    -2.24409524465858183362e+01,
+];
+
+#[cfg(test)]
+mod tests {
+    use super::erfc;
+
+    /// Reference values by arbitrary-precision evaluation (mpmath at 30
+    /// digits, rounded to 16), not by any f64 code.
+    #[test]
+    fn matches_published_values() {
+        for (x, want) in [
+            (0.5, 0.479_500_122_186_953_5),
+            (1.5, 0.033_894_853_524_689_27),
+            (2.0, 0.004_677_734_981_047_266),
+            (3.0, 2.209_049_699_858_544e-5),
+            (5.0, 1.537_459_794_428_035e-12),
+            (10.0, 2.088_487_583_762_545e-45),
+            (20.0, 5.395_865_611_607_901e-176),
+        ] {
+            let got = erfc(x);
+            assert!(
+                (got - want).abs() <= 1e-13 * want,
+                "erfc({x}) = {got:e}, want {want:e}"
+            );
+        }
+    }
+
+    /// Within 1e-13 of FreeBSD's two-exponential erfc (an independent
+    /// evaluation of the same approximation) across the range where the
+    /// result is normal (beyond x ≈ 26.5 it is subnormal and both carry
+    /// the subnormal's coarser rounding).
+    #[test]
+    fn within_its_stated_error_of_the_one_ulp_erfc() {
+        let mut worst: f64 = 0.0;
+        for k in 0..20_000 {
+            let x = 1.0 + 25.5 * k as f64 / 20_000.0;
+            let (got, want) = (erfc(x), libm::erfc(x));
+            worst = worst.max((got - want).abs() / want);
+        }
+        assert!(worst < 1e-13, "worst relative error {worst:e}");
+    }
+}
