@@ -1,46 +1,182 @@
 //! Small dense helpers for the per-point kernels and frequency responses.
+//!
+//! Every small dense solve in the crate goes through one Gaussian
+//! elimination, [`eliminate`] (partial pivoting, row-major storage with a
+//! leading dimension, the caller's storage as workspace: it allocates
+//! nothing). The wrappers below give it the shapes the callers hold.
 
 use num_complex::Complex64;
+use std::ops::{Div, Mul, SubAssign};
 
-/// Solves `M x = rhs` in place (`rhs` becomes `x`) by Gaussian elimination
-/// with partial pivoting. Intended for the small systems (n ≲ 30) of
-/// frequency responses; a singular matrix yields non-finite entries. The
-/// rows of `m` may be longer than `rhs` (fixed-size stack rows): only the
-/// leading n entries are used.
-pub fn complex_solve_in_place<R: AsRef<[Complex64]> + AsMut<[Complex64]>>(
-    m: &mut [R],
-    rhs: &mut [Complex64],
-) {
+/// A scalar [`eliminate`] works over (real or complex).
+pub trait Scalar: Copy + PartialEq + Mul<Output = Self> + Div<Output = Self> + SubAssign {
+    const ZERO: Self;
+    const ONE: Self;
+    /// The size a pivot is chosen by (`|x|`).
+    fn magnitude(self) -> f64;
+    /// The real number `v` as this scalar.
+    fn from_real(v: f64) -> Self;
+}
+
+impl Scalar for f64 {
+    const ZERO: f64 = 0.0;
+    const ONE: f64 = 1.0;
+    #[inline(always)]
+    fn magnitude(self) -> f64 {
+        self.abs()
+    }
+    #[inline(always)]
+    fn from_real(v: f64) -> f64 {
+        v
+    }
+}
+
+impl Scalar for Complex64 {
+    const ZERO: Complex64 = Complex64::new(0.0, 0.0);
+    const ONE: Complex64 = Complex64::new(1.0, 0.0);
+    #[inline(always)]
+    fn magnitude(self) -> f64 {
+        self.norm()
+    }
+    #[inline(always)]
+    fn from_real(v: f64) -> Complex64 {
+        Complex64::new(v, 0.0)
+    }
+}
+
+/// What [`eliminate`] does with a pivot that is tiny against the largest
+/// entry of the matrix, `max|m|`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TinyPivot {
+    /// Divide by it anyway: a singular matrix yields non-finite entries
+    /// (the callers' matrices are nonsingular by construction).
+    Keep,
+    /// Replace a pivot of magnitude below `ε·max|m|` (at least the
+    /// smallest normal number) by that value, as LAPACK `dlasy2` does: the
+    /// result is always finite.
+    Perturb,
+    /// Give up (return false) at a pivot of magnitude `≤ tol·max|m|`.
+    Refuse(f64),
+}
+
+/// How [`eliminate`] pivots.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pivoting {
+    pub tiny: TinyPivot,
+    /// Among rows of equal largest magnitude take the last, not the first
+    /// (as the KKT polish of `schedule::qp` and the complex solves always
+    /// have: the ±1 coefficients of constraints and kinematic rows tie
+    /// often, and the golden schedule's bits depend on the choice).
+    pub last_on_ties: bool,
+}
+
+impl Pivoting {
+    /// First largest row, tiny pivots kept.
+    pub const PLAIN: Pivoting = Pivoting {
+        tiny: TinyPivot::Keep,
+        last_on_ties: false,
+    };
+    /// The complex solves' rule (last largest row, tiny pivots kept): the
+    /// harmonic and band-limited golden bits depend on it.
+    pub const COMPLEX: Pivoting = Pivoting {
+        tiny: TinyPivot::Keep,
+        last_on_ties: true,
+    };
+}
+
+/// Solves `M x = rhs` in place by Gaussian elimination with partial
+/// pivoting (by default the first row of largest magnitude): `rhs`
+/// (length n) becomes `x`; `m` holds the n×n matrix row-major with leading
+/// dimension `ld ≥ n` (row i is `m[i·ld .. i·ld + n]`) and is overwritten
+/// by its elimination. Returns false only when `pivoting.tiny` is
+/// [`TinyPivot::Refuse`] and a pivot fell below its bound.
+///
+/// Inlined into each caller, so that the fixed sizes of the per-point
+/// kernels (n = 2, 4, 8, 10) unroll with their bounds known.
+#[inline(always)]
+pub fn eliminate<T: Scalar>(m: &mut [T], ld: usize, rhs: &mut [T], pivoting: Pivoting) -> bool {
     let n = rhs.len();
+    let tiny = pivoting.tiny;
+    assert!(ld >= n && m.len() >= n.saturating_sub(1) * ld + n);
+    let floor = match tiny {
+        TinyPivot::Keep => 0.0,
+        TinyPivot::Perturb | TinyPivot::Refuse(_) => {
+            let mut scale = 0.0f64;
+            for i in 0..n {
+                for v in &m[i * ld..i * ld + n] {
+                    scale = scale.max(v.magnitude());
+                }
+            }
+            match tiny {
+                TinyPivot::Refuse(tol) => tol * scale,
+                _ => (f64::EPSILON * scale).max(f64::MIN_POSITIVE),
+            }
+        }
+    };
     for k in 0..n {
-        let pivot = (k..n)
-            .max_by(|&i, &j| m[i].as_ref()[k].norm().total_cmp(&m[j].as_ref()[k].norm()))
-            .unwrap_or(k);
-        m.swap(k, pivot);
-        rhs.swap(k, pivot);
-        let inv = Complex64::new(1.0, 0.0) / m[k].as_ref()[k];
+        let mut p = k;
+        let mut best = m[k * ld + k].magnitude();
         for i in k + 1..n {
-            let factor = m[i].as_ref()[k] * inv;
-            if factor == Complex64::new(0.0, 0.0) {
+            let v = m[i * ld + k].magnitude();
+            if v > best || (pivoting.last_on_ties && v == best) {
+                p = i;
+                best = v;
+            }
+        }
+        if p != k {
+            // Columns before k are eliminated and never read again.
+            for c in k..n {
+                m.swap(k * ld + c, p * ld + c);
+            }
+            rhs.swap(k, p);
+        }
+        let kk = k * ld + k;
+        match tiny {
+            TinyPivot::Keep => {}
+            TinyPivot::Perturb => {
+                if m[kk].magnitude() < floor {
+                    m[kk] = T::from_real(floor);
+                }
+            }
+            TinyPivot::Refuse(_) => {
+                if m[kk].magnitude() <= floor {
+                    return false;
+                }
+            }
+        }
+        let inv = T::ONE / m[kk];
+        let split = ((k + 1) * ld).min(m.len());
+        let (upper, lower) = m.split_at_mut(split);
+        let pivot_row = &upper[k * ld..k * ld + n];
+        for (r, row) in lower.chunks_mut(ld).take(n - k - 1).enumerate() {
+            let f = row[k] * inv;
+            if f == T::ZERO {
                 continue;
             }
-            let (upper, lower) = m.split_at_mut(i);
-            let pivot_row = &upper[k].as_ref()[k..n];
-            for (mij, mkj) in lower[0].as_mut()[k..n].iter_mut().zip(pivot_row) {
-                *mij -= factor * mkj;
+            for (v, pv) in row[k + 1..n].iter_mut().zip(&pivot_row[k + 1..n]) {
+                *v -= f * *pv;
             }
             let rk = rhs[k];
-            rhs[i] -= factor * rk;
+            rhs[k + 1 + r] -= f * rk;
         }
     }
     for k in (0..n).rev() {
-        let row = m[k].as_ref();
-        let mut acc = rhs[k];
-        for j in k + 1..n {
-            acc -= row[j] * rhs[j];
+        let row = &m[k * ld..k * ld + n];
+        let mut v = rhs[k];
+        for c in k + 1..n {
+            v -= row[c] * rhs[c];
         }
-        rhs[k] = acc / row[k];
+        rhs[k] = v / row[k];
     }
+    true
+}
+
+/// Solves `M x = rhs` in place (`rhs` becomes `x`) for complex stack rows
+/// (only the leading n = `rhs.len()` entries of the first n rows are
+/// used); a singular matrix yields non-finite entries. For the small
+/// systems (n ≲ 30) of frequency responses.
+pub fn complex_solve_in_place<const M: usize>(m: &mut [[Complex64; M]], rhs: &mut [Complex64]) {
+    eliminate(m.as_flattened_mut(), M, rhs, Pivoting::COMPLEX);
 }
 
 /// Gaussian elimination with partial pivoting on the leading n×n of `m`
@@ -52,7 +188,9 @@ pub fn solve_dense_in_place(m: &mut [f64], rhs: &mut [f64], n: usize) {
         4 => via_array::<4>(m, rhs),
         8 => via_array::<8>(m, rhs),
         10 => via_array::<10>(m, rhs),
-        _ => elimination_dyn(m, rhs, n),
+        _ => {
+            eliminate(&mut m[..n * n], n, &mut rhs[..n], Pivoting::PLAIN);
+        }
     }
 }
 
@@ -69,68 +207,130 @@ fn via_array<const N: usize>(m: &mut [f64], rhs: &mut [f64]) {
 
 /// Solves `m x = r` by Gaussian elimination with partial pivoting for a
 /// compile-time size N.
-// Rows i and k of one array are read and written together: index loops are clearer.
-#[allow(clippy::needless_range_loop)]
 pub fn solve_array<const N: usize>(mut m: [[f64; N]; N], mut r: [f64; N]) -> [f64; N] {
-    for k in 0..N {
-        let mut p = k;
-        for i in k + 1..N {
-            if m[i][k].abs() > m[p][k].abs() {
-                p = i;
-            }
-        }
-        m.swap(k, p);
-        r.swap(k, p);
-        let inv = 1.0 / m[k][k];
-        for i in k + 1..N {
-            let f = m[i][k] * inv;
-            for c in k + 1..N {
-                m[i][c] -= f * m[k][c];
-            }
-            r[i] -= f * r[k];
-        }
-    }
-    for k in (0..N).rev() {
-        let mut v = r[k];
-        for c in k + 1..N {
-            v -= m[k][c] * r[c];
-        }
-        r[k] = v / m[k][k];
-    }
+    eliminate(m.as_flattened_mut(), N, &mut r, Pivoting::PLAIN);
     r
 }
 
-#[inline(always)]
-fn elimination_dyn(m: &mut [f64], rhs: &mut [f64], n: usize) {
-    for k in 0..n {
-        let mut p = k;
-        for i in k + 1..n {
-            if m[i * n + k].abs() > m[p * n + k].abs() {
-                p = i;
-            }
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A fixed 5×5 system with a known solution, stored with spare columns.
+    fn system(ld: usize) -> (Vec<f64>, Vec<f64>, [f64; 5]) {
+        let a = [
+            [0.0, 2.0, -1.0, 0.5, 3.0],
+            [4.0, -1.0, 0.0, 2.0, 1.0],
+            [1e-3, 0.0, 5.0, -2.0, 0.0],
+            [-2.0, 3.0, 1.0, 0.0, -1.0],
+            [1.0, 1.0, 1.0, 1.0, 1.0],
+        ];
+        let x = [1.0, -2.0, 0.5, 3.0, -0.25];
+        let mut m = vec![f64::NAN; 4 * ld + 5];
+        let mut b = vec![0.0; 5];
+        for i in 0..5 {
+            m[i * ld..i * ld + 5].copy_from_slice(&a[i]);
+            b[i] = (0..5).map(|j| a[i][j] * x[j]).sum();
         }
-        if p != k {
-            for c in 0..n {
-                m.swap(k * n + c, p * n + c);
-            }
-            rhs.swap(k, p);
-        }
-        let inv = 1.0 / m[k * n + k];
-        for i in k + 1..n {
-            let f = m[i * n + k] * inv;
-            if f != 0.0 {
-                for c in k + 1..n {
-                    m[i * n + c] -= f * m[k * n + c];
-                }
-                rhs[i] -= f * rhs[k];
+        (m, b, x)
+    }
+
+    #[test]
+    fn solves_with_any_leading_dimension_and_never_reads_past_n() {
+        for ld in [5, 7, 16] {
+            let (mut m, mut b, x) = system(ld);
+            assert!(eliminate(&mut m, ld, &mut b, Pivoting::PLAIN));
+            for (got, want) in b.iter().zip(x) {
+                assert!((got - want).abs() < 1e-14, "ld = {ld}: {b:?}");
             }
         }
     }
-    for k in (0..n).rev() {
-        let mut v = rhs[k];
-        for c in k + 1..n {
-            v -= m[k * n + c] * rhs[c];
+
+    #[test]
+    fn complex_solve_matches_the_real_one_on_real_data_and_solves_complex_data() {
+        let (m, b, _) = system(5);
+        let mut real = b.clone();
+        eliminate(&mut m.clone(), 5, &mut real, Pivoting::PLAIN);
+        let mut cm = [[Complex64::ZERO; 8]; 5];
+        for i in 0..5 {
+            for j in 0..5 {
+                cm[i][j] = Complex64::new(m[i * 5 + j], 0.0);
+            }
         }
-        rhs[k] = v / m[k * n + k];
+        let mut cb: Vec<Complex64> = b.iter().map(|&v| Complex64::new(v, 0.0)).collect();
+        complex_solve_in_place(&mut cm, &mut cb);
+        for (c, r) in cb.iter().zip(&real) {
+            assert!(
+                (c.re - r).abs() < 1e-15 && c.im == 0.0,
+                "{cb:?} vs {real:?}"
+            );
+        }
+        // (1+j) x0 + 2 x1 = 3 + j, j x0 − x1 = −1 + j  ⇒  x = [1, 1].
+        let j = Complex64::new(0.0, 1.0);
+        let mut m2 = [
+            [Complex64::new(1.0, 1.0), Complex64::new(2.0, 0.0)],
+            [j, -Complex64::ONE],
+        ];
+        let mut r2 = [Complex64::new(3.0, 1.0), Complex64::new(-1.0, 1.0)];
+        complex_solve_in_place(&mut m2, &mut r2);
+        for v in r2 {
+            assert!((v - Complex64::ONE).norm() < 1e-15, "{r2:?}");
+        }
+    }
+
+    fn with(tiny: TinyPivot) -> Pivoting {
+        Pivoting {
+            tiny,
+            ..Pivoting::PLAIN
+        }
+    }
+
+    #[test]
+    fn tiny_pivots_are_kept_perturbed_or_refused() {
+        let singular = [1.0, 2.0, 2.0, 4.0];
+        let mut b = [1.0, 1.0];
+        eliminate(&mut singular.clone(), 2, &mut b, Pivoting::PLAIN);
+        assert!(b.iter().any(|v| !v.is_finite()), "{b:?}");
+        let mut b = [1.0, 1.0];
+        assert!(eliminate(
+            &mut singular.clone(),
+            2,
+            &mut b,
+            with(TinyPivot::Perturb)
+        ));
+        assert!(b.iter().all(|v| v.is_finite()), "{b:?}");
+        let mut b = [1.0, 1.0];
+        assert!(!eliminate(
+            &mut singular.clone(),
+            2,
+            &mut b,
+            with(TinyPivot::Refuse(1e-13))
+        ));
+        // A small but clean pivot passes the refusal test.
+        let mut b = [1.0, 2e-12];
+        assert!(eliminate(
+            &mut [1.0, 0.0, 0.0, 1e-12],
+            2,
+            &mut b,
+            with(TinyPivot::Refuse(1e-13))
+        ));
+        assert_eq!(b, [1.0, 2.0]);
+    }
+
+    #[test]
+    fn pivots_on_the_first_or_last_largest_entry() {
+        // Column 0 ties between rows 1 and 2 (|−3| = |3|): the pivot row
+        // ends up first.
+        for (last_on_ties, first) in [(false, -3.0), (true, 3.0)] {
+            let mut m = [1.0, 1.0, 1.0, -3.0, 1.0, 0.0, 3.0, 0.0, 2.0];
+            let mut b = [3.0, -2.0, 5.0];
+            let pivoting = Pivoting {
+                last_on_ties,
+                ..Pivoting::PLAIN
+            };
+            eliminate(&mut m, 3, &mut b, pivoting);
+            assert!(b.iter().all(|v| (v - 1.0).abs() < 1e-15), "{b:?}");
+            assert_eq!(m[0], first);
+        }
     }
 }

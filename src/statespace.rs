@@ -124,18 +124,15 @@ impl Siso {
     pub fn frequency_response(&self, omega: f64) -> Complex64 {
         let n = self.order();
         let s = Complex64::new(0.0, omega);
-        let mut m: Vec<Vec<Complex64>> = (0..n)
-            .map(|i| {
-                (0..n)
-                    .map(|j| {
-                        let diag = if i == j { s } else { Complex64::new(0.0, 0.0) };
-                        diag - self.a[(i, j)]
-                    })
-                    .collect()
+        let mut m: Vec<Complex64> = (0..n * n)
+            .map(|k| {
+                let (i, j) = (k / n, k % n);
+                let diag = if i == j { s } else { Complex64::new(0.0, 0.0) };
+                diag - self.a[(i, j)]
             })
             .collect();
         let mut rhs: Vec<Complex64> = self.b.iter().map(|&v| Complex64::new(v, 0.0)).collect();
-        crate::linalg::complex_solve_in_place(&mut m, &mut rhs);
+        crate::linalg::eliminate(&mut m, n, &mut rhs, crate::linalg::Pivoting::COMPLEX);
         let y: Complex64 = self.c.iter().zip(&rhs).map(|(c, x)| x * *c).sum();
         y + self.d
     }

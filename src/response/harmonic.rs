@@ -39,7 +39,8 @@ pub fn state_amplitudes(vehicle: &VehicleSystem, omega: f64, u: &[Complex64]) ->
     let mut m = vec![vec![Complex64::new(0.0, 0.0); n]; n];
     let mut x = vec![Complex64::new(0.0, 0.0); n];
     fill_resolvent_system(vehicle, omega, u, &mut m, &mut x);
-    crate::linalg::complex_solve_in_place(&mut m, &mut x);
+    let mut flat = m.concat();
+    crate::linalg::eliminate(&mut flat, n, &mut x, crate::linalg::Pivoting::COMPLEX);
     x
 }
 

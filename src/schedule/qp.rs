@@ -204,43 +204,32 @@ fn kkt_polish(
 ) -> Option<Vec<f64>> {
     let n = q.len();
     let dim = n + active.len();
-    let mut k = vec![vec![0.0; dim + 1]; dim];
+    // The KKT matrix row-major with its right-hand side; not a hot loop
+    // (one polish per refinement), so it may allocate.
+    let mut k = vec![0.0; dim * dim];
+    let mut sol = vec![0.0; dim];
     for i in 0..n {
-        k[i][..n].copy_from_slice(&p[i]);
-        k[i][dim] = -q[i];
+        k[i * dim..i * dim + n].copy_from_slice(&p[i]);
+        sol[i] = -q[i];
     }
     for (j, &r) in active.iter().enumerate() {
         for &(c, v) in &rows[r].0 {
-            k[c][n + j] = v;
-            k[n + j][c] = v;
+            k[c * dim + n + j] = v;
+            k[(n + j) * dim + c] = v;
         }
-        k[n + j][dim] = rows[r].1;
+        sol[n + j] = rows[r].1;
     }
-    let scale = k
-        .iter()
-        .flat_map(|r| r[..dim].iter())
-        .fold(0.0f64, |m, v| m.max(v.abs()));
-    for c in 0..dim {
-        let piv = (c..dim).max_by(|&i, &j| k[i][c].abs().total_cmp(&k[j][c].abs()))?;
-        if k[piv][c].abs() <= 1e-13 * scale {
-            return None;
-        }
-        k.swap(c, piv);
-        let (top, rest) = k.split_at_mut(c + 1);
-        let pivot_row = &top[c];
-        for row in rest.iter_mut() {
-            let f = row[c] / pivot_row[c];
-            if f != 0.0 {
-                for (v, p) in row[c..].iter_mut().zip(&pivot_row[c..]) {
-                    *v -= f * p;
-                }
-            }
-        }
-    }
-    let mut sol = vec![0.0; dim];
-    for i in (0..dim).rev() {
-        let acc: f64 = (i + 1..dim).map(|j| k[i][j] * sol[j]).sum();
-        sol[i] = (k[i][dim] - acc) / k[i][i];
+    if !crate::linalg::eliminate(
+        &mut k,
+        dim,
+        &mut sol,
+        crate::linalg::Pivoting {
+            tiny: crate::linalg::TinyPivot::Refuse(1e-13),
+            // As this polish always pivoted (its golden bits depend on it).
+            last_on_ties: true,
+        },
+    ) {
+        return None;
     }
     let x = sol[..n].to_vec();
     let feasible = rows.iter().enumerate().all(|(r, (entries, rhs))| {

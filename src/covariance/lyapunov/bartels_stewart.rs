@@ -191,44 +191,13 @@ pub(super) fn kron_sum(
 /// finite.
 #[inline(always)]
 pub(super) fn solve_small<const D: usize>(m: &mut [[f64; D]; D], b: &mut [f64; D]) {
-    let mut mmax = 0.0f64;
-    for row in m.iter() {
-        for v in row.iter() {
-            mmax = mmax.max(v.abs());
-        }
-    }
-    let smin = (f64::EPSILON * mmax).max(f64::MIN_POSITIVE);
-    for k in 0..D {
-        let mut piv = k;
-        for i in k + 1..D {
-            if m[i][k].abs() > m[piv][k].abs() {
-                piv = i;
-            }
-        }
-        if piv != k {
-            m.swap(k, piv);
-            b.swap(k, piv);
-        }
-        if m[k][k].abs() < smin {
-            m[k][k] = smin;
-        }
-        let inv = 1.0 / m[k][k];
-        for i in k + 1..D {
-            let factor = m[i][k] * inv;
-            if factor != 0.0 {
-                let row_k = m[k];
-                for (mij, mkj) in m[i][k + 1..].iter_mut().zip(&row_k[k + 1..]) {
-                    *mij -= factor * mkj;
-                }
-                b[i] -= factor * b[k];
-            }
-        }
-    }
-    for k in (0..D).rev() {
-        let mut acc = b[k];
-        for j in k + 1..D {
-            acc -= m[k][j] * b[j];
-        }
-        b[k] = acc / m[k][k];
-    }
+    crate::linalg::eliminate(
+        m.as_flattened_mut(),
+        D,
+        b,
+        crate::linalg::Pivoting {
+            tiny: crate::linalg::TinyPivot::Perturb,
+            last_on_ties: false,
+        },
+    );
 }
