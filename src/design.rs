@@ -354,6 +354,9 @@ impl Design {
     /// acts, as a passive quarter car with damping always is).
     /// `ratio` is the fast system's [`stiffness_ratio`], for the message.
     fn cross_checked(&self, fast: Evaluation, options: EvalOptions, ratio: f64) -> Evaluation {
+        if let Some(limit) = self.closed_form(options) {
+            return limit;
+        }
         let accurate = self.evaluate_accurate(options);
         if let (Evaluation::Stable(a), Evaluation::Stable(f)) = (&accurate, &fast) {
             if complete(&accurate, options) && agree(a, f) {
@@ -366,6 +369,23 @@ impl Design {
         Evaluation::IllConditioned(format!(
             "no route reached relative accuracy {ACCURACY:e} (stiffness ratio {ratio:.3e})"
         ))
+    }
+
+    /// The quarter car's closed-form route on a white road
+    /// ([`crate::response::closed_form`]): exact in cancellation-free
+    /// parameter groups, so accurate however nearly locked the suspension
+    /// or the body is; None where it does not apply or its error estimate
+    /// exceeds the tolerance.
+    fn closed_form(&self, options: EvalOptions) -> Option<Evaluation> {
+        let (Vehicle::Quarter(car), Some(road)) = (&self.vehicle, self.road.random_road()) else {
+            return None;
+        };
+        crate::response::closed_form::white_road_outputs(
+            car,
+            &self.actuator,
+            &road,
+            options.weighted_acceleration,
+        )
     }
 
     /// Whether damping acts on every mode: the model is then

@@ -25,7 +25,7 @@ pub const Q6: f64 = 0.91;
 /// Coefficients `([n2, n1, n0], [d1, d0])` of the four Wk sections
 /// `(n2 s² + n1 s + n0)/(s² + d1 s + d0)`, in the order high-pass,
 /// low-pass, transition, step.
-fn wk_section_coefficients() -> [([f64; 3], [f64; 2]); 4] {
+pub(crate) fn wk_section_coefficients() -> [([f64; 3], [f64; 2]); 4] {
     let w = |f: f64| 2.0 * PI * f;
     let (w1, w2, w3, w4, w5, w6) = (w(F1), w(F2), w(F3), w(F4), w(F5), w(F6));
     [

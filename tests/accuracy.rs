@@ -145,9 +145,11 @@ fn ok_rows_have_the_exact_mean_power_and_others_are_flagged() {
         .unwrap();
     let (ok, flagged) = (ok.get(), flagged.get());
     println!("{ok} ok, {flagged} ill_conditioned");
+    // Before the closed-form route (src/covariance/closed_form.rs) about a
+    // third were withheld; now 1 of 3000 is.
     assert!(
-        ok > 1500,
-        "the fast or accurate route should cover most of the domain: {ok} ok"
+        flagged * 100 <= ok + flagged,
+        "the fast, closed-form or dense route should cover all but 1% of the domain: {flagged} ill_conditioned"
     );
 }
 

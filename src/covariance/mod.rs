@@ -77,6 +77,7 @@ macro_rules! multiversioned {
     };
 }
 
+pub mod closed_form;
 pub mod kinematic;
 pub mod lyapunov;
 pub mod structured;
