@@ -156,6 +156,56 @@ pub fn sweep_rate(study: &Study, format: bool) -> f64 {
     summary.points as f64 / start.elapsed().as_secs_f64()
 }
 
+/// Sweep throughput of one case at two grid sizes, so that a fixed cost of
+/// the parallel path shows as scaling that grows with the size.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SweepScaling {
+    /// Grid points of the small and the large sweep.
+    pub points: (usize, usize),
+    /// Points/s on one thread and on the current pool: small sweep.
+    pub small: (f64, f64),
+    /// The same for the large sweep.
+    pub large: (f64, f64),
+    /// Points/s of the large sweep on the current pool with CSV rows.
+    pub large_csv: f64,
+}
+
+impl SweepScaling {
+    /// Scaling (pool over one thread) of the small and the large sweep.
+    pub fn scaling(&self) -> (f64, f64) {
+        (self.small.1 / self.small.0, self.large.1 / self.large.0)
+    }
+}
+
+/// [`SweepScaling`] of `case` at about `points / 5` and `points` grid
+/// points, best of `repeat`: every measurement once per round, interleaved,
+/// so that a burst of load from elsewhere on a noisy machine hits all of
+/// them alike. `one` is a one-thread pool; the rest run on the current pool.
+pub fn sweep_scaling(
+    case: &Case,
+    points: usize,
+    repeat: usize,
+    one: &rayon::ThreadPool,
+) -> SweepScaling {
+    let small = grid_study(case, (points / 5).max(1));
+    let large = grid_study(case, points);
+    let mut best = SweepScaling {
+        points: (small.point_count(), large.point_count()),
+        small: (0.0, 0.0),
+        large: (0.0, 0.0),
+        large_csv: 0.0,
+    };
+    let max = |a: &mut f64, b: f64| *a = a.max(b);
+    for _ in 0..repeat.max(1) {
+        max(&mut best.small.0, one.install(|| sweep_rate(&small, false)));
+        max(&mut best.small.1, sweep_rate(&small, false));
+        max(&mut best.large.0, one.install(|| sweep_rate(&large, false)));
+        max(&mut best.large.1, sweep_rate(&large, false));
+        max(&mut best.large_csv, sweep_rate(&large, true));
+    }
+    best
+}
+
 /// A seeded random Hurwitz matrix of order n and `Q = B Bᵀ`.
 pub fn random_stable(n: usize, seed: u64) -> (Mat<f64>, Mat<f64>) {
     let mut state = seed

@@ -30,14 +30,29 @@ pub struct SweepSummary {
 impl SweepSummary {
     /// Adds the counts of a chunk of results.
     pub fn add(&mut self, chunk: &[PointResult]) {
-        self.points += chunk.len();
         for r in chunk {
-            match r.evaluation {
-                Evaluation::Stable(_) => {}
-                Evaluation::Unstable => self.unstable += 1,
-                Evaluation::Invalid(_) => self.invalid += 1,
-                Evaluation::IllConditioned(_) => self.ill_conditioned += 1,
-            }
+            self.count(&r.evaluation);
+        }
+    }
+
+    /// Adds one point.
+    fn count(&mut self, evaluation: &Evaluation) {
+        self.points += 1;
+        match evaluation {
+            Evaluation::Stable(_) => {}
+            Evaluation::Unstable => self.unstable += 1,
+            Evaluation::Invalid(_) => self.invalid += 1,
+            Evaluation::IllConditioned(_) => self.ill_conditioned += 1,
+        }
+    }
+
+    /// The counts of two disjoint sets of points together.
+    pub fn combined(self, other: SweepSummary) -> SweepSummary {
+        SweepSummary {
+            points: self.points + other.points,
+            unstable: self.unstable + other.unstable,
+            invalid: self.invalid + other.invalid,
+            ill_conditioned: self.ill_conditioned + other.ill_conditioned,
         }
     }
 }
@@ -48,6 +63,12 @@ impl SweepSummary {
 /// evaluated, so writing does not leave the workers idle. Results do not
 /// depend on the thread count: each point is computed independently of the
 /// others and of the order of work.
+///
+/// Nothing between two chunks is serial: the counts are taken by the
+/// threads as they evaluate, the buffers are reused (first touched by the
+/// threads in parallel), and work is handed out a block of
+/// [`BLOCK_POINTS`] at a time, so the threads also finish a chunk within a
+/// block of each other.
 pub fn sweep<E: Send>(
     study: &Study,
     range: Range<usize>,
@@ -60,16 +81,16 @@ pub fn sweep<E: Send>(
     let workers = Workers::new(study);
     // Two buffers, reused: one is written while the other is filled, and
     // no chunk pays for fresh pages.
-    let (mut current, mut next) = (Vec::new(), Vec::new());
+    let (mut current, mut next) = (Chunk::default(), Chunk::default());
     workers.evaluate(chunk_range(range.start), &mut current);
-    while !current.is_empty() {
-        let next_start = current.last().map_or(range.end, |r| r.index + 1);
+    while current.len > 0 {
+        let next_start = current.end;
         let (written, ()) = rayon::join(
-            || sink(&current),
+            || sink(current.results()),
             || workers.evaluate(chunk_range(next_start), &mut next),
         );
         written?;
-        summary.add(&current);
+        summary = summary.combined(current.summary);
         std::mem::swap(&mut current, &mut next);
     }
     Ok(summary)
@@ -79,62 +100,95 @@ pub fn sweep<E: Send>(
 /// together, large enough that taking the thread's evaluator is free.
 const BLOCK_POINTS: usize = 256;
 
+/// A chunk's results: the first `len` of `slots` (the rest are stale
+/// results kept so that a later, longer chunk need not touch fresh pages).
+#[derive(Default)]
+struct Chunk {
+    slots: Vec<PointResult>,
+    len: usize,
+    /// One past the chunk's last grid index.
+    end: usize,
+    summary: SweepSummary,
+}
+
+impl Chunk {
+    fn results(&self) -> &[PointResult] {
+        &self.slots[..self.len]
+    }
+}
+
+/// A thread's evaluator, made by the thread itself when it first gets work
+/// (so its buffers come from that thread's allocator arena), alone on its
+/// cache lines (the evaluators of two threads never share one).
+#[repr(align(128))]
+#[derive(Default)]
+struct Slot(Mutex<Option<Evaluator>>);
+
 /// One [`Evaluator`] per thread of the current rayon pool, kept for the
 /// whole sweep so that the per-road precomputation is done once per thread.
 struct Workers<'a> {
     points: GridPoints<'a>,
     options: EvalOptions,
-    evaluators: Vec<Mutex<Evaluator>>,
+    evaluators: Vec<Slot>,
 }
 
 impl<'a> Workers<'a> {
     fn new(study: &'a Study) -> Self {
-        let options = study.options;
         Workers {
             points: study.points(),
-            options,
+            options: study.options,
             evaluators: (0..rayon::current_num_threads())
-                .map(|_| Mutex::new(Evaluator::with_options(options)))
+                .map(|_| Slot::default())
                 .collect(),
         }
     }
 
-    /// Evaluates the points of `range` in parallel, in order, into `out`
-    /// (its allocation is reused).
-    fn evaluate(&self, range: Range<usize>, out: &mut Vec<PointResult>) {
-        // Every slot is overwritten below, in parallel: only a change of
-        // length (the first and the last chunk) costs a serial pass.
-        out.resize(
-            range.len(),
-            PointResult {
+    /// Evaluates the points of `range` in parallel, in order, into `chunk`
+    /// (its allocation is reused) with their counts.
+    fn evaluate(&self, range: Range<usize>, chunk: &mut Chunk) {
+        let n = range.len();
+        if chunk.slots.len() < n {
+            // Only the first chunk grows the buffer: filled in parallel, so
+            // the threads share its page faults.
+            let placeholder = PointResult {
                 index: 0,
                 evaluation: Evaluation::Unstable,
-            },
-        );
-        out.par_chunks_mut(BLOCK_POINTS)
+            };
+            let missing = n - chunk.slots.len();
+            chunk
+                .slots
+                .par_extend(rayon::iter::repeat_n(placeholder, missing).with_min_len(BLOCK_POINTS));
+        }
+        chunk.summary = chunk.slots[..n]
+            .par_chunks_mut(BLOCK_POINTS)
+            .with_max_len(1)
             .enumerate()
-            .for_each(|(b, block)| {
-                let mut own = rayon::current_thread_index()
-                    .and_then(|i| self.evaluators.get(i))
-                    .and_then(|m| m.try_lock().ok());
-                // A thread of another pool gets an evaluator of its own.
-                let mut spare;
-                let ev = match own.as_deref_mut() {
-                    Some(ev) => ev,
-                    None => {
-                        spare = Evaluator::with_options(self.options);
-                        &mut spare
-                    }
-                };
-                let first = range.start + b * BLOCK_POINTS;
-                for (i, slot) in block.iter_mut().enumerate() {
-                    let index = first + i;
-                    *slot = PointResult {
-                        index,
-                        evaluation: self.points.design(index).evaluate_with(ev),
-                    };
-                }
-            });
+            .map(|(b, block)| self.evaluate_block(range.start + b * BLOCK_POINTS, block))
+            .reduce(SweepSummary::default, SweepSummary::combined);
+        chunk.len = n;
+        chunk.end = range.end;
+    }
+
+    /// Evaluates the points `first..first + block.len()` into `block`.
+    fn evaluate_block(&self, first: usize, block: &mut [PointResult]) -> SweepSummary {
+        let mut own = rayon::current_thread_index()
+            .and_then(|i| self.evaluators.get(i))
+            .and_then(|slot| slot.0.try_lock().ok());
+        // A thread of another pool gets an evaluator of its own.
+        let mut spare = None;
+        let ev = match own.as_deref_mut() {
+            Some(slot) => slot,
+            None => &mut spare,
+        }
+        .get_or_insert_with(|| Evaluator::with_options(self.options));
+        let mut summary = SweepSummary::default();
+        for (i, slot) in block.iter_mut().enumerate() {
+            let index = first + i;
+            let evaluation = self.points.design(index).evaluate_with(ev);
+            summary.count(&evaluation);
+            *slot = PointResult { index, evaluation };
+        }
+        summary
     }
 }
 

@@ -108,7 +108,7 @@ enum Command {
         /// Shorter measurements (about 10 s in all instead of about 90 s).
         #[arg(long)]
         quick: bool,
-        /// Grid points of the sweep measurements.
+        /// Grid points of the large sweep measurements (the small ones have a fifth of them).
         #[arg(long, default_value_t = 1_000_000)]
         points: usize,
     },
@@ -463,7 +463,7 @@ fn schedule(study_path: &Path, out: &Path) -> Result<(), String> {
 
 /// Prints the benchmark table (markdown, to paste into an issue).
 fn bench(quick: bool, points: usize) -> Result<(), String> {
-    use regenopt::bench::{cases, grid_study, lyapunov_rate, single_point_rates, sweep_rate};
+    use regenopt::bench::{cases, lyapunov_rate, single_point_rates, sweep_scaling};
     use std::time::Duration;
     faer::set_global_parallelism(faer::Par::Seq);
     let budget = Duration::from_millis(if quick { 300 } else { 1500 });
@@ -491,25 +491,25 @@ fn bench(quick: bool, points: usize) -> Result<(), String> {
         ))?;
     }
     say(String::new())?;
-    // Best of `repeat`, 1 thread and all threads interleaved, so that a
-    // burst of load from elsewhere on a noisy machine hits both alike.
+    // Best of `repeat`, every measurement interleaved with the others, at
+    // two sizes: a fixed cost of the parallel path shows as scaling that
+    // grows with the size.
     let repeat = if quick { 1 } else { 3 };
-    say(format!(
-        "| sweep of {points} points (best of {repeat}) | 1 thread points/s | {all} threads points/s | scaling | {all} threads + CSV rows points/s |"
-    ))?;
-    say("|---|---:|---:|---:|---:|".into())?;
+    let mut header = None;
     for case in cases() {
-        let study = grid_study(&case, points);
-        let (mut serial, mut parallel, mut with_csv) = (0.0f64, 0.0f64, 0.0f64);
-        for _ in 0..repeat {
-            serial = serial.max(one.install(|| sweep_rate(&study, false)));
-            parallel = parallel.max(sweep_rate(&study, false));
-            with_csv = with_csv.max(sweep_rate(&study, true));
+        let s = sweep_scaling(&case, points, repeat, &one);
+        let (small, large) = s.points;
+        if header.is_none() {
+            say(format!(
+                "| sweep of {large} points (best of {repeat}) | 1 thread points/s | {all} threads points/s | scaling | scaling at {small} points | {all} threads + CSV rows points/s |"
+            ))?;
+            say("|---|---:|---:|---:|---:|---:|".into())?;
+            header = Some(());
         }
+        let (at_small, at_large) = s.scaling();
         say(format!(
-            "| {} | {serial:.0} | {parallel:.0} | {:.2}x | {with_csv:.0} |",
-            case.name,
-            parallel / serial
+            "| {} | {:.0} | {:.0} | {at_large:.2}x | {at_small:.2}x | {:.0} |",
+            case.name, s.large.0, s.large.1, s.large_csv
         ))?;
     }
     say(String::new())?;
