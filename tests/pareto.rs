@@ -296,6 +296,7 @@ fn csv_fronts_exclude_unstable_missing_and_infeasible_rows_and_sort_by_the_first
         let options = FrontOptions {
             chunk_rows: chunk,
             background_limit: 1000,
+            ..FrontOptions::default()
         };
         let result = front_of_reader(text.as_bytes(), "t.csv", &selection, &options).unwrap();
         // Reference on the feasible complete rows, in the objectives' order.

@@ -2,6 +2,7 @@
 
 use super::nondominated::FrontBuilder;
 use super::objective::Sense;
+use super::parallel_csv::front_of_file;
 use super::selection::Selection;
 
 use std::collections::HashMap;
@@ -50,7 +51,7 @@ pub struct FrontResult {
     pub refined_column: bool,
 }
 
-/// How a CSV is streamed.
+/// How a CSV is read.
 #[derive(Debug, Clone, Copy)]
 pub struct FrontOptions {
     /// Rows per chunk front.
@@ -58,6 +59,8 @@ pub struct FrontOptions {
     /// Keep all feasible points for the picture's background up to this
     /// many input rows.
     pub background_limit: u64,
+    /// Bytes of text one thread parses as one task ([`front_of_bytes`]).
+    pub piece_bytes: usize,
 }
 
 impl Default for FrontOptions {
@@ -65,6 +68,7 @@ impl Default for FrontOptions {
         FrontOptions {
             chunk_rows: 65_536,
             background_limit: 100_000,
+            piece_bytes: 1 << 20,
         }
     }
 }
@@ -85,22 +89,19 @@ pub fn read_header(path: &Path) -> Result<Vec<String>, String> {
     Ok(h.iter().map(str::to_string).collect())
 }
 
-/// The front of the CSV file at `path` under `selection`.
+/// The front of the CSV file at `path` under `selection`, parsed in place
+/// in parallel ([`front_of_file`]).
 pub fn front_of_csv(
     path: &Path,
     selection: &Selection,
     options: &FrontOptions,
 ) -> Result<FrontResult, String> {
-    let file = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    front_of_reader(
-        std::io::BufReader::with_capacity(1 << 20, file),
-        &path.display().to_string(),
-        selection,
-        options,
-    )
+    front_of_file(path, selection, options)
 }
 
-/// The front of CSV text read from `reader` (`name` names it in errors).
+/// The front of CSV text read from `reader` (`name` names it in errors),
+/// streamed record by record. [`front_of_bytes`](super::front_of_bytes)
+/// gives the same result for text in memory, parsed in parallel.
 pub fn front_of_reader(
     reader: impl std::io::Read,
     name: &str,
@@ -116,92 +117,24 @@ pub fn front_of_reader(
         .iter()
         .map(str::to_string)
         .collect();
-    let index: HashMap<&str, usize> = header
-        .iter()
-        .enumerate()
-        .map(|(i, h)| (h.as_str(), i))
-        .collect();
-    let missing = |col: &str, what: &str| {
-        format!(
-            "{name}: no column \"{col}\" (needed by {what}); columns: {}",
-            header.join(", ")
-        )
-    };
-    let mut obj_cols = Vec::new();
-    for o in &selection.objectives {
-        obj_cols.push(
-            *index
-                .get(o.column.as_str())
-                .ok_or_else(|| missing(&o.column, "an objective"))?,
-        );
-    }
-    let baseline: HashMap<&str, f64> = selection
-        .baseline
-        .iter()
-        .flatten()
-        .map(|(n, v)| (n.as_str(), *v))
-        .collect();
-    for c in &selection.constraints {
-        for v in c.constraint.variables() {
-            let is_baseline = v
-                .strip_prefix("baseline.")
-                .is_some_and(|rest| baseline.contains_key(rest));
-            if !index.contains_key(v) && !is_baseline {
-                return Err(missing(v, &format!("constraint \"{}\"", c.constraint.text)));
-            }
-        }
-    }
-    let stable_col = index.get("stable").copied();
-    let k = selection.objectives.len();
-    let senses: Vec<Sense> = selection.objectives.iter().map(|o| o.sense).collect();
+    let plan = RowPlan::new(&header, name, selection)?;
+    let k = plan.objectives();
     let mut builder: FrontBuilder<FrontRow> = FrontBuilder::new(k, options.chunk_rows);
     let mut counts = Counts::default();
     let mut background: Option<Vec<f64>> = Some(Vec::new());
     let mut record = csv::ByteRecord::new();
-    let mut user = vec![0.0; k];
-    let mut minform = vec![0.0; k];
+    let (mut user, mut minform) = (vec![0.0; k], vec![0.0; k]);
     while r
         .read_byte_record(&mut record)
         .map_err(|e| format!("{name}: {e}"))?
     {
         let id = counts.rows;
-        counts.rows += 1;
-        if counts.rows > options.background_limit {
+        if counts.rows >= options.background_limit {
             background = None;
         }
-        if stable_col.is_some_and(|c| record.get(c) == Some(b"false".as_slice())) {
-            counts.unstable += 1;
+        if !plan.classify(|c| record.get(c), &mut user, &mut minform, &mut counts) {
             continue;
         }
-        let mut complete = true;
-        for j in 0..k {
-            match record.get(obj_cols[j]).and_then(parse_number) {
-                Some(v) if v.is_finite() => {
-                    user[j] = v;
-                    minform[j] = senses[j].to_min(v);
-                }
-                _ => complete = false,
-            }
-        }
-        if !complete {
-            counts.missing += 1;
-            continue;
-        }
-        let lookup = |var: &str| -> Option<f64> {
-            match index.get(var) {
-                Some(&c) => record.get(c).and_then(parse_number),
-                None => baseline.get(var.strip_prefix("baseline.")?).copied(),
-            }
-        };
-        if !selection
-            .constraints
-            .iter()
-            .all(|c| c.constraint.holds(&lookup))
-        {
-            counts.infeasible += 1;
-            continue;
-        }
-        counts.feasible += 1;
         if let Some(b) = &mut background {
             b.extend_from_slice(&user);
         }
@@ -220,6 +153,151 @@ pub fn front_of_reader(
         background,
         refined_column: false,
     })
+}
+
+/// Where a constraint variable's value comes from.
+#[derive(Debug, Clone, Copy)]
+enum Source {
+    Column(usize),
+    Baseline(f64),
+}
+
+/// What a front needs of each row, resolved against a header once: the
+/// objective columns, the `stable` column and the constraint variables.
+#[derive(Debug, Clone)]
+pub(super) struct RowPlan {
+    objective_columns: Vec<usize>,
+    senses: Vec<Sense>,
+    stable: Option<usize>,
+    variables: Vec<(String, Source)>,
+    constraints: Vec<crate::expr::Constraint>,
+}
+
+impl RowPlan {
+    /// The plan of `selection` over `header`; errors (naming `name`) if a
+    /// column it needs is missing.
+    pub(super) fn new(
+        header: &[String],
+        name: &str,
+        selection: &Selection,
+    ) -> Result<RowPlan, String> {
+        let index: HashMap<&str, usize> = header
+            .iter()
+            .enumerate()
+            .map(|(i, h)| (h.as_str(), i))
+            .collect();
+        let missing = |col: &str, what: &str| {
+            format!(
+                "{name}: no column \"{col}\" (needed by {what}); columns: {}",
+                header.join(", ")
+            )
+        };
+        let mut objective_columns = Vec::new();
+        for o in &selection.objectives {
+            objective_columns.push(
+                *index
+                    .get(o.column.as_str())
+                    .ok_or_else(|| missing(&o.column, "an objective"))?,
+            );
+        }
+        let baseline: HashMap<&str, f64> = selection
+            .baseline
+            .iter()
+            .flatten()
+            .map(|(n, v)| (n.as_str(), *v))
+            .collect();
+        let mut variables: Vec<(String, Source)> = Vec::new();
+        for c in &selection.constraints {
+            for v in c.constraint.variables() {
+                let source = match index.get(v) {
+                    Some(&c) => Source::Column(c),
+                    None => match v.strip_prefix("baseline.").and_then(|b| baseline.get(b)) {
+                        Some(&b) => Source::Baseline(b),
+                        None => {
+                            return Err(missing(
+                                v,
+                                &format!("constraint \"{}\"", c.constraint.text),
+                            ))
+                        }
+                    },
+                };
+                if !variables.iter().any(|(n, _)| n == v) {
+                    variables.push((v.to_string(), source));
+                }
+            }
+        }
+        Ok(RowPlan {
+            objective_columns,
+            senses: selection.objectives.iter().map(|o| o.sense).collect(),
+            stable: index.get("stable").copied(),
+            variables,
+            constraints: selection
+                .constraints
+                .iter()
+                .map(|c| c.constraint.clone())
+                .collect(),
+        })
+    }
+
+    /// Number of objectives.
+    pub(super) fn objectives(&self) -> usize {
+        self.senses.len()
+    }
+
+    /// Sorts one row (its fields by column, `None` past the last) into
+    /// `counts`; true if it is feasible, with its objective values in
+    /// `user` (as written) and `minform` (minimisation form).
+    pub(super) fn classify<'a>(
+        &self,
+        field: impl Fn(usize) -> Option<&'a [u8]>,
+        user: &mut [f64],
+        minform: &mut [f64],
+        counts: &mut Counts,
+    ) -> bool {
+        counts.rows += 1;
+        if self
+            .stable
+            .is_some_and(|c| field(c) == Some(b"false".as_slice()))
+        {
+            counts.unstable += 1;
+            return false;
+        }
+        let mut complete = true;
+        for (j, &c) in self.objective_columns.iter().enumerate() {
+            match field(c).and_then(parse_number) {
+                Some(v) if v.is_finite() => {
+                    user[j] = v;
+                    minform[j] = self.senses[j].to_min(v);
+                }
+                _ => complete = false,
+            }
+        }
+        if !complete {
+            counts.missing += 1;
+            return false;
+        }
+        let lookup = |var: &str| -> Option<f64> {
+            match self.variables.iter().find(|(n, _)| n == var)?.1 {
+                Source::Column(c) => field(c).and_then(parse_number),
+                Source::Baseline(b) => Some(b),
+            }
+        };
+        if !self.constraints.iter().all(|c| c.holds(&lookup)) {
+            counts.infeasible += 1;
+            return false;
+        }
+        counts.feasible += 1;
+        true
+    }
+
+    /// The objective values (as written) of a row that [`RowPlan::classify`]
+    /// found feasible.
+    pub(super) fn user_values<'a>(&self, field: impl Fn(usize) -> Option<&'a [u8]>) -> Vec<f64> {
+        self.objective_columns
+            .iter()
+            .map(|&c| field(c).and_then(parse_number).unwrap_or(f64::NAN))
+            .collect()
+    }
 }
 
 impl FrontResult {

@@ -539,6 +539,24 @@ impl<T> FrontSet<T> {
             .map(|((v, &id), t)| (v, id, t))
     }
 
+    /// The same points with new ids and payloads, `f(id, item)` for each:
+    /// `f`'s ids must be in the same order as the old ones (the set stays
+    /// reduced and in order only then).
+    pub fn map<U>(self, mut f: impl FnMut(u64, T) -> (u64, U)) -> FrontSet<U> {
+        let (ids, items) = self
+            .ids
+            .into_iter()
+            .zip(self.items)
+            .map(|(id, item)| f(id, item))
+            .unzip();
+        FrontSet {
+            k: self.k,
+            values: self.values,
+            ids,
+            items,
+        }
+    }
+
     /// The ids in order.
     pub fn ids(&self) -> &[u64] {
         &self.ids

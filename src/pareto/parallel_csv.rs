@@ -1,0 +1,444 @@
+//! Fronts of CSV text in memory, parsed in parallel and in place: the text
+//! is cut at line ends into pieces, each thread scans its pieces' fields
+//! where they lie (no record or cell is copied), feeds the feasible rows
+//! into a front of its own, and the threads' fronts are merged (the front of
+//! a union is the front of the parts' fronts, whatever their grouping).
+//! Only the rows on the final front are copied out.
+//!
+//! The fast scan reads the plain CSV that regenopt writes: no quotes, no
+//! carriage returns, no byte-order mark, no empty lines, every row with the
+//! header's number of fields. Text with any of these goes, whole, through
+//! the streaming reader ([`front_of_reader`]), which is the reference: both
+//! give the same front, counts, background and errors.
+
+use super::front_csv::{front_of_reader, Counts, FrontOptions, FrontResult, FrontRow, RowPlan};
+use super::nondominated::{FrontBuilder, FrontSet};
+use super::selection::Selection;
+
+use rayon::prelude::*;
+use std::io;
+use std::ops::Range;
+use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// The front of the CSV text `bytes` (`name` names it in errors), parsed in
+/// parallel on the current rayon pool; identical to [`front_of_reader`] on
+/// the same text.
+pub fn front_of_bytes(
+    bytes: &[u8],
+    name: &str,
+    selection: &Selection,
+    options: &FrontOptions,
+) -> Result<FrontResult, String> {
+    if let Some(mut scan) = PlainScan::start(bytes, name, selection, options)? {
+        if scan.window(&bytes[scan.header_len..]) {
+            return Ok(scan.finish());
+        }
+    }
+    front_of_reader(bytes, name, selection, options)
+}
+
+/// The front of the CSV file at `path`, mapped into memory and parsed in
+/// place in parallel ([`front_of_bytes`]); a file that cannot be mapped
+/// (a pipe, say) is streamed through [`front_of_reader`]. The file must not
+/// change while it is read: regenopt's own files never do (they are written
+/// whole, then renamed into place).
+pub fn front_of_file(
+    path: &Path,
+    selection: &Selection,
+    options: &FrontOptions,
+) -> Result<FrontResult, String> {
+    let name = path.display().to_string();
+    let io_error = |e: io::Error| format!("{name}: {e}");
+    let file = std::fs::File::open(path).map_err(io_error)?;
+    if let Some(map) = Mapping::of(&file) {
+        return front_of_bytes(map.bytes(), &name, selection, options);
+    }
+    front_of_reader(
+        io::BufReader::with_capacity(1 << 20, file),
+        &name,
+        selection,
+        options,
+    )
+}
+
+/// A read-only private mapping of a whole regular file.
+struct Mapping {
+    ptr: *mut libc::c_void,
+    len: usize,
+}
+
+// SAFETY: the mapping is read-only and owned; its bytes are plain memory.
+unsafe impl Send for Mapping {}
+unsafe impl Sync for Mapping {}
+
+impl Mapping {
+    /// The mapping of `file`, or None if it is empty or cannot be mapped.
+    fn of(file: &std::fs::File) -> Option<Mapping> {
+        use std::os::unix::io::AsRawFd;
+        let meta = file.metadata().ok()?;
+        let len = usize::try_from(meta.len()).ok()?;
+        if !meta.is_file() || len == 0 {
+            return None;
+        }
+        // SAFETY: a fresh private read-only mapping of `len` bytes of an
+        // open file; checked for failure below, unmapped on drop.
+        let ptr = unsafe {
+            libc::mmap(
+                std::ptr::null_mut(),
+                len,
+                libc::PROT_READ,
+                libc::MAP_PRIVATE,
+                file.as_raw_fd(),
+                0,
+            )
+        };
+        (ptr != libc::MAP_FAILED).then_some(Mapping { ptr, len })
+    }
+
+    fn bytes(&self) -> &[u8] {
+        // SAFETY: `ptr` maps `len` readable bytes for the mapping's life.
+        unsafe { std::slice::from_raw_parts(self.ptr as *const u8, self.len) }
+    }
+}
+
+impl Drop for Mapping {
+    fn drop(&mut self) {
+        // SAFETY: unmaps exactly the mapping made in `Mapping::of`.
+        unsafe {
+            libc::munmap(self.ptr, self.len);
+        }
+    }
+}
+
+/// A feasible row of a window: `id` is `piece << 32 | row within the
+/// piece` until the pieces' row counts are known; the item is the row's
+/// first byte in the window.
+type Item = usize;
+
+/// What one thread made of its pieces of a window.
+struct Part {
+    front: FrontBuilder<Item>,
+    counts: Counts,
+    /// Rows of each piece scanned: (piece, rows).
+    rows: Vec<(usize, u64)>,
+    /// Objective values of each piece's feasible rows, while the whole text
+    /// may still be within the background limit: (piece, values).
+    background: Vec<(usize, Vec<f64>)>,
+    /// A piece needs the streaming reader.
+    general: bool,
+    /// Field starts of the current line (reused).
+    starts: Vec<usize>,
+}
+
+/// The parts of a window merged.
+struct Done {
+    front: FrontSet<Item>,
+    counts: Counts,
+    rows: Vec<(usize, u64)>,
+    background: Vec<(usize, Vec<f64>)>,
+    general: bool,
+}
+
+impl Done {
+    fn merged(mut self, mut other: Done) -> Done {
+        self.front = self.front.merge(other.front);
+        self.counts = add_counts(self.counts, other.counts);
+        self.rows.append(&mut other.rows);
+        self.background.append(&mut other.background);
+        self.general |= other.general;
+        self
+    }
+}
+
+fn add_counts(a: Counts, b: Counts) -> Counts {
+    Counts {
+        rows: a.rows + b.rows,
+        unstable: a.unstable + b.unstable,
+        missing: a.missing + b.missing,
+        infeasible: a.infeasible + b.infeasible,
+        feasible: a.feasible + b.feasible,
+    }
+}
+
+/// The parallel scan of plain CSV text, a window at a time.
+struct PlainScan<'a> {
+    options: &'a FrontOptions,
+    plan: RowPlan,
+    header: Vec<String>,
+    /// Bytes of the header line with its newline.
+    header_len: usize,
+    front: FrontSet<FrontRow>,
+    counts: Counts,
+    /// Objective values of the feasible rows, while within the limit.
+    background: Option<Vec<f64>>,
+}
+
+impl<'a> PlainScan<'a> {
+    /// The scan of the text that starts with `head`, or None if its header
+    /// line needs the streaming reader. Errors if a column the selection
+    /// needs is missing.
+    fn start(
+        head: &[u8],
+        name: &str,
+        selection: &Selection,
+        options: &'a FrontOptions,
+    ) -> Result<Option<PlainScan<'a>>, String> {
+        let Some(header_end) = memchr::memchr(b'\n', head) else {
+            return Ok(None);
+        };
+        let line = &head[..header_end];
+        // The reader skips empty lines, and a byte-order mark.
+        if line.is_empty()
+            || head.starts_with(b"\xef\xbb\xbf")
+            || memchr::memchr2(b'"', b'\r', line).is_some()
+        {
+            return Ok(None);
+        }
+        let header: Vec<String> = match csv::ReaderBuilder::new()
+            .has_headers(true)
+            .from_reader(line)
+            .headers()
+        {
+            Ok(h) => h.iter().map(str::to_string).collect(),
+            Err(_) => return Ok(None),
+        };
+        let plan = RowPlan::new(&header, name, selection)?;
+        Ok(Some(PlainScan {
+            options,
+            front: FrontSet::new(plan.objectives()),
+            plan,
+            header,
+            header_len: header_end + 1,
+            counts: Counts::default(),
+            background: Some(Vec::new()),
+        }))
+    }
+
+    /// Scans `text` (whole lines) into the front; false if it needs the
+    /// streaming reader.
+    fn window(&mut self, text: &[u8]) -> bool {
+        let options = self.options;
+        let (plan, fields) = (&self.plan, self.header.len());
+        let seen = AtomicU64::new(self.counts.rows);
+        let k = plan.objectives();
+        let done = pieces(text, options.piece_bytes)
+            .into_par_iter()
+            .enumerate()
+            .fold(
+                || Part {
+                    front: FrontBuilder::new(k, options.chunk_rows),
+                    counts: Counts::default(),
+                    rows: Vec::new(),
+                    background: Vec::new(),
+                    general: false,
+                    starts: Vec::with_capacity(fields),
+                },
+                |mut part, (p, range)| {
+                    if !part.general {
+                        scan_piece(text, p, range, fields, plan, options, &seen, &mut part);
+                    }
+                    part
+                },
+            )
+            .map(|part| Done {
+                front: part.front.finish(),
+                counts: part.counts,
+                rows: part.rows,
+                background: part.background,
+                general: part.general,
+            })
+            .reduce(
+                || Done {
+                    front: FrontSet::new(k),
+                    counts: Counts::default(),
+                    rows: Vec::new(),
+                    background: Vec::new(),
+                    general: false,
+                },
+                Done::merged,
+            );
+        if done.general {
+            return false;
+        }
+        self.add(text, done);
+        true
+    }
+
+    /// Adds a window's result: ids made row numbers, its front's rows
+    /// copied out of the window.
+    fn add(&mut self, text: &[u8], mut done: Done) {
+        let before = self.counts.rows;
+        done.rows.sort_unstable();
+        let mut first_row = Vec::with_capacity(done.rows.len());
+        let mut total = before;
+        for &(_, rows) in &done.rows {
+            first_row.push(total);
+            total += rows;
+        }
+        self.counts = add_counts(self.counts, done.counts);
+        if total > self.options.background_limit {
+            self.background = None;
+        }
+        if let Some(b) = &mut self.background {
+            done.background.sort_unstable_by_key(|(p, _)| *p);
+            for (_, values) in &done.background {
+                b.extend_from_slice(values);
+            }
+        }
+        let (plan, fields) = (&self.plan, self.header.len());
+        let window = done.front.map(|id, start| {
+            let end = memchr::memchr(b'\n', &text[start..]).map_or(text.len(), |i| start + i);
+            let line = &text[start..end];
+            let mut record = csv::ByteRecord::with_capacity(line.len(), fields);
+            for field in line.split(|&b| b == b',') {
+                record.push_field(field);
+            }
+            let row = first_row[(id >> 32) as usize] + (id & 0xffff_ffff);
+            let objectives = plan.user_values(|c| record.get(c));
+            let item = FrontRow {
+                id: row,
+                record,
+                objectives,
+                refined: false,
+            };
+            (row, item)
+        });
+        let front = std::mem::replace(&mut self.front, FrontSet::new(plan.objectives()));
+        self.front = front.merge(window);
+    }
+
+    fn finish(self) -> FrontResult {
+        FrontResult {
+            header: self.header,
+            rows: self.front.into_items(),
+            counts: self.counts,
+            background: self.background,
+            refined_column: false,
+        }
+    }
+}
+
+/// Ranges of whole lines of `text`, each about `size` bytes.
+fn pieces(text: &[u8], size: usize) -> Vec<Range<usize>> {
+    let mut out = Vec::new();
+    let mut from = 0;
+    while from < text.len() {
+        let target = from.saturating_add(size.max(1)).min(text.len());
+        let to = memchr::memchr(b'\n', &text[target - 1..]).map_or(text.len(), |i| target + i);
+        out.push(from..to);
+        from = to;
+    }
+    out
+}
+
+/// Scans the rows of piece `p` (`range` of `bytes`) into `part`.
+#[allow(clippy::too_many_arguments)]
+fn scan_piece(
+    window: &[u8],
+    p: usize,
+    range: Range<usize>,
+    fields: usize,
+    plan: &RowPlan,
+    options: &FrontOptions,
+    seen: &AtomicU64,
+    part: &mut Part,
+) {
+    let text = &window[range.clone()];
+    if memchr::memchr2(b'"', b'\r', text).is_some() {
+        part.general = true;
+        return;
+    }
+    let limit = options.background_limit;
+    // While the rows seen so far are within the limit, the whole text may
+    // be: keep this piece's background values.
+    let mut background = (seen.load(Ordering::Relaxed) <= limit).then(Vec::new);
+    let k = plan.objectives();
+    let (mut user, mut minform) = (vec![0.0; k], vec![0.0; k]);
+    let mut rows = 0u64;
+    let mut at = 0;
+    while at < text.len() {
+        let end = memchr::memchr(b'\n', &text[at..]).map_or(text.len(), |i| at + i);
+        let line = &text[at..end];
+        let starts = &mut part.starts;
+        starts.clear();
+        starts.push(0);
+        starts.extend(memchr::memchr_iter(b',', line).map(|c| c + 1));
+        if line.is_empty() || starts.len() != fields {
+            part.general = true;
+            return;
+        }
+        let starts = &part.starts;
+        let field = |c: usize| -> Option<&[u8]> {
+            let from = *starts.get(c)?;
+            let to = starts.get(c + 1).map_or(line.len(), |s| s - 1);
+            Some(&line[from..to])
+        };
+        let id = (p as u64) << 32 | rows;
+        rows += 1;
+        if plan.classify(field, &mut user, &mut minform, &mut part.counts) {
+            if let Some(b) = &mut background {
+                if rows <= limit {
+                    b.extend_from_slice(&user);
+                }
+            }
+            part.front.push(&minform, id, range.start + at);
+        }
+        at = end + 1;
+    }
+    assert!(rows < 1 << 32, "a piece holds fewer than 2^32 rows");
+    seen.fetch_add(rows, Ordering::Relaxed);
+    part.rows.push((p, rows));
+    if let Some(b) = background {
+        part.background.push((p, b));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pareto::Sense;
+
+    fn selection() -> Selection {
+        let header: Vec<String> = ["a", "stable", "f", "g"].map(String::from).to_vec();
+        Selection::for_csv(
+            &header,
+            &[("f".into(), Sense::Minimize), ("g".into(), Sense::Maximize)],
+            &[],
+        )
+        .unwrap()
+    }
+
+    /// Whether the parallel scan (not the reader it falls back to) takes
+    /// `text`.
+    fn plain(text: &str) -> bool {
+        let options = FrontOptions {
+            piece_bytes: 8,
+            ..FrontOptions::default()
+        };
+        let selection = selection();
+        match PlainScan::start(text.as_bytes(), "t", &selection, &options).unwrap() {
+            Some(mut scan) => scan.window(&text.as_bytes()[scan.header_len..]),
+            None => false,
+        }
+    }
+
+    #[test]
+    fn plain_csv_is_scanned_in_parallel_and_quirks_go_to_the_reader() {
+        let rows = "1,true,0.5,2\n2,false,,\n3,true,0.25,1e3\n4,true, 7 ,nan\n";
+        assert!(plain(&format!("a,stable,f,g\n{rows}")));
+        assert!(plain("a,stable,f,g\n1,true,0.5,2"), "no last newline");
+        assert!(plain("a,stable,f,g\n"), "no rows");
+        for quirk in [
+            format!("\u{feff}a,stable,f,g\n{rows}"),
+            format!("\na,stable,f,g\n{rows}"),
+            format!("a,stable,f,g\n{rows}\n5,true,1,2\n"),
+            format!("a,stable,f,g\r\n{rows}"),
+            format!("a,stable,f,g\n{rows}5,true,\"1\",2\n"),
+            format!("a,stable,f,g\n{rows}5,true,1\n"),
+            "a,stable,f,g".to_string(),
+        ] {
+            assert!(!plain(&quirk), "{quirk:?}");
+        }
+    }
+}
