@@ -74,7 +74,13 @@ impl Default for FrontOptions {
 }
 
 pub(super) fn parse_number(field: &[u8]) -> Option<f64> {
-    std::str::from_utf8(field).ok()?.trim().parse().ok()
+    let text = if field.is_ascii() {
+        // SAFETY: ASCII is UTF-8.
+        unsafe { std::str::from_utf8_unchecked(field) }
+    } else {
+        std::str::from_utf8(field).ok()?
+    };
+    text.trim().parse().ok()
 }
 
 /// Reads the header of a CSV file.

@@ -319,6 +319,38 @@ impl<'a> PlainScan<'a> {
     }
 }
 
+/// The offsets at which the fields of `line` start (0 and one past each
+/// comma), into `starts`.
+fn field_starts(line: &[u8], starts: &mut Vec<usize>) {
+    starts.clear();
+    starts.push(0);
+    let mut at = 0;
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{
+            __m128i, _mm_cmpeq_epi8, _mm_loadu_si128, _mm_movemask_epi8, _mm_set1_epi8,
+        };
+        // SAFETY: SSE2 is part of x86_64; every load reads 16 bytes of `line`.
+        unsafe {
+            let comma = _mm_set1_epi8(b',' as i8);
+            while at + 16 <= line.len() {
+                let v = _mm_loadu_si128(line.as_ptr().add(at) as *const __m128i);
+                let mut mask = _mm_movemask_epi8(_mm_cmpeq_epi8(v, comma)) as u32;
+                while mask != 0 {
+                    starts.push(at + mask.trailing_zeros() as usize + 1);
+                    mask &= mask - 1;
+                }
+                at += 16;
+            }
+        }
+    }
+    for (i, &b) in line.iter().enumerate().skip(at) {
+        if b == b',' {
+            starts.push(i + 1);
+        }
+    }
+}
+
 /// Ranges of whole lines of `text`, each about `size` bytes.
 fn pieces(text: &[u8], size: usize) -> Vec<Range<usize>> {
     let mut out = Vec::new();
@@ -360,11 +392,8 @@ fn scan_piece(
     while at < text.len() {
         let end = memchr::memchr(b'\n', &text[at..]).map_or(text.len(), |i| at + i);
         let line = &text[at..end];
-        let starts = &mut part.starts;
-        starts.clear();
-        starts.push(0);
-        starts.extend(memchr::memchr_iter(b',', line).map(|c| c + 1));
-        if line.is_empty() || starts.len() != fields {
+        field_starts(line, &mut part.starts);
+        if line.is_empty() || part.starts.len() != fields {
             part.general = true;
             return;
         }
