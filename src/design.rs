@@ -232,7 +232,7 @@ pub struct Design {
 
 /// Every scalar parameter path a grid may sweep, with its unit (each
 /// model and road kind has a subset: [`Design::has_parameter`]).
-pub const PARAMETERS: [(&str, &str); 33] = [
+pub const PARAMETERS: [(&str, &str); 61] = [
     ("vehicle.sprung_mass", "kg"),
     ("vehicle.unsprung_mass", "kg"),
     ("vehicle.suspension_stiffness", "N/m"),
@@ -266,6 +266,34 @@ pub const PARAMETERS: [(&str, &str); 33] = [
     ("road.sections_per_decade", "1/decade"),
     ("road.amplitude", "m"),
     ("road.frequency", "Hz"),
+    ("vehicle.pitch_inertia", "kg m^2"),
+    ("vehicle.roll_inertia", "kg m^2"),
+    ("vehicle.front_track", "m"),
+    ("vehicle.rear_track", "m"),
+    ("vehicle.front_unsprung_mass", "kg"),
+    ("vehicle.rear_unsprung_mass", "kg"),
+    ("vehicle.front_suspension_stiffness", "N/m"),
+    ("vehicle.rear_suspension_stiffness", "N/m"),
+    ("vehicle.front_tire_stiffness", "N/m"),
+    ("vehicle.rear_tire_stiffness", "N/m"),
+    ("vehicle.front_antiroll_stiffness", "N/m"),
+    ("vehicle.rear_antiroll_stiffness", "N/m"),
+    ("actuator.front.motor_constant", "N/A"),
+    ("actuator.front.coil_resistance", "ohm"),
+    ("actuator.front.load_resistance", "ohm"),
+    ("actuator.front.skyhook_gain", "N s/m"),
+    ("actuator.front.damping_multiplier", "-"),
+    ("actuator.front.dynamic_load_rating", "N"),
+    ("actuator.front.lead", "m"),
+    ("actuator.front.preload", "N"),
+    ("actuator.rear.motor_constant", "N/A"),
+    ("actuator.rear.coil_resistance", "ohm"),
+    ("actuator.rear.load_resistance", "ohm"),
+    ("actuator.rear.skyhook_gain", "N s/m"),
+    ("actuator.rear.damping_multiplier", "-"),
+    ("actuator.rear.dynamic_load_rating", "N"),
+    ("actuator.rear.lead", "m"),
+    ("actuator.rear.preload", "N"),
 ];
 
 impl Design {
@@ -274,8 +302,44 @@ impl Design {
         self.vehicle
             .invalidity()
             .or_else(|| self.actuator.invalidity())
+            .or_else(|| {
+                let setup = self.vehicle.setup()?;
+                setup.actuator_invalidity(&self.actuator)
+            })
             .or_else(|| self.road.invalidity())
             .or_else(|| self.mode_refusal())
+            .or_else(|| self.warp_refusal())
+    }
+
+    /// Why a multi-wheel model has infinite variances on this random road
+    /// (the road's warp is not stationary), if it has: the cause and the
+    /// remedies ([`crate::model::wheels::warp_refusal`]).
+    pub fn warp_refusal(&self) -> Option<String> {
+        let wheels = self.vehicle.wheels()?;
+        let road = self.road.random_road()?;
+        crate::model::wheels::warp_refusal(&wheels, &road)
+    }
+
+    /// The multi-wheel route (half-4dof, full-7dof): the general dense
+    /// solve of the vehicle with its multi-wheel road, or the harmonic
+    /// steady state. None for the other models.
+    fn evaluate_wheels(&self, weighted: bool) -> Option<Evaluation> {
+        let wheels = self.vehicle.wheels()?;
+        let system = self.vehicle.state_space(&self.actuator);
+        let columns = self.vehicle.columns();
+        Some(match self.road {
+            RoadSpec::Harmonic(h) => crate::model::wheels::harmonic_response(
+                &self.vehicle,
+                &wheels,
+                &system,
+                &h,
+                weighted,
+            ),
+            RoadSpec::Random { .. } => {
+                let road = self.road.random_road().expect("random road");
+                crate::model::wheels::random_response(&wheels, &system, columns, &road, weighted)
+            }
+        })
     }
 
     /// Why the harmonic road's mode does not apply to this model, if not.
@@ -302,6 +366,9 @@ impl Design {
         if !matches!(self.road, RoadSpec::Random { .. }) {
             return None;
         }
+        if self.vehicle.wheels().is_some() {
+            return self.warp_refusal();
+        }
         let system = self.vehicle.state_space(&self.actuator);
         system.has_feedthrough().then(|| {
             format!(
@@ -322,6 +389,9 @@ impl Design {
     pub fn evaluate_with(&self, ev: &mut Evaluator) -> Evaluation {
         if let Some(reason) = self.invalidity() {
             return Evaluation::Invalid(reason);
+        }
+        if let Some(e) = self.evaluate_wheels(ev.options().weighted_acceleration) {
+            return e;
         }
         self.vehicle
             .state_space_into(&self.actuator, ev.system_mut());
@@ -380,6 +450,9 @@ impl Design {
         if let Some(reason) = self.invalidity() {
             return Evaluation::Invalid(reason);
         }
+        if let Some(e) = self.evaluate_wheels(true) {
+            return e;
+        }
         let system = self.vehicle.state_space(&self.actuator);
         let wk = wk_filter();
         match self.road {
@@ -399,6 +472,9 @@ impl Design {
     pub fn evaluate_accurate(&self, options: EvalOptions) -> Evaluation {
         if let Some(reason) = self.invalidity() {
             return Evaluation::Invalid(reason);
+        }
+        if let Some(e) = self.evaluate_wheels(options.weighted_acceleration) {
+            return e;
         }
         let mut system = crate::model::VehicleSystem::default();
         match &self.vehicle {
@@ -435,9 +511,20 @@ impl Design {
     }
 
     /// The value of the parameter at `path`.
+    /// A per-axle actuator key (`actuator.front.K`) that is not
+    /// overridden has the value of `actuator.K`.
     pub fn get(&self, path: &str) -> Option<f64> {
         let mut d = *self;
-        d.parameter_mut(path).map(|p| *p)
+        let v = d.parameter_mut(path).map(|p| *p)?;
+        if v.is_nan() {
+            let base = path
+                .strip_prefix("actuator.front.")
+                .or_else(|| path.strip_prefix("actuator.rear."));
+            if let Some(key) = base {
+                return self.get(&format!("actuator.{key}"));
+            }
+        }
+        Some(v)
     }
 }
 
@@ -460,6 +547,37 @@ fn half(d: &mut Design) -> Option<&mut crate::model::half2dof::HalfCar2> {
     }
 }
 
+fn full7(d: &mut Design) -> Option<&mut crate::model::full7dof::FullCar7> {
+    match &mut d.vehicle {
+        Vehicle::Full7Dof(f) => Some(f),
+        _ => None,
+    }
+}
+
+/// The field of a per-axle parameter of the multi-wheel models: the same
+/// name in both (`front_distance`, ...).
+macro_rules! axle_field {
+    ($d:expr, $field:ident $(, $pat:pat => $e:expr)*) => {
+        match &mut $d.vehicle {
+            $($pat => $e,)*
+            Vehicle::Half4Dof(h) => Some(&mut h.$field),
+            Vehicle::Full7Dof(f) => Some(&mut f.$field),
+            _ => None,
+        }
+    };
+}
+
+/// The per-axle actuator override `axle.key` of a multi-wheel model.
+fn axle_actuator<'a>(d: &'a mut Design, rear: bool, key: &str) -> Option<&'a mut f64> {
+    let setup = d.vehicle.setup_mut()?;
+    let o = if rear {
+        &mut setup.rear
+    } else {
+        &mut setup.front
+    };
+    o.field_mut(key)
+}
+
 fn rig(d: &mut Design) -> Option<&mut crate::model::rig::Rig> {
     match &mut d.vehicle {
         Vehicle::Rig(r) => Some(r),
@@ -478,20 +596,74 @@ pub fn accessor(path: &str) -> Option<Accessor> {
         "vehicle.unsprung_mass" => of(|d| quarter(d).map(|q| &mut q.unsprung_mass)),
         "vehicle.suspension_stiffness" => of(|d| quarter(d).map(|q| &mut q.suspension_stiffness)),
         "vehicle.tire_stiffness" => of(|d| quarter(d).map(|q| &mut q.tire_stiffness)),
-        "vehicle.tire_damping" => of(|d| quarter(d).map(|q| &mut q.tire_damping)),
+        "vehicle.tire_damping" => {
+            of(|d| axle_field!(d, tire_damping, Vehicle::Quarter(q) => Some(&mut q.tire_damping)))
+        }
         "vehicle.passive_damping" => of(|d| match &mut d.vehicle {
             Vehicle::Quarter(q) => Some(&mut q.passive_damping),
             Vehicle::Rig(r) => Some(&mut r.passive_damping),
             _ => None,
         }),
-        "vehicle.body_mass" => of(|d| half(d).map(|h| &mut h.body_mass)),
-        "vehicle.inertia" => of(|d| half(d).map(|h| &mut h.inertia)),
-        "vehicle.front_distance" => of(|d| half(d).map(|h| &mut h.front_distance)),
-        "vehicle.rear_distance" => of(|d| half(d).map(|h| &mut h.rear_distance)),
+        "vehicle.body_mass" => {
+            of(|d| axle_field!(d, body_mass, Vehicle::Half2Dof(h) => Some(&mut h.body_mass)))
+        }
+        "vehicle.inertia" => of(|d| match &mut d.vehicle {
+            Vehicle::Half2Dof(h) => Some(&mut h.inertia),
+            Vehicle::Half4Dof(h) => Some(&mut h.inertia),
+            _ => None,
+        }),
+        "vehicle.front_distance" => of(
+            |d| axle_field!(d, front_distance, Vehicle::Half2Dof(h) => Some(&mut h.front_distance)),
+        ),
+        "vehicle.rear_distance" => of(
+            |d| axle_field!(d, rear_distance, Vehicle::Half2Dof(h) => Some(&mut h.rear_distance)),
+        ),
         "vehicle.front_stiffness" => of(|d| half(d).map(|h| &mut h.front_stiffness)),
         "vehicle.rear_stiffness" => of(|d| half(d).map(|h| &mut h.rear_stiffness)),
-        "vehicle.front_passive_damping" => of(|d| half(d).map(|h| &mut h.front_passive_damping)),
-        "vehicle.rear_passive_damping" => of(|d| half(d).map(|h| &mut h.rear_passive_damping)),
+        "vehicle.front_passive_damping" => of(
+            |d| axle_field!(d, front_passive_damping, Vehicle::Half2Dof(h) => Some(&mut h.front_passive_damping)),
+        ),
+        "vehicle.rear_passive_damping" => of(
+            |d| axle_field!(d, rear_passive_damping, Vehicle::Half2Dof(h) => Some(&mut h.rear_passive_damping)),
+        ),
+        "vehicle.pitch_inertia" => of(|d| full7(d).map(|f| &mut f.pitch_inertia)),
+        "vehicle.roll_inertia" => of(|d| full7(d).map(|f| &mut f.roll_inertia)),
+        "vehicle.front_track" => of(|d| full7(d).map(|f| &mut f.front_track)),
+        "vehicle.rear_track" => of(|d| full7(d).map(|f| &mut f.rear_track)),
+        "vehicle.front_antiroll_stiffness" => {
+            of(|d| full7(d).map(|f| &mut f.front_antiroll_stiffness))
+        }
+        "vehicle.rear_antiroll_stiffness" => {
+            of(|d| full7(d).map(|f| &mut f.rear_antiroll_stiffness))
+        }
+        "vehicle.front_unsprung_mass" => of(|d| axle_field!(d, front_unsprung_mass)),
+        "vehicle.rear_unsprung_mass" => of(|d| axle_field!(d, rear_unsprung_mass)),
+        "vehicle.front_suspension_stiffness" => of(|d| axle_field!(d, front_suspension_stiffness)),
+        "vehicle.rear_suspension_stiffness" => of(|d| axle_field!(d, rear_suspension_stiffness)),
+        "vehicle.front_tire_stiffness" => of(|d| axle_field!(d, front_tire_stiffness)),
+        "vehicle.rear_tire_stiffness" => of(|d| axle_field!(d, rear_tire_stiffness)),
+        "actuator.front.motor_constant" => of(|d| axle_actuator(d, false, "motor_constant")),
+        "actuator.front.coil_resistance" => of(|d| axle_actuator(d, false, "coil_resistance")),
+        "actuator.front.load_resistance" => of(|d| axle_actuator(d, false, "load_resistance")),
+        "actuator.front.skyhook_gain" => of(|d| axle_actuator(d, false, "skyhook_gain")),
+        "actuator.front.damping_multiplier" => {
+            of(|d| axle_actuator(d, false, "damping_multiplier"))
+        }
+        "actuator.front.dynamic_load_rating" => {
+            of(|d| axle_actuator(d, false, "dynamic_load_rating"))
+        }
+        "actuator.front.lead" => of(|d| axle_actuator(d, false, "lead")),
+        "actuator.front.preload" => of(|d| axle_actuator(d, false, "preload")),
+        "actuator.rear.motor_constant" => of(|d| axle_actuator(d, true, "motor_constant")),
+        "actuator.rear.coil_resistance" => of(|d| axle_actuator(d, true, "coil_resistance")),
+        "actuator.rear.load_resistance" => of(|d| axle_actuator(d, true, "load_resistance")),
+        "actuator.rear.skyhook_gain" => of(|d| axle_actuator(d, true, "skyhook_gain")),
+        "actuator.rear.damping_multiplier" => of(|d| axle_actuator(d, true, "damping_multiplier")),
+        "actuator.rear.dynamic_load_rating" => {
+            of(|d| axle_actuator(d, true, "dynamic_load_rating"))
+        }
+        "actuator.rear.lead" => of(|d| axle_actuator(d, true, "lead")),
+        "actuator.rear.preload" => of(|d| axle_actuator(d, true, "preload")),
         "vehicle.mass" => of(|d| rig(d).map(|r| &mut r.mass)),
         "vehicle.stiffness" => of(|d| rig(d).map(|r| &mut r.stiffness)),
         "vehicle.rectifier_efficiency" => of(|d| rig(d).map(|r| &mut r.rectifier_efficiency)),

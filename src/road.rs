@@ -300,6 +300,9 @@ pub enum HarmonicMode {
     Bounce,
     Pitch,
     Roll,
+    /// Diagonal corners against each other (full car: fl and rr against
+    /// fr and rl).
+    Warp,
 }
 
 impl HarmonicMode {
@@ -309,6 +312,7 @@ impl HarmonicMode {
             HarmonicMode::Bounce => "bounce",
             HarmonicMode::Pitch => "pitch",
             HarmonicMode::Roll => "roll",
+            HarmonicMode::Warp => "warp",
         }
     }
 
@@ -318,6 +322,7 @@ impl HarmonicMode {
             HarmonicMode::Bounce,
             HarmonicMode::Pitch,
             HarmonicMode::Roll,
+            HarmonicMode::Warp,
         ]
         .into_iter()
         .find(|m| m.name() == name)

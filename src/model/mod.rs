@@ -1,12 +1,18 @@
 //! Vehicle models: parameters in; state-space form, output set and declared
 //! structure out.
 
+pub mod axles;
 pub mod columns;
+pub mod corners;
+pub mod full7dof;
 pub mod half2dof;
+pub mod half4dof;
+pub mod pade;
 pub mod quarter;
 pub mod rig;
 pub mod system;
 pub mod vehicle;
+pub mod wheels;
 
 pub use columns::{Column, OutputSet, Rule};
 pub use system::{ActuatorSignals, VehicleSystem};

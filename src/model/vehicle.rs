@@ -1,10 +1,14 @@
 //! The models behind one interface: what the rest of regenopt knows of a
 //! vehicle.
 
+use super::axles::AxleSetup;
 use super::columns::OutputSet;
+use super::full7dof::FullCar7;
 use super::half2dof::HalfCar2;
+use super::half4dof::HalfCar4;
 use super::quarter::QuarterCar;
 use super::rig::Rig;
+use super::wheels::Wheels;
 use super::VehicleSystem;
 use crate::actuator::Actuator;
 use crate::road::HarmonicMode;
@@ -19,6 +23,10 @@ pub enum Vehicle {
     Half2Dof(HalfCar2),
     /// The paper's regenerative rig (Sec. IV): `model = "rig"`.
     Rig(Rig),
+    /// The 4-DOF half car: `model = "half-4dof"`.
+    Half4Dof(HalfCar4),
+    /// The 7-DOF full car: `model = "full-7dof"`.
+    Full7Dof(FullCar7),
 }
 
 /// The structure a model declares, which picks its covariance kernel.
@@ -32,14 +40,16 @@ pub enum Structure {
 }
 
 /// Names of the models, as `vehicle.model` spells them.
-pub const MODEL_NAMES: [&str; 3] = ["quarter", "half-2dof", "rig"];
+pub const MODEL_NAMES: [&str; 5] = ["quarter", "half-2dof", "rig", "half-4dof", "full-7dof"];
 
 /// Every model's output set.
-fn output_sets() -> [OutputSet; 3] {
+fn output_sets() -> [OutputSet; 5] {
     [
         super::quarter::COLUMNS,
         super::half2dof::COLUMNS,
         super::rig::COLUMNS,
+        super::half4dof::COLUMNS,
+        super::full7dof::COLUMNS,
     ]
 }
 
@@ -85,6 +95,8 @@ impl Vehicle {
             Vehicle::Quarter(_) => "quarter",
             Vehicle::Half2Dof(_) => "half-2dof",
             Vehicle::Rig(_) => "rig",
+            Vehicle::Half4Dof(_) => "half-4dof",
+            Vehicle::Full7Dof(_) => "full-7dof",
         }
     }
 
@@ -94,6 +106,8 @@ impl Vehicle {
             Vehicle::Quarter(_) => super::quarter::COLUMNS,
             Vehicle::Half2Dof(_) => super::half2dof::COLUMNS,
             Vehicle::Rig(_) => super::rig::COLUMNS,
+            Vehicle::Half4Dof(_) => super::half4dof::COLUMNS,
+            Vehicle::Full7Dof(_) => super::full7dof::COLUMNS,
         }
     }
 
@@ -111,6 +125,8 @@ impl Vehicle {
             Vehicle::Quarter(q) => q.invalidity(),
             Vehicle::Half2Dof(h) => h.invalidity(),
             Vehicle::Rig(r) => r.invalidity(),
+            Vehicle::Half4Dof(h) => h.invalidity(),
+            Vehicle::Full7Dof(f) => f.invalidity(),
         }
     }
 
@@ -121,6 +137,8 @@ impl Vehicle {
             Vehicle::Quarter(q) => q.is_damped(actuator),
             Vehicle::Half2Dof(h) => h.is_damped(actuator),
             Vehicle::Rig(r) => r.is_damped(actuator),
+            Vehicle::Half4Dof(h) => h.is_damped(actuator),
+            Vehicle::Full7Dof(f) => f.is_damped(actuator),
         }
     }
 
@@ -130,6 +148,8 @@ impl Vehicle {
             Vehicle::Quarter(q) => q.state_space_into(actuator, sys),
             Vehicle::Half2Dof(h) => h.state_space_into(actuator, sys),
             Vehicle::Rig(r) => r.state_space_into(actuator, sys),
+            Vehicle::Half4Dof(h) => h.state_space_into(actuator, sys),
+            Vehicle::Full7Dof(f) => f.state_space_into(actuator, sys),
         }
     }
 
@@ -143,7 +163,8 @@ impl Vehicle {
     /// Number of road inputs.
     pub fn road_inputs(&self) -> usize {
         match self {
-            Vehicle::Half2Dof(_) => 2,
+            Vehicle::Half2Dof(_) | Vehicle::Half4Dof(_) => 2,
+            Vehicle::Full7Dof(_) => 4,
             _ => 1,
         }
     }
@@ -156,6 +177,13 @@ impl Vehicle {
                 HarmonicMode::Pitch,
                 HarmonicMode::Roll,
             ],
+            Vehicle::Half4Dof(_) => &[HarmonicMode::Bounce, HarmonicMode::Pitch],
+            Vehicle::Full7Dof(_) => &[
+                HarmonicMode::Bounce,
+                HarmonicMode::Pitch,
+                HarmonicMode::Roll,
+                HarmonicMode::Warp,
+            ],
             _ => &[HarmonicMode::Bounce],
         }
     }
@@ -165,11 +193,16 @@ impl Vehicle {
     pub fn harmonic_inputs(&self, mode: HarmonicMode, out: &mut [Complex64]) {
         let one = Complex64::new(1.0, 0.0);
         out[0] = one;
-        if let Vehicle::Half2Dof(_) = self {
-            out[1] = match mode {
-                HarmonicMode::Bounce => one,
-                HarmonicMode::Pitch | HarmonicMode::Roll => -one,
-            };
+        match self {
+            Vehicle::Half2Dof(_) => {
+                out[1] = match mode {
+                    HarmonicMode::Bounce | HarmonicMode::Warp => one,
+                    HarmonicMode::Pitch | HarmonicMode::Roll => -one,
+                };
+            }
+            Vehicle::Half4Dof(_) => super::wheels::mode_pattern(false, mode, out),
+            Vehicle::Full7Dof(_) => super::wheels::mode_pattern(true, mode, out),
+            _ => {}
         }
     }
 
@@ -182,6 +215,60 @@ impl Vehicle {
         if let Vehicle::Half2Dof(h) = self {
             let tau = (h.front_distance + h.rear_distance) / speed;
             out[1] = Complex64::from_polar(1.0, -omega * tau);
+        }
+        if let Some(w) = self.wheels() {
+            // One coherent track: every front wheel 1, every rear wheel
+            // the exact delay (or 1 without it).
+            let rear = match w.delay(speed) {
+                Some(tau) => Complex64::from_polar(1.0, -omega * tau),
+                None => Complex64::new(1.0, 0.0),
+            };
+            let n = w.count();
+            for (c, o) in out.iter_mut().enumerate().take(n) {
+                *o = if c >= n / 2 {
+                    rear
+                } else {
+                    Complex64::new(1.0, 0.0)
+                };
+            }
+        }
+    }
+
+    /// The per-axle setup of a multi-wheel model.
+    pub fn setup(&self) -> Option<&AxleSetup> {
+        match self {
+            Vehicle::Half4Dof(h) => Some(&h.setup),
+            Vehicle::Full7Dof(f) => Some(&f.setup),
+            _ => None,
+        }
+    }
+
+    /// The per-axle setup of a multi-wheel model, for writing.
+    pub fn setup_mut(&mut self) -> Option<&mut AxleSetup> {
+        match self {
+            Vehicle::Half4Dof(h) => Some(&mut h.setup),
+            Vehicle::Full7Dof(f) => Some(&mut f.setup),
+            _ => None,
+        }
+    }
+
+    /// What the multi-wheel road realisation needs of this model, if it
+    /// is a multi-wheel model.
+    pub fn wheels(&self) -> Option<Wheels> {
+        match self {
+            Vehicle::Half4Dof(h) => Some(Wheels {
+                full: false,
+                wheelbase: h.front_distance + h.rear_distance,
+                road: h.setup.road,
+                warp: None,
+            }),
+            Vehicle::Full7Dof(f) => Some(Wheels {
+                full: true,
+                wheelbase: f.front_distance + f.rear_distance,
+                road: f.setup.road,
+                warp: Some(f.warp()),
+            }),
+            _ => None,
         }
     }
 }

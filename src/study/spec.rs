@@ -60,12 +60,15 @@ struct StudyFile {
 struct OutputsSection {
     #[serde(default = "yes")]
     weighted_acceleration: bool,
+    #[serde(default)]
+    seat: Option<Vec<f64>>,
 }
 
 impl Default for OutputsSection {
     fn default() -> Self {
         OutputsSection {
             weighted_acceleration: true,
+            seat: None,
         }
     }
 }
@@ -91,6 +94,25 @@ struct ActuatorSection {
     lead: f64,
     #[serde(default)]
     preload: f64,
+    #[serde(default)]
+    front: Option<AxleActuatorSection>,
+    #[serde(default)]
+    rear: Option<AxleActuatorSection>,
+}
+
+/// `[actuator.front]` / `[actuator.rear]`: keys of `[actuator]` that this
+/// axle overrides (multi-wheel models).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AxleActuatorSection {
+    motor_constant: Option<f64>,
+    coil_resistance: Option<f64>,
+    load_resistance: Option<f64>,
+    skyhook_gain: Option<f64>,
+    damping_multiplier: Option<f64>,
+    dynamic_load_rating: Option<f64>,
+    lead: Option<f64>,
+    preload: Option<f64>,
 }
 
 fn gsx20_rating() -> f64 {
@@ -120,6 +142,9 @@ struct RoadSection {
     amplitude: Option<f64>,
     frequency: Option<f64>,
     mode: Option<String>,
+    tracks: Option<String>,
+    wheelbase_delay: Option<bool>,
+    pade_order: Option<i64>,
 }
 
 /// One axis of the design grid.
@@ -183,15 +208,26 @@ impl Study {
             let path = e.path().to_string();
             cx.toml_error(e.inner(), Some(path))
         })?;
-        let base = Design {
+        let mut base = Design {
             vehicle: super::vehicle::vehicle(&raw.vehicle, &cx)?,
             actuator: actuator(&raw.actuator, &cx)?,
             road: road(&raw.road, &cx)?,
         };
+        axle_setup(&raw, &mut base, &cx)?;
         if let Some(reason) = base.invalidity() {
             // Field checks above name the key; this catches combinations.
             let key = if reason.starts_with("road.mode") {
                 "road.mode"
+            } else if reason.starts_with("[actuator.front]") {
+                "actuator.front"
+            } else if reason.starts_with("[actuator.rear]") {
+                "actuator.rear"
+            } else if base.warp_refusal().is_some() {
+                if raw.road.tracks.is_some() {
+                    "road.tracks"
+                } else {
+                    "road.kind"
+                }
             } else {
                 "road"
             };
@@ -255,6 +291,17 @@ impl Study {
         if let RoadSpec::Random { fit, .. } = d.road {
             let [lo, hi] = fit.band.map(f64::to_bits);
             let _ = write!(canonical, "|road.band={lo:016x},{hi:016x}");
+        }
+        if let Some(setup) = d.vehicle.setup() {
+            let r = setup.road;
+            let [x, y] = setup.seat.map(f64::to_bits);
+            let _ = write!(
+                canonical,
+                "|road.tracks={}|road.wheelbase_delay={}|road.pade_order={}|outputs.seat={x:016x},{y:016x}",
+                r.tracks.name(),
+                r.wheelbase_delay,
+                r.pade_order
+            );
         }
         let _ = write!(
             canonical,
@@ -435,6 +482,103 @@ fn actuator(s: &ActuatorSection, cx: &Locator) -> Result<Actuator, StudyError> {
     Ok(a)
 }
 
+/// The multi-wheel keys (`[actuator.front]`, `[actuator.rear]`,
+/// `road.tracks`, `road.wheelbase_delay`, `road.pade_order`,
+/// `outputs.seat`) into the model's [`crate::model::axles::AxleSetup`];
+/// an error at the key for a model without axles.
+fn axle_setup(raw: &StudyFile, base: &mut Design, cx: &Locator) -> Result<(), StudyError> {
+    use crate::model::axles::{ActuatorOverride, Tracks, MAX_PADE_ORDER};
+    let model = base.vehicle.name();
+    let full = matches!(base.vehicle, crate::model::Vehicle::Full7Dof(_));
+    let Some(setup) = base.vehicle.setup_mut() else {
+        let given = [
+            ("actuator.front", raw.actuator.front.is_some()),
+            ("actuator.rear", raw.actuator.rear.is_some()),
+            ("road.tracks", raw.road.tracks.is_some()),
+            ("road.wheelbase_delay", raw.road.wheelbase_delay.is_some()),
+            ("road.pade_order", raw.road.pade_order.is_some()),
+            ("outputs.seat", raw.outputs.seat.is_some()),
+        ];
+        if let Some((key, _)) = given.iter().find(|(_, g)| *g) {
+            return Err(cx.error(
+                key,
+                format!("not a key of model \"{model}\" (it applies to \"half-4dof\" and \"full-7dof\")"),
+            ));
+        }
+        return Ok(());
+    };
+    for (axle, section, slot) in [
+        ("front", &raw.actuator.front, &mut setup.front),
+        ("rear", &raw.actuator.rear, &mut setup.rear),
+    ] {
+        let Some(a) = section else { continue };
+        let mut o = ActuatorOverride::default();
+        let keys = [
+            ("motor_constant", a.motor_constant, true, "N/A"),
+            ("coil_resistance", a.coil_resistance, false, "ohm"),
+            ("load_resistance", a.load_resistance, false, "ohm"),
+            ("skyhook_gain", a.skyhook_gain, false, "N s/m"),
+            ("damping_multiplier", a.damping_multiplier, false, "-"),
+            ("dynamic_load_rating", a.dynamic_load_rating, true, "N"),
+            ("lead", a.lead, true, "m"),
+            ("preload", a.preload, false, "N"),
+        ];
+        for (key, v, positive, unit) in keys {
+            if let Some(v) = v {
+                let path = format!("actuator.{axle}.{key}");
+                *o.field_mut(key).expect("an actuator key") =
+                    require(cx, &path, v, positive, unit)?;
+            }
+        }
+        *slot = o;
+    }
+    if let Some(t) = &raw.road.tracks {
+        if !full {
+            return Err(cx.error(
+                "road.tracks",
+                format!("not a key of model \"{model}\" (one track: it applies to \"full-7dof\")"),
+            ));
+        }
+        setup.road.tracks = Tracks::from_name(t).ok_or_else(|| {
+            cx.error(
+                "road.tracks",
+                format!("unknown tracks \"{t}\": expected \"independent\" or \"identical\""),
+            )
+        })?;
+    }
+    if let Some(d) = raw.road.wheelbase_delay {
+        setup.road.wheelbase_delay = d;
+    }
+    if let Some(n) = raw.road.pade_order {
+        if !(1..=MAX_PADE_ORDER as i64).contains(&n) {
+            return Err(cx.error(
+                "road.pade_order",
+                format!("expected an integer in [1, {MAX_PADE_ORDER}] (the order N of the [N/N] Padé approximant of the wheelbase delay), got {n}"),
+            ));
+        }
+        setup.road.pade_order = n as usize;
+    }
+    if let Some(seat) = &raw.outputs.seat {
+        let [x, y] = seat[..] else {
+            return Err(cx.error(
+                "outputs.seat",
+                format!("expected two numbers [p_x, p_y] in m from the CG (x forward, y left), got {} value(s)", seat.len()),
+            ));
+        };
+        if !(x.is_finite() && y.is_finite()) {
+            return Err(cx.error("outputs.seat", "expected finite numbers [p_x, p_y] (m)"));
+        }
+        if !full && y != 0.0 {
+            return Err(cx.error(
+                "outputs.seat",
+                format!("model \"{model}\" has no roll: the seat's p_y must be 0, got {y}"),
+            ));
+        }
+        setup.seat = [x, y];
+    }
+    Ok(())
+}
+
 fn road(s: &RoadSection, cx: &Locator) -> Result<RoadSpec, StudyError> {
     let present: Vec<(&str, bool)> = vec![
         ("class", s.class.is_some()),
@@ -448,10 +592,13 @@ fn road(s: &RoadSection, cx: &Locator) -> Result<RoadSpec, StudyError> {
         ("amplitude", s.amplitude.is_some()),
         ("frequency", s.frequency.is_some()),
         ("mode", s.mode.is_some()),
+        ("tracks", s.tracks.is_some()),
+        ("wheelbase_delay", s.wheelbase_delay.is_some()),
+        ("pade_order", s.pade_order.is_some()),
     ];
     let allowed: &[&str] = match s.kind.as_str() {
-        "iso8608" => &["class", "gq_n0", "waviness", "speed", "cutoff", "band", "sections_per_decade"],
-        "power-law" => &["roughness", "waviness", "speed", "cutoff", "band", "sections_per_decade"],
+        "iso8608" => &["class", "gq_n0", "waviness", "speed", "cutoff", "band", "sections_per_decade", "tracks", "wheelbase_delay", "pade_order"],
+        "power-law" => &["roughness", "waviness", "speed", "cutoff", "band", "sections_per_decade", "tracks", "wheelbase_delay", "pade_order"],
         "harmonic" => &["amplitude", "frequency", "mode"],
         other => {
             return Err(cx.error(
@@ -620,6 +767,16 @@ fn grid_axes(
         .iter()
         .map(|(key, spec)| {
             let path = format!("grid.{key}");
+            if let Some(field) = key.strip_prefix("actuator.") {
+                if let Some(axle) = base.vehicle.setup().and_then(|s| s.overriding_axle(field)) {
+                    return Err(cx.error(
+                        &path,
+                        format!(
+                            "[actuator.{axle}] sets {field}, so a grid of actuator.{field} (every corner) would not reach that axle: grid \"actuator.front.{field}\" and \"actuator.rear.{field}\" instead, or remove {field} from [actuator.{axle}]"
+                        ),
+                    ));
+                }
+            }
             if !base.has_parameter(key) {
                 let known: Vec<&str> = PARAMETERS
                     .iter()

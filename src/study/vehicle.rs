@@ -2,7 +2,10 @@
 
 use super::error::StudyError;
 use super::locator::{expected_value, missing_field, plain_words, require, Locator};
+use crate::model::axles::AxleSetup;
+use crate::model::full7dof::FullCar7;
 use crate::model::half2dof::HalfCar2;
+use crate::model::half4dof::HalfCar4;
 use crate::model::quarter::QuarterCar;
 use crate::model::rig::Rig;
 use crate::model::{Vehicle, MODEL_NAMES};
@@ -43,6 +46,59 @@ struct HalfCar2Section {
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
+struct HalfCar4Section {
+    #[allow(dead_code)]
+    model: String,
+    body_mass: f64,
+    inertia: f64,
+    front_distance: f64,
+    rear_distance: f64,
+    front_unsprung_mass: f64,
+    rear_unsprung_mass: f64,
+    front_suspension_stiffness: f64,
+    rear_suspension_stiffness: f64,
+    front_tire_stiffness: f64,
+    rear_tire_stiffness: f64,
+    #[serde(default)]
+    tire_damping: f64,
+    #[serde(default)]
+    front_passive_damping: f64,
+    #[serde(default)]
+    rear_passive_damping: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FullCar7Section {
+    #[allow(dead_code)]
+    model: String,
+    body_mass: f64,
+    pitch_inertia: f64,
+    roll_inertia: f64,
+    front_distance: f64,
+    rear_distance: f64,
+    front_track: f64,
+    rear_track: f64,
+    front_unsprung_mass: f64,
+    rear_unsprung_mass: f64,
+    front_suspension_stiffness: f64,
+    rear_suspension_stiffness: f64,
+    front_tire_stiffness: f64,
+    rear_tire_stiffness: f64,
+    #[serde(default)]
+    tire_damping: f64,
+    #[serde(default)]
+    front_passive_damping: f64,
+    #[serde(default)]
+    rear_passive_damping: f64,
+    #[serde(default)]
+    front_antiroll_stiffness: f64,
+    #[serde(default)]
+    rear_antiroll_stiffness: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
 struct RigSection {
     #[allow(dead_code)]
     model: String,
@@ -76,21 +132,15 @@ pub fn vehicle(table: &toml::Table, cx: &Locator) -> Result<Vehicle, StudyError>
         "quarter" => quarter(&section(table, model, cx)?, cx).map(Vehicle::Quarter),
         "half-2dof" => half2dof(&section(table, model, cx)?, cx).map(Vehicle::Half2Dof),
         "rig" => rig(&section(table, model, cx)?, cx).map(Vehicle::Rig),
-        other => {
-            let planned = ["half-4dof", "full-7dof"].contains(&other);
-            Err(cx.error(
-                "vehicle.model",
-                format!(
-                    "unknown model \"{other}\": expected one of {}{}",
-                    MODEL_NAMES.map(|m| format!("\"{m}\"")).join(", "),
-                    if planned {
-                        " (this model is not available yet)"
-                    } else {
-                        ""
-                    }
-                ),
-            ))
-        }
+        "half-4dof" => half4dof(&section(table, model, cx)?, cx).map(Vehicle::Half4Dof),
+        "full-7dof" => full7dof(&section(table, model, cx)?, cx).map(Vehicle::Full7Dof),
+        other => Err(cx.error(
+            "vehicle.model",
+            format!(
+                "unknown model \"{other}\": expected one of {}",
+                MODEL_NAMES.map(|m| format!("\"{m}\"")).join(", "),
+            ),
+        )),
     }
 }
 
@@ -169,6 +219,79 @@ fn half2dof(s: &HalfCar2Section, cx: &Locator) -> Result<HalfCar2, StudyError> {
         rear_stiffness: pos("rear_stiffness", s.rear_stiffness, "N/m")?,
         front_passive_damping: nonneg("front_passive_damping", s.front_passive_damping, "N s/m")?,
         rear_passive_damping: nonneg("rear_passive_damping", s.rear_passive_damping, "N s/m")?,
+    })
+}
+
+fn half4dof(s: &HalfCar4Section, cx: &Locator) -> Result<HalfCar4, StudyError> {
+    let pos = |key: &str, v: f64, unit: &str| require(cx, &format!("vehicle.{key}"), v, true, unit);
+    let nonneg =
+        |key: &str, v: f64, unit: &str| require(cx, &format!("vehicle.{key}"), v, false, unit);
+    Ok(HalfCar4 {
+        body_mass: pos("body_mass", s.body_mass, "kg")?,
+        inertia: pos("inertia", s.inertia, "kg m^2")?,
+        front_distance: pos("front_distance", s.front_distance, "m")?,
+        rear_distance: pos("rear_distance", s.rear_distance, "m")?,
+        front_unsprung_mass: pos("front_unsprung_mass", s.front_unsprung_mass, "kg")?,
+        rear_unsprung_mass: pos("rear_unsprung_mass", s.rear_unsprung_mass, "kg")?,
+        front_suspension_stiffness: pos(
+            "front_suspension_stiffness",
+            s.front_suspension_stiffness,
+            "N/m",
+        )?,
+        rear_suspension_stiffness: pos(
+            "rear_suspension_stiffness",
+            s.rear_suspension_stiffness,
+            "N/m",
+        )?,
+        front_tire_stiffness: pos("front_tire_stiffness", s.front_tire_stiffness, "N/m")?,
+        rear_tire_stiffness: pos("rear_tire_stiffness", s.rear_tire_stiffness, "N/m")?,
+        tire_damping: nonneg("tire_damping", s.tire_damping, "N s/m")?,
+        front_passive_damping: nonneg("front_passive_damping", s.front_passive_damping, "N s/m")?,
+        rear_passive_damping: nonneg("rear_passive_damping", s.rear_passive_damping, "N s/m")?,
+        setup: AxleSetup::default(),
+    })
+}
+
+fn full7dof(s: &FullCar7Section, cx: &Locator) -> Result<FullCar7, StudyError> {
+    let pos = |key: &str, v: f64, unit: &str| require(cx, &format!("vehicle.{key}"), v, true, unit);
+    let nonneg =
+        |key: &str, v: f64, unit: &str| require(cx, &format!("vehicle.{key}"), v, false, unit);
+    Ok(FullCar7 {
+        body_mass: pos("body_mass", s.body_mass, "kg")?,
+        pitch_inertia: pos("pitch_inertia", s.pitch_inertia, "kg m^2")?,
+        roll_inertia: pos("roll_inertia", s.roll_inertia, "kg m^2")?,
+        front_distance: pos("front_distance", s.front_distance, "m")?,
+        rear_distance: pos("rear_distance", s.rear_distance, "m")?,
+        front_track: pos("front_track", s.front_track, "m")?,
+        rear_track: pos("rear_track", s.rear_track, "m")?,
+        front_unsprung_mass: pos("front_unsprung_mass", s.front_unsprung_mass, "kg")?,
+        rear_unsprung_mass: pos("rear_unsprung_mass", s.rear_unsprung_mass, "kg")?,
+        front_suspension_stiffness: pos(
+            "front_suspension_stiffness",
+            s.front_suspension_stiffness,
+            "N/m",
+        )?,
+        rear_suspension_stiffness: pos(
+            "rear_suspension_stiffness",
+            s.rear_suspension_stiffness,
+            "N/m",
+        )?,
+        front_tire_stiffness: pos("front_tire_stiffness", s.front_tire_stiffness, "N/m")?,
+        rear_tire_stiffness: pos("rear_tire_stiffness", s.rear_tire_stiffness, "N/m")?,
+        tire_damping: nonneg("tire_damping", s.tire_damping, "N s/m")?,
+        front_passive_damping: nonneg("front_passive_damping", s.front_passive_damping, "N s/m")?,
+        rear_passive_damping: nonneg("rear_passive_damping", s.rear_passive_damping, "N s/m")?,
+        front_antiroll_stiffness: nonneg(
+            "front_antiroll_stiffness",
+            s.front_antiroll_stiffness,
+            "N/m",
+        )?,
+        rear_antiroll_stiffness: nonneg(
+            "rear_antiroll_stiffness",
+            s.rear_antiroll_stiffness,
+            "N/m",
+        )?,
+        setup: AxleSetup::default(),
     })
 }
 

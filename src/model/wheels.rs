@@ -1,0 +1,510 @@
+//! Random and harmonic roads on the multi-wheel models (`half-4dof`,
+//! `full-7dof`): the multi-wheel road realisation (per-track shaping
+//! filters, identical or independent tracks, the wheelbase delay by its
+//! Padé approximant), the warp refusal, and the general dense route
+//! (one faer Lyapunov solve of the whole augmented system).
+//!
+//! Road realisation: `r' = A_R r + G_R w`, wheel velocities
+//! `u = C_u r + D_u w`, `w` unit white noise, one per independent track
+//! process. Processes: with the delay, one per side (`"independent"`) or
+//! one in all (`"identical"`), the rear wheels fed through the Padé block
+//! of their side; without it, one per wheel (`"independent"`) or one per
+//! axle (`"identical"`: left equals right). The half car has one track.
+//!
+//! Warp (full car): the deflection states of [`super::corners`] satisfy
+//! `g·x = −W`, `g` the warp vector on `z_s + z_t` and `W = Σ w_c y_c` the
+//! road's warp displacement. Where `W` is stationary it is a linear form
+//! of the road states (a cut-off makes each track's displacement a state;
+//! the Padé block holds `y(t) − y(t−τ)` as `−C_p A_p⁻¹ p`), and the exact
+//! invariant `g·x + W_r·r = 0` is used to eliminate one tire deflection:
+//! this subtracts the quasi-static warp response and leaves a Hurwitz A.
+//! Where it is not stationary (a random walk), travel, tire deflection and
+//! tire load have infinite variance and the study is refused.
+
+use super::axles::{Tracks, WheelRoad};
+use super::{OutputSet, Vehicle, VehicleSystem};
+use crate::covariance::lyapunov::{solve_lyapunov, spectral_abscissa, LyapunovError};
+use crate::response::harmonic::harmonic_outputs;
+use crate::response::{evaluate_columns, state_amplitudes, Covariance, Evaluation};
+use crate::road::{HarmonicMode, HarmonicRoad, RandomRoad};
+use crate::statespace::Siso;
+use crate::weighting::{wk_filter, wk_response};
+use faer::Mat;
+use num_complex::Complex64;
+use std::f64::consts::PI;
+
+/// What the road realisation needs to know of a multi-wheel model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Wheels {
+    /// Four corners `[fl, fr, rl, rr]` (true) or two `[front, rear]`.
+    pub full: bool,
+    /// a + b, m.
+    pub wheelbase: f64,
+    /// The road keys.
+    pub road: WheelRoad,
+    /// The road warp per unit wheel displacement (full car), 1/m.
+    pub warp: Option<[f64; 4]>,
+}
+
+impl Wheels {
+    /// Number of wheels.
+    pub fn count(&self) -> usize {
+        if self.full {
+            4
+        } else {
+            2
+        }
+    }
+
+    /// Whether wheel `c` is on the rear axle.
+    fn is_rear(&self, c: usize) -> bool {
+        c >= self.count() / 2
+    }
+
+    /// The delay τ = (a + b)/V, s, if the road has it.
+    pub fn delay(&self, speed: f64) -> Option<f64> {
+        self.road.wheelbase_delay.then(|| self.wheelbase / speed)
+    }
+
+    /// Independent processes and the one feeding each wheel: `(process,
+    /// delayed)` per wheel.
+    fn sources(&self) -> (usize, Vec<(usize, bool)>) {
+        let delay = self.road.wheelbase_delay;
+        let identical = self.road.tracks == Tracks::Identical;
+        let n = self.count();
+        let map: Vec<(usize, bool)> = (0..n)
+            .map(|c| {
+                let rear = self.is_rear(c);
+                let side = if self.full { c % 2 } else { 0 };
+                match (delay, identical) {
+                    (true, true) => (0, rear),
+                    (true, false) => (side, rear),
+                    (false, true) => (usize::from(rear), false),
+                    (false, false) => (c, false),
+                }
+            })
+            .collect();
+        let processes = map.iter().map(|(k, _)| k + 1).max().unwrap_or(0);
+        (processes, map)
+    }
+}
+
+/// One track process's filter from unit white noise: velocity
+/// `u = c_v r + d_v w`, displacement `y = c_d r` where stationary.
+struct Track {
+    a: Mat<f64>,
+    b: Vec<f64>,
+    cv: Vec<f64>,
+    dv: f64,
+    cd: Option<Vec<f64>>,
+}
+
+fn track(road: &RandomRoad) -> Track {
+    let fit = road.rational_fit();
+    if fit.omega_c > 0.0 {
+        // Displacement gain/(s + ω_c) ∏ sections; velocity its derivative.
+        let first = Siso {
+            a: Mat::from_fn(1, 1, |_, _| -fit.omega_c),
+            b: vec![1.0],
+            c: vec![1.0],
+            d: 0.0,
+        };
+        let sections: Vec<Siso> = fit
+            .pairs
+            .iter()
+            .map(|&(z, p)| Siso::first_order(fit.omega_c + z, fit.omega_c + p))
+            .collect();
+        let disp = std::iter::once(&first)
+            .chain(sections.iter())
+            .fold(Siso::gain(1.0), |acc, s| acc.then(s))
+            .scaled(fit.gain);
+        let n = disp.order();
+        let cv = (0..n)
+            .map(|j| (0..n).map(|i| disp.c[i] * disp.a[(i, j)]).sum())
+            .collect();
+        let dv = disp.c.iter().zip(&disp.b).map(|(c, b)| c * b).sum();
+        Track {
+            cv,
+            dv,
+            cd: Some(disp.c.clone()),
+            a: disp.a,
+            b: disp.b,
+        }
+    } else {
+        let f = road.shaping_filter();
+        Track {
+            cv: f.c.clone(),
+            dv: f.d,
+            cd: None,
+            a: f.a,
+            b: f.b,
+        }
+    }
+}
+
+/// The multi-wheel road realisation (see the module docs).
+pub struct Realisation {
+    pub a: Mat<f64>,
+    /// Noise input, states × processes.
+    pub g: Mat<f64>,
+    /// Wheel velocities over the states, wheels × states.
+    pub cu: Mat<f64>,
+    /// Wheel velocities over the noise, wheels × processes.
+    pub du: Mat<f64>,
+    /// The road warp `W` over the states (full car, where stationary).
+    pub warp: Option<Vec<f64>>,
+}
+
+/// Why the road's warp displacement is not stationary on `wheels`, if it
+/// is not: a message naming the cause and the remedies.
+pub fn warp_refusal(wheels: &Wheels, road: &RandomRoad) -> Option<String> {
+    let warp = wheels.warp?;
+    if road.cutoff > 0.0 {
+        return None;
+    }
+    let (processes, map) = wheels.sources();
+    let scale = warp.iter().fold(0.0f64, |m, w| m.max(w.abs()));
+    let unbalanced = (0..processes).any(|k| {
+        let sigma: f64 = map
+            .iter()
+            .zip(&warp)
+            .filter(|((p, _), _)| *p == k)
+            .map(|(_, w)| w)
+            .sum();
+        sigma.abs() > 1e-12 * scale
+    });
+    if !unbalanced {
+        return None;
+    }
+    let cause = if wheels.road.wheelbase_delay {
+        "with road.wheelbase_delay and unequal front and rear tracks (vehicle.front_track != vehicle.rear_track) the rear wheels do not run in the front wheels' ruts, so"
+    } else {
+        "without road.wheelbase_delay each wheel has its own independent track, so"
+    };
+    Some(format!(
+        "full-7dof on this random road: a rigid body on four wheels cannot follow the road's warp; {cause} the warp displacement (y_fl - y_fr)/t_f - (y_rl - y_rr)/t_r is a random walk on a road without a low-frequency cut-off, and suspension travel, tire deflection and tire load have infinite variance. Remedies: set road.cutoff (cycles/m, e.g. 0.01) to make the road displacement stationary, or road.tracks = \"identical\", or (with road.wheelbase_delay = true) equal front and rear tracks"
+    ))
+}
+
+/// The multi-wheel realisation of `road` at `wheels` (no refusal check:
+/// the warp row is None where the warp is not stationary).
+pub fn realise(wheels: &Wheels, road: &RandomRoad) -> Realisation {
+    let t = track(road);
+    let (processes, map) = wheels.sources();
+    let nt = t.a.nrows();
+    let tau = wheels.delay(road.speed);
+    let pade = tau.map(|tau| super::pade::delay(tau, wheels.road.pade_order));
+    let np = pade.as_ref().map_or(0, Siso::order);
+    let delayed: Vec<usize> = (0..processes)
+        .filter(|k| map.iter().any(|&(p, d)| p == *k && d))
+        .collect();
+    let nr = processes * nt + delayed.len() * np;
+    let m = wheels.count();
+    let mut a = Mat::zeros(nr, nr);
+    let mut g = Mat::zeros(nr, processes);
+    let mut cu = Mat::zeros(m, nr);
+    let mut du = Mat::zeros(m, processes);
+    for k in 0..processes {
+        let o = k * nt;
+        for i in 0..nt {
+            for j in 0..nt {
+                a[(o + i, o + j)] = t.a[(i, j)];
+            }
+            g[(o + i, k)] = t.b[i];
+        }
+    }
+    // Velocity of process k as a row over the states and its noise coefficient.
+    let velocity_row = |k: usize| {
+        let mut row = vec![0.0; nr];
+        row[k * nt..(k + 1) * nt].copy_from_slice(&t.cv);
+        row
+    };
+    let pade_start =
+        |k: usize| processes * nt + np * delayed.iter().position(|&d| d == k).expect("delayed");
+    if let Some(p) = &pade {
+        for &k in &delayed {
+            let o = pade_start(k);
+            let v = velocity_row(k);
+            for i in 0..np {
+                for j in 0..np {
+                    a[(o + i, o + j)] = p.a[(i, j)];
+                }
+                for (j, vj) in v.iter().enumerate() {
+                    a[(o + i, j)] += p.b[i] * vj;
+                }
+                g[(o + i, k)] += p.b[i] * t.dv;
+            }
+        }
+    }
+    // y(t) − y(t − τ) over the Padé states: L = −C_p A_p⁻¹.
+    let lag_row = pade.as_ref().map(|p| {
+        let mut at = vec![0.0; np * np];
+        for i in 0..np {
+            for j in 0..np {
+                at[i * np + j] = p.a[(j, i)];
+            }
+        }
+        let mut l: Vec<f64> = p.c.iter().map(|c| -c).collect();
+        crate::linalg::solve_dense_in_place(&mut at, &mut l, np);
+        l
+    });
+    for (c, &(k, d)) in map.iter().enumerate() {
+        let v = velocity_row(k);
+        if d {
+            let p = pade.as_ref().expect("a delayed wheel has a Padé block");
+            let o = pade_start(k);
+            for j in 0..nr {
+                cu[(c, j)] = p.d * v[j];
+            }
+            for i in 0..np {
+                cu[(c, o + i)] += p.c[i];
+            }
+            du[(c, k)] = p.d * t.dv;
+        } else {
+            for j in 0..nr {
+                cu[(c, j)] = v[j];
+            }
+            du[(c, k)] = t.dv;
+        }
+    }
+    let warp = wheels.warp.and_then(|w| {
+        if warp_refusal(wheels, road).is_some() {
+            return None;
+        }
+        let mut row = vec![0.0; nr];
+        for (c, &(k, d)) in map.iter().enumerate() {
+            if let Some(cd) = &t.cd {
+                for (j, v) in cd.iter().enumerate() {
+                    row[k * nt + j] += w[c] * v;
+                }
+            }
+            if d {
+                let o = pade_start(k);
+                let l = lag_row.as_ref().expect("Padé lag");
+                for (i, li) in l.iter().enumerate() {
+                    row[o + i] -= w[c] * li;
+                }
+            }
+        }
+        Some(row)
+    });
+    Realisation { a, g, cu, du, warp }
+}
+
+/// The warp invariant over the vehicle states of a full car: `g·x = −W`
+/// (`w` on both the suspension and the tire deflection of each corner).
+fn vehicle_warp(wheels: &Wheels, n: usize) -> Option<Vec<f64>> {
+    let w = wheels.warp?;
+    let mut g = vec![0.0; n];
+    for c in 0..4 {
+        g[c] = w[c];
+        g[4 + c] = w[c];
+    }
+    Some(g)
+}
+
+/// Eliminates state `k` with the invariant `h·x = 0`: `x = T x_r`,
+/// `A_r = S A T`, `G_r = S G` (`S` drops row `k`). Returns `(A_r, G_r, T)`.
+fn reduce(a: &Mat<f64>, g: &Mat<f64>, h: &[f64], k: usize) -> (Mat<f64>, Mat<f64>, Mat<f64>) {
+    let n = a.nrows();
+    let keep: Vec<usize> = (0..n).filter(|&i| i != k).collect();
+    let t = Mat::from_fn(n, n - 1, |i, j| {
+        if i == k {
+            -h[keep[j]] / h[k]
+        } else if i == keep[j] {
+            1.0
+        } else {
+            0.0
+        }
+    });
+    let at = a * &t;
+    let ar = Mat::from_fn(n - 1, n - 1, |i, j| at[(keep[i], j)]);
+    let gr = Mat::from_fn(n - 1, g.ncols(), |i, j| g[(keep[i], j)]);
+    (ar, gr, t)
+}
+
+/// Stationary random-road outputs of a multi-wheel model by the general
+/// dense route. `sys` is the model's state space; refuses (Invalid) where
+/// the warp is not stationary.
+pub fn random_response(
+    wheels: &Wheels,
+    sys: &VehicleSystem,
+    columns: OutputSet,
+    road: &RandomRoad,
+    weighted: bool,
+) -> Evaluation {
+    if let Some(why) = warp_refusal(wheels, road) {
+        return Evaluation::Invalid(why);
+    }
+    let (n, m) = (sys.order(), sys.inputs);
+    let r = realise(wheels, road);
+    let nr = r.a.nrows();
+    let wk = weighted.then(wk_filter);
+    let nw = wk.as_ref().map_or(0, Siso::order);
+    let big = n + nr + nw;
+    let processes = r.g.ncols();
+    let mut a = Mat::zeros(big, big);
+    let mut g = Mat::zeros(big, processes);
+    for i in 0..n {
+        for j in 0..n {
+            a[(i, j)] = sys.a(i, j);
+        }
+        for j in 0..nr {
+            a[(i, n + j)] = (0..m).map(|c| sys.b(i, c) * r.cu[(c, j)]).sum();
+        }
+        for k in 0..processes {
+            g[(i, k)] = (0..m).map(|c| sys.b(i, c) * r.du[(c, k)]).sum();
+        }
+    }
+    for i in 0..nr {
+        for j in 0..nr {
+            a[(n + i, n + j)] = r.a[(i, j)];
+        }
+        for k in 0..processes {
+            g[(n + i, k)] = r.g[(i, k)];
+        }
+    }
+    if let Some(w) = &wk {
+        let o = n + nr;
+        let acc = sys.state_signal(0);
+        for i in 0..nw {
+            for j in 0..n {
+                a[(o + i, j)] = w.b[i] * acc[j];
+            }
+            for j in 0..nw {
+                a[(o + i, o + j)] = w.a[(i, j)];
+            }
+        }
+    }
+    let (ar, gr, t) = match vehicle_warp(wheels, n) {
+        Some(gv) => {
+            let mut h = vec![0.0; big];
+            h[..n].copy_from_slice(&gv);
+            if let Some(row) = &r.warp {
+                h[n..n + nr].copy_from_slice(row);
+            }
+            // Eliminate the front-left tire deflection.
+            reduce(&a, &g, &h, 4)
+        }
+        None => (a, g, Mat::identity(big, big)),
+    };
+    let q = &gr * gr.transpose();
+    let pr = match solve_lyapunov(ar.as_ref(), q.as_ref()) {
+        Ok(p) => p,
+        Err(LyapunovError::NotStable { .. }) => return Evaluation::Unstable,
+        Err(e) => return Evaluation::Invalid(e.to_string()),
+    };
+    let p = &t * &pr * t.transpose();
+    let mut p_vv: Vec<f64> = (0..n * n).map(|k| p[(k / n, k % n)]).collect();
+    if road.cutoff == 0.0 && !road.is_rational() {
+        let deficit = road.low_frequency_deficit();
+        if deficit != 0.0 {
+            for x in quasi_static(wheels, sys, road) {
+                for i in 0..n {
+                    for j in 0..n {
+                        p_vv[i * n + j] += x[i] * x[j] * deficit;
+                    }
+                }
+            }
+        }
+    }
+    let a_w_var = match &wk {
+        Some(w) => {
+            let o = n + nr;
+            (0..nw)
+                .map(|i| {
+                    (0..nw)
+                        .map(|j| w.c[i] * p[(o + i, o + j)] * w.c[j])
+                        .sum::<f64>()
+                })
+                .sum()
+        }
+        None => f64::NAN,
+    };
+    let moments = Covariance {
+        p: &p_vv,
+        dim: n,
+        stride: sys.extended(),
+        a_w_rms: if a_w_var.is_nan() {
+            f64::NAN
+        } else {
+            a_w_var.max(0.0).sqrt()
+        },
+    };
+    evaluate_columns(sys, columns, &moments)
+}
+
+/// The vehicle's quasi-static response to a unit constant velocity on the
+/// wheels of each track process (the delay vanishes at zero frequency):
+/// `A x = −B u_k` (with the warp invariant `g·x = 0` for the full car; a
+/// process whose wheels carry warp is refused before this is reached).
+fn quasi_static(wheels: &Wheels, sys: &VehicleSystem, _road: &RandomRoad) -> Vec<Vec<f64>> {
+    let (n, m) = (sys.order(), sys.inputs);
+    let (processes, map) = wheels.sources();
+    let a = Mat::from_fn(n, n, |i, j| sys.a(i, j));
+    (0..processes)
+        .map(|k| {
+            let b = Mat::from_fn(n, 1, |i, _| {
+                -(0..m)
+                    .filter(|&c| map[c].0 == k)
+                    .map(|c| sys.b(i, c))
+                    .sum::<f64>()
+            });
+            let (ar, br, t) = match vehicle_warp(wheels, n) {
+                Some(h) => reduce(&a, &b, &h, 4),
+                None => (a.clone(), b, Mat::identity(n, n)),
+            };
+            let x = faer::linalg::solvers::Solve::solve(&ar.partial_piv_lu(), &br);
+            let full = &t * &x;
+            (0..n).map(|i| full[(i, 0)]).collect()
+        })
+        .collect()
+}
+
+/// Road velocity at each wheel per unit, for a harmonic excitation in
+/// `mode` (the shaker rig: no delay). Wheels `[fl, fr, rl, rr]` or
+/// `[front, rear]`.
+pub fn mode_pattern(full: bool, mode: HarmonicMode, out: &mut [Complex64]) {
+    let signs: &[f64] = match (full, mode) {
+        (true, HarmonicMode::Bounce) => &[1.0, 1.0, 1.0, 1.0],
+        (true, HarmonicMode::Pitch) => &[1.0, 1.0, -1.0, -1.0],
+        (true, HarmonicMode::Roll) => &[1.0, -1.0, 1.0, -1.0],
+        (true, HarmonicMode::Warp) => &[1.0, -1.0, -1.0, 1.0],
+        (false, HarmonicMode::Pitch) => &[1.0, -1.0],
+        (false, _) => &[1.0, 1.0],
+    };
+    for (o, s) in out.iter_mut().zip(signs) {
+        *o = Complex64::new(*s, 0.0);
+    }
+}
+
+/// Harmonic steady-state outputs of a multi-wheel model: stability of the
+/// model with the warp invariant removed, then the direct complex solve
+/// `(jωI − A) X = B U` (regular at ω > 0 even where A has the warp's zero
+/// eigenvalue).
+pub fn harmonic_response(
+    model: &Vehicle,
+    wheels: &Wheels,
+    sys: &VehicleSystem,
+    road: &HarmonicRoad,
+    weighted: bool,
+) -> Evaluation {
+    let n = sys.order();
+    let a = Mat::from_fn(n, n, |i, j| sys.a(i, j));
+    let reduced = match vehicle_warp(wheels, n) {
+        Some(h) => reduce(&a, &Mat::zeros(n, 0), &h, 4).0,
+        None => a,
+    };
+    match spectral_abscissa(reduced.as_ref()) {
+        Ok(max_re) if max_re < 0.0 => {}
+        Ok(_) | Err(LyapunovError::NotStable { .. }) => return Evaluation::Unstable,
+        Err(e) => return Evaluation::Invalid(e.to_string()),
+    }
+    let omega = 2.0 * PI * road.frequency;
+    let mut u = vec![Complex64::new(0.0, 0.0); sys.inputs];
+    crate::response::harmonic_inputs(model, road, &mut u);
+    let mut xi = state_amplitudes(sys, omega, &u);
+    xi.extend_from_slice(&u);
+    let wk_gain = weighted.then(|| wk_response(omega).norm());
+    harmonic_outputs(sys, model.columns(), &xi, wk_gain)
+}
