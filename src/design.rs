@@ -308,16 +308,17 @@ impl Design {
             })
             .or_else(|| self.road.invalidity())
             .or_else(|| self.mode_refusal())
-            .or_else(|| self.warp_refusal())
+            .or_else(|| self.wheel_road_refusal())
     }
 
-    /// Why a multi-wheel model has infinite variances on this random road
-    /// (the road's warp is not stationary), if it has: the cause and the
-    /// remedies ([`crate::model::wheels::warp_refusal`]).
-    pub fn warp_refusal(&self) -> Option<String> {
+    /// Why a multi-wheel model cannot be evaluated on this random road
+    /// (the road's warp is not stationary: infinite variances; or a delay
+    /// too long for the automatic Padé order), if it cannot: the cause and
+    /// the remedies ([`crate::model::wheels::refusal`]).
+    pub fn wheel_road_refusal(&self) -> Option<String> {
         let wheels = self.vehicle.wheels()?;
         let road = self.road.random_road()?;
-        crate::model::wheels::warp_refusal(&wheels, &road)
+        crate::model::wheels::refusal(&wheels, &road)
     }
 
     /// The multi-wheel route (half-4dof, full-7dof): the general dense
@@ -367,7 +368,7 @@ impl Design {
             return None;
         }
         if self.vehicle.wheels().is_some() {
-            return self.warp_refusal();
+            return self.wheel_road_refusal();
         }
         let system = self.vehicle.state_space(&self.actuator);
         system.has_feedthrough().then(|| {

@@ -118,11 +118,32 @@ impl Tracks {
     }
 }
 
-/// Default `road.pade_order` when the study gives none.
-pub const DEFAULT_PADE_ORDER: usize = 6;
+/// `road.pade_order` when the study gives none: the order follows the
+/// delay ([`pade_order_for`]).
+pub const AUTO_PADE_ORDER: usize = 0;
 
 /// Largest `road.pade_order`.
-pub const MAX_PADE_ORDER: usize = 12;
+pub const MAX_PADE_ORDER: usize = 20;
+
+/// Longest wheelbase delay τ (s) for which the automatic order is verified
+/// to reach 1e-3 on every output (tests/full7dof.rs: the paper's car down
+/// to 4 m/s, τ = 0.66 s, at order 20).
+pub const MAX_AUTO_DELAY: f64 = 0.66;
+
+/// The Padé order used for a delay of `tau` s when the study gives none:
+/// the even order at or above `3.4 + 24 τ/s`. Measured against quadrature
+/// with the exact delay (tests/full7dof.rs, the paper's car with every
+/// feature on), the worst relative error over every output is 5.1e-5 at
+/// order 6 and τ = 0.088 s (30 m/s), 3.4e-4 at order 8 and 0.176 s
+/// (15 m/s) but 2.2e-3 at order 8 and 0.22 s (12 m/s), 4.3e-4 at order
+/// 10 and 0.264 s (10 m/s), 2.3e-4 at order 16 and 0.528 s (5 m/s) and
+/// 7.7e-5 at order 20 and 0.66 s (4 m/s); the error grows like τ^(2N+1),
+/// and this rule keeps it below 1e-3 with a margin (odd orders are no
+/// better than the even order below them).
+pub fn pade_order_for(tau: f64) -> usize {
+    let n = (3.4 + 24.0 * tau).ceil() as usize;
+    (n + n % 2).clamp(2, MAX_PADE_ORDER)
+}
 
 /// How a random road reaches the wheels of a multi-wheel model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -133,8 +154,20 @@ pub struct WheelRoad {
     /// `τ = (a + b)/V` later.
     pub wheelbase_delay: bool,
     /// `road.pade_order`: order N of the diagonal [N/N] Padé approximant
-    /// of the delay in covariance computations.
+    /// of the delay in covariance computations ([`AUTO_PADE_ORDER`]: from
+    /// the delay, [`pade_order_for`]).
     pub pade_order: usize,
+}
+
+impl WheelRoad {
+    /// The Padé order for a delay of `tau` s.
+    pub fn order_for(&self, tau: f64) -> usize {
+        if self.pade_order == AUTO_PADE_ORDER {
+            pade_order_for(tau)
+        } else {
+            self.pade_order
+        }
+    }
 }
 
 impl Default for WheelRoad {
@@ -142,7 +175,7 @@ impl Default for WheelRoad {
         WheelRoad {
             tracks: Tracks::Independent,
             wheelbase_delay: true,
-            pade_order: DEFAULT_PADE_ORDER,
+            pade_order: AUTO_PADE_ORDER,
         }
     }
 }

@@ -155,6 +155,24 @@ pub struct Realisation {
     pub warp: Option<Vec<f64>>,
 }
 
+/// Why `road` cannot be evaluated on `wheels`, if it cannot: the warp is
+/// not stationary ([`warp_refusal`]), or the wheelbase delay is longer
+/// than the automatic Padé order is verified for.
+pub fn refusal(wheels: &Wheels, road: &RandomRoad) -> Option<String> {
+    if let Some(why) = warp_refusal(wheels, road) {
+        return Some(why);
+    }
+    let tau = wheels.delay(road.speed)?;
+    let max = super::axles::MAX_AUTO_DELAY;
+    (wheels.road.pade_order == super::axles::AUTO_PADE_ORDER && tau > max).then(|| {
+        format!(
+            "the wheelbase delay τ = (a + b)/V = {tau:.3} s is longer than {max} s, the longest for which the automatic road.pade_order is verified to hold every output within 1e-3 (it needs V >= {:.3} m/s on this wheelbase): set road.pade_order (1..{}) explicitly, or road.wheelbase_delay = false",
+            wheels.wheelbase / max,
+            super::axles::MAX_PADE_ORDER
+        )
+    })
+}
+
 /// Why the road's warp displacement is not stationary on `wheels`, if it
 /// is not: a message naming the cause and the remedies.
 pub fn warp_refusal(wheels: &Wheels, road: &RandomRoad) -> Option<String> {
@@ -189,11 +207,17 @@ pub fn warp_refusal(wheels: &Wheels, road: &RandomRoad) -> Option<String> {
 /// The multi-wheel realisation of `road` at `wheels` (no refusal check:
 /// the warp row is None where the warp is not stationary).
 pub fn realise(wheels: &Wheels, road: &RandomRoad) -> Realisation {
-    let t = track(road);
+    let stationary = warp_refusal(wheels, road).is_none();
+    realise_track(wheels, &track(road), road.speed, stationary)
+}
+
+/// [`realise`] with the track filter `t` at `speed` (m/s); `stationary`:
+/// whether the warp row is wanted (the warp is stationary).
+fn realise_track(wheels: &Wheels, t: &Track, speed: f64, stationary: bool) -> Realisation {
     let (processes, map) = wheels.sources();
     let nt = t.a.nrows();
-    let tau = wheels.delay(road.speed);
-    let pade = tau.map(|tau| super::pade::delay(tau, wheels.road.pade_order));
+    let tau = wheels.delay(speed);
+    let pade = tau.map(|tau| super::pade::delay(tau, wheels.road.order_for(tau)));
     let np = pade.as_ref().map_or(0, Siso::order);
     let delayed: Vec<usize> = (0..processes)
         .filter(|k| map.iter().any(|&(p, d)| p == *k && d))
@@ -268,7 +292,7 @@ pub fn realise(wheels: &Wheels, road: &RandomRoad) -> Realisation {
         }
     }
     let warp = wheels.warp.and_then(|w| {
-        if warp_refusal(wheels, road).is_some() {
+        if !stationary {
             return None;
         }
         let mut row = vec![0.0; nr];
@@ -323,21 +347,37 @@ fn reduce(a: &Mat<f64>, g: &Mat<f64>, h: &[f64], k: usize) -> (Mat<f64>, Mat<f64
     (ar, gr, t)
 }
 
-/// Stationary random-road outputs of a multi-wheel model by the general
-/// dense route. `sys` is the model's state space; refuses (Invalid) where
-/// the warp is not stationary.
-pub fn random_response(
+/// The augmented system of a multi-wheel model on its road, with the warp
+/// invariant eliminated: states `[x_v, r, x_wk]` (less one), `A`, the
+/// noise input `G` (unit white noise per track process) and the map `T`
+/// back to the full states; `n` vehicle, `nr` road and `nw` Wk states.
+pub struct Augmented {
+    pub a: Mat<f64>,
+    pub g: Mat<f64>,
+    pub t: Mat<f64>,
+    pub n: usize,
+    pub nr: usize,
+    pub nw: usize,
+    wk: Option<Siso>,
+}
+
+/// Builds the [`Augmented`] system (the caller checks [`refusal`]).
+pub fn augmented(
     wheels: &Wheels,
     sys: &VehicleSystem,
-    columns: OutputSet,
     road: &RandomRoad,
     weighted: bool,
-) -> Evaluation {
-    if let Some(why) = warp_refusal(wheels, road) {
-        return Evaluation::Invalid(why);
-    }
+) -> Augmented {
+    augmented_with(wheels, sys, realise(wheels, road), weighted)
+}
+
+fn augmented_with(
+    wheels: &Wheels,
+    sys: &VehicleSystem,
+    r: Realisation,
+    weighted: bool,
+) -> Augmented {
     let (n, m) = (sys.order(), sys.inputs);
-    let r = realise(wheels, road);
     let nr = r.a.nrows();
     let wk = weighted.then(wk_filter);
     let nw = wk.as_ref().map_or(0, Siso::order);
@@ -388,13 +428,39 @@ pub fn random_response(
         }
         None => (a, g, Mat::identity(big, big)),
     };
-    let q = &gr * gr.transpose();
-    let pr = match solve_lyapunov(ar.as_ref(), q.as_ref()) {
+    Augmented {
+        a: ar,
+        g: gr,
+        t,
+        n,
+        nr,
+        nw,
+        wk,
+    }
+}
+
+/// Stationary random-road outputs of a multi-wheel model by the general
+/// dense route. `sys` is the model's state space; refuses (Invalid) where
+/// the road cannot be evaluated ([`refusal`]).
+pub fn random_response(
+    wheels: &Wheels,
+    sys: &VehicleSystem,
+    columns: OutputSet,
+    road: &RandomRoad,
+    weighted: bool,
+) -> Evaluation {
+    if let Some(why) = refusal(wheels, road) {
+        return Evaluation::Invalid(why);
+    }
+    let aug = augmented(wheels, sys, road, weighted);
+    let (n, nr, nw, t, wk) = (aug.n, aug.nr, aug.nw, &aug.t, &aug.wk);
+    let q = &aug.g * aug.g.transpose();
+    let pr = match solve_lyapunov(aug.a.as_ref(), q.as_ref()) {
         Ok(p) => p,
         Err(LyapunovError::NotStable { .. }) => return Evaluation::Unstable,
         Err(e) => return Evaluation::Invalid(e.to_string()),
     };
-    let p = &t * &pr * t.transpose();
+    let p = t * &pr * t.transpose();
     let mut p_vv: Vec<f64> = (0..n * n).map(|k| p[(k / n, k % n)]).collect();
     if road.cutoff == 0.0 && !road.is_rational() {
         let deficit = road.low_frequency_deficit();
@@ -408,7 +474,7 @@ pub fn random_response(
             }
         }
     }
-    let a_w_var = match &wk {
+    let a_w_var = match wk {
         Some(w) => {
             let o = n + nr;
             (0..nw)
@@ -434,30 +500,24 @@ pub fn random_response(
     evaluate_columns(sys, columns, &moments)
 }
 
-/// The vehicle's quasi-static response to a unit constant velocity on the
-/// wheels of each track process (the delay vanishes at zero frequency):
-/// `A x = −B u_k` (with the warp invariant `g·x = 0` for the full car; a
-/// process whose wheels carry warp is refused before this is reached).
-fn quasi_static(wheels: &Wheels, sys: &VehicleSystem, _road: &RandomRoad) -> Vec<Vec<f64>> {
-    let (n, m) = (sys.order(), sys.inputs);
-    let (processes, map) = wheels.sources();
-    let a = Mat::from_fn(n, n, |i, j| sys.a(i, j));
-    (0..processes)
-        .map(|k| {
-            let b = Mat::from_fn(n, 1, |i, _| {
-                -(0..m)
-                    .filter(|&c| map[c].0 == k)
-                    .map(|c| sys.b(i, c))
-                    .sum::<f64>()
-            });
-            let (ar, br, t) = match vehicle_warp(wheels, n) {
-                Some(h) => reduce(&a, &b, &h, 4),
-                None => (a.clone(), b, Mat::identity(n, n)),
-            };
-            let x = faer::linalg::solvers::Solve::solve(&ar.partial_piv_lu(), &br);
-            let full = &t * &x;
-            (0..n).map(|i| full[(i, 0)]).collect()
-        })
+/// The vehicle's quasi-static response to a unit constant velocity of
+/// each track process: the DC response of the vehicle with its delay
+/// blocks (the Padé block holds the warp `τ u` a delay leaves at zero
+/// frequency), with the warp invariant removed. Vehicle states only.
+fn quasi_static(wheels: &Wheels, sys: &VehicleSystem, road: &RandomRoad) -> Vec<Vec<f64>> {
+    let unit = Track {
+        a: Mat::zeros(0, 0),
+        b: Vec::new(),
+        cv: Vec::new(),
+        dv: 1.0,
+        cd: None,
+    };
+    let r = realise_track(wheels, &unit, road.speed, true);
+    let aug = augmented_with(wheels, sys, r, false);
+    let x = faer::linalg::solvers::Solve::solve(&aug.a.partial_piv_lu(), &aug.g);
+    let full = &aug.t * &x;
+    (0..aug.g.ncols())
+        .map(|k| (0..aug.n).map(|i| -full[(i, k)]).collect())
         .collect()
 }
 

@@ -222,7 +222,9 @@ impl Study {
                 "actuator.front"
             } else if reason.starts_with("[actuator.rear]") {
                 "actuator.rear"
-            } else if base.warp_refusal().is_some() {
+            } else if reason.contains("road.pade_order") {
+                "road.speed"
+            } else if base.wheel_road_refusal().is_some() {
                 if raw.road.tracks.is_some() {
                     "road.tracks"
                 } else {
@@ -553,7 +555,7 @@ fn axle_setup(raw: &StudyFile, base: &mut Design, cx: &Locator) -> Result<(), St
         if !(1..=MAX_PADE_ORDER as i64).contains(&n) {
             return Err(cx.error(
                 "road.pade_order",
-                format!("expected an integer in [1, {MAX_PADE_ORDER}] (the order N of the [N/N] Padé approximant of the wheelbase delay), got {n}"),
+                format!("expected an integer in [1, {MAX_PADE_ORDER}] (the order N of the [N/N] Padé approximant of the wheelbase delay; leave it out to choose it from the delay), got {n}"),
             ));
         }
         setup.road.pade_order = n as usize;
