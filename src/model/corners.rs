@@ -161,9 +161,7 @@ pub fn build(
             }
         }
     }
-    for d in 0..nb {
-        rates[vb + d] = body_acc[d];
-    }
+    rates[vb..vb + nb].copy_from_slice(&body_acc[..nb]);
     for (c, k) in corners.iter().enumerate() {
         let tire_rate = rates[zt + c];
         let mut r = combine(&[(-1.0, &totals[c]), (-k.tire_damping, &tire_rate)]);

@@ -99,7 +99,7 @@ pub fn delay(tau: f64, order: usize) -> Siso {
             sections.push(Siso::second_order([1.0, alpha, m], [-alpha, m]));
         }
     }
-    let sign = if order % 2 == 0 { 1.0 } else { -1.0 };
+    let sign = if order.is_multiple_of(2) { 1.0 } else { -1.0 };
     Siso::cascade(sections.iter()).scaled(sign)
 }
 

@@ -320,10 +320,8 @@ fn realise_track(wheels: &Wheels, t: &Track, speed: f64, stationary: bool) -> Re
 fn vehicle_warp(wheels: &Wheels, n: usize) -> Option<Vec<f64>> {
     let w = wheels.warp?;
     let mut g = vec![0.0; n];
-    for c in 0..4 {
-        g[c] = w[c];
-        g[4 + c] = w[c];
-    }
+    g[..4].copy_from_slice(&w);
+    g[4..8].copy_from_slice(&w);
     Some(g)
 }
 

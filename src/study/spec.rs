@@ -639,7 +639,7 @@ fn road(s: &RoadSection, cx: &Locator) -> Result<RoadSpec, StudyError> {
             Some(name) => HarmonicMode::from_name(name).ok_or_else(|| {
                 cx.error(
                     "road.mode",
-                    format!("unknown mode \"{name}\": expected \"bounce\", \"pitch\" or \"roll\""),
+                    format!("unknown mode \"{name}\": expected \"bounce\", \"pitch\", \"roll\" or \"warp\""),
                 )
             })?,
         };

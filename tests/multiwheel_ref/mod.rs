@@ -5,7 +5,7 @@
 //! and dissipation functions, a complex Gaussian elimination, the exact
 //! road spectrum, ISO 2631 Wk from its section formulas and an adaptive
 //! Gauss–Kronrod quadrature).
-#![allow(dead_code)]
+#![allow(dead_code, clippy::needless_range_loop)]
 
 use num_complex::Complex64 as C;
 use std::f64::consts::PI;
