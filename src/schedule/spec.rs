@@ -212,6 +212,20 @@ impl ScheduleSpec {
                 ),
             ));
         }
+        if let Some(w) = study.base.vehicle.wheels() {
+            // Band-limited outputs take one coherent road track
+            // (`Vehicle::random_inputs`): right for the half car with the
+            // delay, not for independent tracks or axles.
+            if w.full || !w.road.wheelbase_delay {
+                return Err(cx.error(
+                    "schedule",
+                    format!(
+                        "band-limited schedules of model \"{}\" are not available yet (they need the multi-track cross-spectrum); use model \"half-4dof\" with road.wheelbase_delay = true, or `regenopt run` for random-road outputs",
+                        study.base.vehicle.name()
+                    ),
+                ));
+            }
+        }
         let RoadSpec::Random {
             level, speed, fit, ..
         } = study.base.road
