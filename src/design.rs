@@ -243,6 +243,10 @@ pub enum DesignError {
     Road(String),
     /// The harmonic road's `road.mode` does not apply to the model.
     Mode(String),
+    /// A multi-wheel model's road cannot be realised (the warp is not
+    /// stationary: infinite variances; or the wheelbase delay is too long
+    /// for the automatic Padé order).
+    WheelRoad(String),
     /// No parameter at this dotted path in this design.
     UnknownParameter(String),
 }
@@ -253,7 +257,8 @@ impl std::fmt::Display for DesignError {
             DesignError::Vehicle(m)
             | DesignError::Actuator(m)
             | DesignError::Road(m)
-            | DesignError::Mode(m) => f.write_str(m),
+            | DesignError::Mode(m)
+            | DesignError::WheelRoad(m) => f.write_str(m),
             DesignError::UnknownParameter(p) => write!(f, "no parameter {p} in this design"),
         }
     }
@@ -340,7 +345,7 @@ impl Setters {
 
 /// Every scalar parameter path a grid may sweep, with its unit (each
 /// model and road kind has a subset: [`Design::has_parameter`]).
-pub const PARAMETERS: [(&str, &str); 33] = [
+pub const PARAMETERS: [(&str, &str); 61] = [
     ("vehicle.sprung_mass", "kg"),
     ("vehicle.unsprung_mass", "kg"),
     ("vehicle.suspension_stiffness", "N/m"),
@@ -374,6 +379,34 @@ pub const PARAMETERS: [(&str, &str); 33] = [
     ("road.sections_per_decade", "1/decade"),
     ("road.amplitude", "m"),
     ("road.frequency", "Hz"),
+    ("vehicle.pitch_inertia", "kg m^2"),
+    ("vehicle.roll_inertia", "kg m^2"),
+    ("vehicle.front_track", "m"),
+    ("vehicle.rear_track", "m"),
+    ("vehicle.front_unsprung_mass", "kg"),
+    ("vehicle.rear_unsprung_mass", "kg"),
+    ("vehicle.front_suspension_stiffness", "N/m"),
+    ("vehicle.rear_suspension_stiffness", "N/m"),
+    ("vehicle.front_tire_stiffness", "N/m"),
+    ("vehicle.rear_tire_stiffness", "N/m"),
+    ("vehicle.front_antiroll_stiffness", "N/m"),
+    ("vehicle.rear_antiroll_stiffness", "N/m"),
+    ("actuator.front.motor_constant", "N/A"),
+    ("actuator.front.coil_resistance", "ohm"),
+    ("actuator.front.load_resistance", "ohm"),
+    ("actuator.front.skyhook_gain", "N s/m"),
+    ("actuator.front.damping_multiplier", "-"),
+    ("actuator.front.dynamic_load_rating", "N"),
+    ("actuator.front.lead", "m"),
+    ("actuator.front.preload", "N"),
+    ("actuator.rear.motor_constant", "N/A"),
+    ("actuator.rear.coil_resistance", "ohm"),
+    ("actuator.rear.load_resistance", "ohm"),
+    ("actuator.rear.skyhook_gain", "N s/m"),
+    ("actuator.rear.damping_multiplier", "-"),
+    ("actuator.rear.dynamic_load_rating", "N"),
+    ("actuator.rear.lead", "m"),
+    ("actuator.rear.preload", "N"),
 ];
 
 impl Design {
@@ -449,6 +482,13 @@ impl Design {
                 return Err(DesignError::Actuator(why));
             }
         }
+        if parts.actuator || parts.vehicle {
+            // Per-axle overrides (half-4dof, full-7dof) merged with [actuator].
+            let axles = self.vehicle.setup();
+            if let Some(why) = axles.and_then(|s| s.actuator_invalidity(&self.actuator)) {
+                return Err(DesignError::Actuator(why));
+            }
+        }
         if parts.road {
             if let Some(why) = self.road.invalidity() {
                 return Err(DesignError::Road(why));
@@ -458,8 +498,43 @@ impl Design {
             if let Some(why) = self.mode_refusal() {
                 return Err(DesignError::Mode(why));
             }
+            if let Some(why) = self.wheel_road_refusal() {
+                return Err(DesignError::WheelRoad(why));
+            }
         }
         Ok(())
+    }
+
+    /// Why a multi-wheel model cannot be evaluated on this random road
+    /// (the road's warp is not stationary: infinite variances; or a delay
+    /// too long for the automatic Padé order), if it cannot: the cause and
+    /// the remedies ([`crate::model::wheels::refusal`]).
+    pub fn wheel_road_refusal(&self) -> Option<String> {
+        let wheels = self.vehicle.wheels()?;
+        let road = self.road.random_road()?;
+        crate::model::wheels::refusal(&wheels, &road)
+    }
+
+    /// The multi-wheel route (half-4dof, full-7dof): the general dense
+    /// solve of the vehicle with its multi-wheel road, or the harmonic
+    /// steady state. None for the other models.
+    fn evaluate_wheels(&self, weighted: bool) -> Option<Evaluation> {
+        let wheels = self.vehicle.wheels()?;
+        let system = self.vehicle.state_space(&self.actuator);
+        let columns = self.vehicle.columns();
+        Some(match self.road {
+            RoadSpec::Harmonic(h) => crate::model::wheels::harmonic_response(
+                &self.vehicle,
+                &wheels,
+                &system,
+                &h,
+                weighted,
+            ),
+            RoadSpec::Random { .. } => {
+                let road = self.road.random_road().expect("random road");
+                crate::model::wheels::random_response(&wheels, &system, columns, &road, weighted)
+            }
+        })
     }
 
     /// Why the harmonic road's mode does not apply to this model, if not.
@@ -486,6 +561,9 @@ impl Design {
         if !matches!(self.road, RoadSpec::Random { .. }) {
             return None;
         }
+        if self.vehicle.wheels().is_some() {
+            return self.wheel_road_refusal();
+        }
         let system = self.vehicle.state_space(&self.actuator);
         system.has_feedthrough().then(|| {
             format!(
@@ -504,6 +582,9 @@ impl Design {
     /// [`Design::evaluate`] with a reusable per-thread [`Evaluator`]: the
     /// structured covariance kernel, allocation-free once warm.
     pub fn evaluate_with(&self, ev: &mut Evaluator) -> Evaluation {
+        if let Some(e) = self.evaluate_wheels(ev.options().weighted_acceleration) {
+            return e;
+        }
         self.vehicle
             .state_space_into(&self.actuator, ev.system_mut());
         let columns = self.vehicle.columns();
@@ -578,6 +659,9 @@ impl Design {
     /// The same outputs by the general route (one dense faer Lyapunov solve
     /// of the whole augmented system): the reference for the fast kernel.
     pub fn evaluate_reference(&self) -> Evaluation {
+        if let Some(e) = self.evaluate_wheels(true) {
+            return e;
+        }
         let system = self.vehicle.state_space(&self.actuator);
         let wk = wk_filter();
         match self.road {
@@ -595,6 +679,9 @@ impl Design {
     /// kernel's accuracy check fails (extreme damping); harmonic roads are
     /// solved directly and need no second route.
     pub fn evaluate_accurate(&self, options: EvalOptions) -> Evaluation {
+        if let Some(e) = self.evaluate_wheels(options.weighted_acceleration) {
+            return e;
+        }
         let mut system = crate::model::VehicleSystem::default();
         match &self.vehicle {
             Vehicle::Quarter(q) => q.relative_state_space_into(&self.actuator, &mut system),
@@ -619,9 +706,20 @@ impl Design {
     }
 
     /// The value of the parameter at `path`.
+    /// A per-axle actuator key (`actuator.front.K`) that is not
+    /// overridden has the value of `actuator.K`.
     pub fn get(&self, path: &str) -> Option<f64> {
         let mut d = *self;
-        d.parameter_mut(path).map(|p| *p)
+        let v = d.parameter_mut(path).map(|p| *p)?;
+        if v.is_nan() {
+            let base = path
+                .strip_prefix("actuator.front.")
+                .or_else(|| path.strip_prefix("actuator.rear."));
+            if let Some(key) = base {
+                return self.get(&format!("actuator.{key}"));
+            }
+        }
+        Some(v)
     }
 }
 
@@ -644,6 +742,37 @@ fn half(d: &mut Design) -> Option<&mut crate::model::half2dof::HalfCar2> {
     }
 }
 
+fn full7(d: &mut Design) -> Option<&mut crate::model::full7dof::FullCar7> {
+    match &mut d.vehicle {
+        Vehicle::Full7Dof(f) => Some(f),
+        _ => None,
+    }
+}
+
+/// The field of a per-axle parameter of the multi-wheel models: the same
+/// name in both (`front_distance`, ...).
+macro_rules! axle_field {
+    ($d:expr, $field:ident $(, $pat:pat => $e:expr)*) => {
+        match &mut $d.vehicle {
+            $($pat => $e,)*
+            Vehicle::Half4Dof(h) => Some(&mut h.$field),
+            Vehicle::Full7Dof(f) => Some(&mut f.$field),
+            _ => None,
+        }
+    };
+}
+
+/// The per-axle actuator override `axle.key` of a multi-wheel model.
+fn axle_actuator<'a>(d: &'a mut Design, rear: bool, key: &str) -> Option<&'a mut f64> {
+    let setup = d.vehicle.setup_mut()?;
+    let o = if rear {
+        &mut setup.rear
+    } else {
+        &mut setup.front
+    };
+    o.field_mut(key)
+}
+
 fn rig(d: &mut Design) -> Option<&mut crate::model::rig::Rig> {
     match &mut d.vehicle {
         Vehicle::Rig(r) => Some(r),
@@ -662,20 +791,74 @@ fn accessor(path: &str) -> Option<Accessor> {
         "vehicle.unsprung_mass" => of(|d| quarter(d).map(|q| &mut q.unsprung_mass)),
         "vehicle.suspension_stiffness" => of(|d| quarter(d).map(|q| &mut q.suspension_stiffness)),
         "vehicle.tire_stiffness" => of(|d| quarter(d).map(|q| &mut q.tire_stiffness)),
-        "vehicle.tire_damping" => of(|d| quarter(d).map(|q| &mut q.tire_damping)),
+        "vehicle.tire_damping" => {
+            of(|d| axle_field!(d, tire_damping, Vehicle::Quarter(q) => Some(&mut q.tire_damping)))
+        }
         "vehicle.passive_damping" => of(|d| match &mut d.vehicle {
             Vehicle::Quarter(q) => Some(&mut q.passive_damping),
             Vehicle::Rig(r) => Some(&mut r.passive_damping),
             _ => None,
         }),
-        "vehicle.body_mass" => of(|d| half(d).map(|h| &mut h.body_mass)),
-        "vehicle.inertia" => of(|d| half(d).map(|h| &mut h.inertia)),
-        "vehicle.front_distance" => of(|d| half(d).map(|h| &mut h.front_distance)),
-        "vehicle.rear_distance" => of(|d| half(d).map(|h| &mut h.rear_distance)),
+        "vehicle.body_mass" => {
+            of(|d| axle_field!(d, body_mass, Vehicle::Half2Dof(h) => Some(&mut h.body_mass)))
+        }
+        "vehicle.inertia" => of(|d| match &mut d.vehicle {
+            Vehicle::Half2Dof(h) => Some(&mut h.inertia),
+            Vehicle::Half4Dof(h) => Some(&mut h.inertia),
+            _ => None,
+        }),
+        "vehicle.front_distance" => of(
+            |d| axle_field!(d, front_distance, Vehicle::Half2Dof(h) => Some(&mut h.front_distance)),
+        ),
+        "vehicle.rear_distance" => of(
+            |d| axle_field!(d, rear_distance, Vehicle::Half2Dof(h) => Some(&mut h.rear_distance)),
+        ),
         "vehicle.front_stiffness" => of(|d| half(d).map(|h| &mut h.front_stiffness)),
         "vehicle.rear_stiffness" => of(|d| half(d).map(|h| &mut h.rear_stiffness)),
-        "vehicle.front_passive_damping" => of(|d| half(d).map(|h| &mut h.front_passive_damping)),
-        "vehicle.rear_passive_damping" => of(|d| half(d).map(|h| &mut h.rear_passive_damping)),
+        "vehicle.front_passive_damping" => of(
+            |d| axle_field!(d, front_passive_damping, Vehicle::Half2Dof(h) => Some(&mut h.front_passive_damping)),
+        ),
+        "vehicle.rear_passive_damping" => of(
+            |d| axle_field!(d, rear_passive_damping, Vehicle::Half2Dof(h) => Some(&mut h.rear_passive_damping)),
+        ),
+        "vehicle.pitch_inertia" => of(|d| full7(d).map(|f| &mut f.pitch_inertia)),
+        "vehicle.roll_inertia" => of(|d| full7(d).map(|f| &mut f.roll_inertia)),
+        "vehicle.front_track" => of(|d| full7(d).map(|f| &mut f.front_track)),
+        "vehicle.rear_track" => of(|d| full7(d).map(|f| &mut f.rear_track)),
+        "vehicle.front_antiroll_stiffness" => {
+            of(|d| full7(d).map(|f| &mut f.front_antiroll_stiffness))
+        }
+        "vehicle.rear_antiroll_stiffness" => {
+            of(|d| full7(d).map(|f| &mut f.rear_antiroll_stiffness))
+        }
+        "vehicle.front_unsprung_mass" => of(|d| axle_field!(d, front_unsprung_mass)),
+        "vehicle.rear_unsprung_mass" => of(|d| axle_field!(d, rear_unsprung_mass)),
+        "vehicle.front_suspension_stiffness" => of(|d| axle_field!(d, front_suspension_stiffness)),
+        "vehicle.rear_suspension_stiffness" => of(|d| axle_field!(d, rear_suspension_stiffness)),
+        "vehicle.front_tire_stiffness" => of(|d| axle_field!(d, front_tire_stiffness)),
+        "vehicle.rear_tire_stiffness" => of(|d| axle_field!(d, rear_tire_stiffness)),
+        "actuator.front.motor_constant" => of(|d| axle_actuator(d, false, "motor_constant")),
+        "actuator.front.coil_resistance" => of(|d| axle_actuator(d, false, "coil_resistance")),
+        "actuator.front.load_resistance" => of(|d| axle_actuator(d, false, "load_resistance")),
+        "actuator.front.skyhook_gain" => of(|d| axle_actuator(d, false, "skyhook_gain")),
+        "actuator.front.damping_multiplier" => {
+            of(|d| axle_actuator(d, false, "damping_multiplier"))
+        }
+        "actuator.front.dynamic_load_rating" => {
+            of(|d| axle_actuator(d, false, "dynamic_load_rating"))
+        }
+        "actuator.front.lead" => of(|d| axle_actuator(d, false, "lead")),
+        "actuator.front.preload" => of(|d| axle_actuator(d, false, "preload")),
+        "actuator.rear.motor_constant" => of(|d| axle_actuator(d, true, "motor_constant")),
+        "actuator.rear.coil_resistance" => of(|d| axle_actuator(d, true, "coil_resistance")),
+        "actuator.rear.load_resistance" => of(|d| axle_actuator(d, true, "load_resistance")),
+        "actuator.rear.skyhook_gain" => of(|d| axle_actuator(d, true, "skyhook_gain")),
+        "actuator.rear.damping_multiplier" => of(|d| axle_actuator(d, true, "damping_multiplier")),
+        "actuator.rear.dynamic_load_rating" => {
+            of(|d| axle_actuator(d, true, "dynamic_load_rating"))
+        }
+        "actuator.rear.lead" => of(|d| axle_actuator(d, true, "lead")),
+        "actuator.rear.preload" => of(|d| axle_actuator(d, true, "preload")),
         "vehicle.mass" => of(|d| rig(d).map(|r| &mut r.mass)),
         "vehicle.stiffness" => of(|d| rig(d).map(|r| &mut r.stiffness)),
         "vehicle.rectifier_efficiency" => of(|d| rig(d).map(|r| &mut r.rectifier_efficiency)),
