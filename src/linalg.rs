@@ -206,15 +206,76 @@ fn via_array<const N: usize>(m: &mut [f64], rhs: &mut [f64]) {
 }
 
 /// Solves `m x = r` by Gaussian elimination with partial pivoting for a
-/// compile-time size N.
+/// compile-time size N: [`eliminate`] with [`Pivoting::PLAIN`] on arrays,
+/// the same pivot rule and operation order (a test checks the bits).
+///
+/// Written out on arrays because it is the quarter-car kernel's innermost
+/// solve (N = 4, several per design point): through the slice form it cost
+/// about 250 instructions more per point (callgrind), a tenth of the point.
+#[allow(clippy::needless_range_loop)] // m[i][c] against m[k][c]: two rows at once
 pub fn solve_array<const N: usize>(mut m: [[f64; N]; N], mut r: [f64; N]) -> [f64; N] {
-    eliminate(m.as_flattened_mut(), N, &mut r, Pivoting::PLAIN);
+    for k in 0..N {
+        let mut p = k;
+        for i in k + 1..N {
+            if m[i][k].abs() > m[p][k].abs() {
+                p = i;
+            }
+        }
+        m.swap(k, p);
+        r.swap(k, p);
+        let inv = 1.0 / m[k][k];
+        for i in k + 1..N {
+            let f = m[i][k] * inv;
+            for c in k + 1..N {
+                m[i][c] -= f * m[k][c];
+            }
+            r[i] -= f * r[k];
+        }
+    }
+    for k in (0..N).rev() {
+        let mut v = r[k];
+        for c in k + 1..N {
+            v -= m[k][c] * r[c];
+        }
+        r[k] = v / m[k][k];
+    }
     r
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The array form is the slice form bit for bit (pivot ties included).
+    #[test]
+    fn solve_array_is_eliminate_on_arrays() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut unit = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for case in 0..500 {
+            let mut m = [[0.0; 4]; 4];
+            for row in m.iter_mut() {
+                for v in row.iter_mut() {
+                    // Every tenth case with repeated magnitudes (pivot ties).
+                    *v = if case % 10 == 0 {
+                        unit().signum()
+                    } else {
+                        unit()
+                    };
+                }
+            }
+            let r = [unit(), unit(), unit(), unit()];
+            let fast = solve_array(m, r);
+            let (mut flat, mut rhs) = (m.concat(), r);
+            eliminate(&mut flat, 4, &mut rhs, Pivoting::PLAIN);
+            let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&fast), bits(&rhs), "case {case}");
+        }
+    }
 
     /// A fixed 5×5 system with a known solution, stored with spare columns.
     fn system(ld: usize) -> (Vec<f64>, Vec<f64>, [f64; 5]) {

@@ -16,7 +16,23 @@ pub fn erfc(x: f64) -> f64 {
     if !(1.25..28.0).contains(&x) {
         return libm::erfc(x);
     }
-    let s = 1.0 / (x * x);
+    tail(x, 1.0 / (x * x), 1.0 / x)
+}
+
+/// `erfc(1/u)` for `u > 0`, as [`erfc`] but with two divisions fewer
+/// (`1/x² = u²`, `1/x = u`): the lift-off probability's form,
+/// `½ erfc(1/(√2 · RMS ratio))`, on the quarter car's hot path.
+pub fn erfc_recip(u: f64) -> f64 {
+    let x = 1.0 / u;
+    if !(1.25..28.0).contains(&x) {
+        return libm::erfc(x);
+    }
+    tail(x, u * u, u)
+}
+
+/// FreeBSD's `erfc` for `1.25 ≤ x < 28` with one exponential, given
+/// `s = 1/x²` and `inv_x = 1/x`.
+fn tail(x: f64, s: f64, inv_x: f64) -> f64 {
     let (r, q) = if x < 1.0 / 0.35 {
         (
             RA[0]
@@ -42,7 +58,7 @@ pub fn erfc(x: f64) -> f64 {
     // exact and x² = z² + (x − z)(x + z) splits into an exact part and a
     // small one: only the final sum rounds (≤ ulp(x²)/2 in the exponent).
     let z = f64::from_bits(x.to_bits() & 0xffff_ffff_0000_0000);
-    libm::exp((-z * z - 0.5625) + ((z - x) * (z + x) + r / q)) / x
+    libm::exp((-z * z - 0.5625) + ((z - x) * (z + x) + r / q)) * inv_x
 }
 
 // (The digits are the source's, kept so they can be compared with it.)
@@ -101,7 +117,7 @@ const SB: [f64; 7] = [
 
 #[cfg(test)]
 mod tests {
-    use super::erfc;
+    use super::{erfc, erfc_recip};
 
     /// Reference values by arbitrary-precision evaluation (mpmath at 30
     /// digits, rounded to 16), not by any f64 code.
@@ -133,8 +149,13 @@ mod tests {
         let mut worst: f64 = 0.0;
         for k in 0..20_000 {
             let x = 1.0 + 25.5 * k as f64 / 20_000.0;
-            let (got, want) = (erfc(x), libm::erfc(x));
-            worst = worst.max((got - want).abs() / want);
+            let want = libm::erfc(x);
+            worst = worst.max((erfc(x) - want).abs() / want);
+            // erfc(1/u) at the x = 1/u it sees (the rounding of 1/x would
+            // otherwise move the result by 2x²·ε, not an error of its own).
+            let u = 1.0 / x;
+            let want = libm::erfc(1.0 / u);
+            worst = worst.max((erfc_recip(u) - want).abs() / want);
         }
         assert!(worst < 1e-13, "worst relative error {worst:e}");
     }

@@ -265,7 +265,7 @@ pub fn liftoff(ratio: f64, distribution: Distribution) -> f64 {
         return 0.0;
     }
     match distribution {
-        Distribution::Gaussian => 0.5 * crate::special::erfc(1.0 / (ratio * SQRT_2)),
+        Distribution::Gaussian => 0.5 * crate::special::erfc_recip(ratio * SQRT_2),
         Distribution::Sinusoid => {
             let amplitude = SQRT_2 * ratio;
             if amplitude <= 1.0 {
