@@ -228,14 +228,26 @@ fn kill_9_at_several_moments_then_resume_is_byte_identical() {
     for (i, (name, at, threads, resume_threads, must_be_mid_run)) in moments.into_iter().enumerate()
     {
         let dir = tmp.path().join(format!("B{i}"));
-        let r = spawn_run(
-            &study,
-            &dir,
-            &["--threads", threads],
-            &tmp.path().join(format!("B{i}.log")),
-            slow,
-        );
-        let k = kill_at(r, &dir, at, TIMEOUT);
+        // The slowdown comes from the reference run's duration; if the
+        // machine sped up since (CI's load varies), a kill that must land
+        // mid-run may find the run finished: run it again slower (at most
+        // twice more, 4x each time), never loosen what is checked.
+        let mut slowdown = slow;
+        let k = loop {
+            let r = spawn_run(
+                &study,
+                &dir,
+                &["--threads", threads],
+                &tmp.path().join(format!("B{i}.log")),
+                slowdown,
+            );
+            let k = kill_at(r, &dir, at, TIMEOUT);
+            if !(must_be_mid_run && k.finished_first) || slowdown > 16.0 * slow {
+                break k;
+            }
+            std::fs::remove_dir_all(&dir).expect("remove the finished run");
+            slowdown *= 4.0;
+        };
         let what = format!("kill {name}");
         let mid_run = !k.finished_first && check_killed_state(&dir, &k, reference, &what);
         if must_be_mid_run {

@@ -18,7 +18,7 @@
 //!
 //! With four corners this choice of states has one exact zero eigenvalue:
 //! the warp of `z_s + z_t` (a rigid body cannot take the road's warp) has
-//! no restoring force in these coordinates (see [`super::wheels`], which
+//! no restoring force in these coordinates (see the `wheels` module, which
 //! removes it before any solve).
 
 use super::columns::{column, Column, Rule};

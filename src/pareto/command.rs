@@ -1,8 +1,9 @@
 //! Writing fronts: `regenopt pareto`, the front of a run directory and
 //! the selection that shards share.
 
-use super::front_csv::{front_of_csv, read_header, FrontOptions, FrontResult};
+use super::front_csv::{read_header, FrontOptions, FrontResult};
 use super::objective::Sense;
+use super::parallel_csv::front_of_csv;
 use super::refine::{apply_refinements, refine_front};
 use super::selection::{Selection, SELECTION_FILE};
 use super::summary::FrontSummary;

@@ -2,7 +2,6 @@
 
 use super::nondominated::FrontBuilder;
 use super::objective::Sense;
-use super::parallel_csv::front_of_file;
 use super::selection::Selection;
 
 use std::collections::HashMap;
@@ -93,16 +92,6 @@ pub fn read_header(path: &Path) -> Result<Vec<String>, String> {
         .headers()
         .map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(h.iter().map(str::to_string).collect())
-}
-
-/// The front of the CSV file at `path` under `selection`, parsed in place
-/// in parallel ([`front_of_file`]).
-pub fn front_of_csv(
-    path: &Path,
-    selection: &Selection,
-    options: &FrontOptions,
-) -> Result<FrontResult, String> {
-    front_of_file(path, selection, options)
 }
 
 /// The front of CSV text read from `reader` (`name` names it in errors),
