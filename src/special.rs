@@ -1,27 +1,20 @@
 //! Special functions of the output columns.
 
-/// The complementary error function `erfc(x) = (2/√π) ∫ₓ^∞ e^{−t²} dt`,
-/// relative error below 1e-13 wherever the result is a normal number
-/// (x < 26.5; the tests hold it there).
+/// `erfc(1/u)` for `u > 0`, where `erfc(x) = (2/√π) ∫ₓ^∞ e^{−t²} dt`: the
+/// lift-off probability's form, `½ erfc(1/(√2 · RMS ratio))`, on the
+/// quarter car's hot path. Relative error below 3e-13 wherever the result
+/// is a normal number (x = 1/u < 26.5; the tests hold it there).
 ///
 /// For `1.25 ≤ x < 28` (every lift-off probability that matters) it is
 /// FreeBSD's rational approximation (`s_erf.c`, the one `libm::erfc` uses)
-/// with a single exponential: `e^{−x² − 0.5625 + R/S} / x`. FreeBSD spreads
-/// the exponent over two exponentials to reach one ulp; one exponential
-/// rounds the exponent once (absolute error ≤ ulp(x²)/2 ≈ 6e-14 at x = 26,
-/// which is the result's relative error) and halves the cost. Outside
-/// that range it is `libm::erfc` itself. Pure IEEE arithmetic, so the
-/// bits do not depend on the platform.
-pub fn erfc(x: f64) -> f64 {
-    if !(1.25..28.0).contains(&x) {
-        return libm::erfc(x);
-    }
-    tail(x, 1.0 / (x * x), 1.0 / x)
-}
-
-/// `erfc(1/u)` for `u > 0`, as [`erfc`] but with two divisions fewer
-/// (`1/x² = u²`, `1/x = u`): the lift-off probability's form,
-/// `½ erfc(1/(√2 · RMS ratio))`, on the quarter car's hot path.
+/// with a single exponential, `e^{−x² − 0.5625 + R/S} / x`, evaluated with
+/// `1/x² = u²` and `1/x = u` (no divisions beyond `x = 1/u` and `R/S`).
+/// FreeBSD spreads the exponent over two exponentials to reach one ulp;
+/// one exponential rounds the exponent once (absolute error ≤ ulp(x²)/2 ≈
+/// 6e-14 at x = 26, which is the result's relative error), and the
+/// rounding of `x = 1/u` adds up to `2x²·2⁻⁵³` (1.5e-13 at x = 26). Outside
+/// that range it is `libm::erfc(1/u)`. Pure IEEE arithmetic, so the bits
+/// do not depend on the platform.
 pub fn erfc_recip(u: f64) -> f64 {
     let x = 1.0 / u;
     if !(1.25..28.0).contains(&x) {
@@ -117,43 +110,39 @@ const SB: [f64; 7] = [
 
 #[cfg(test)]
 mod tests {
-    use super::{erfc, erfc_recip};
+    use super::erfc_recip;
 
     /// Reference values by arbitrary-precision evaluation (mpmath at 30
-    /// digits, rounded to 16), not by any f64 code.
+    /// digits, rounded to 17), not by any f64 code; every `u` is exact in
+    /// binary, so the reference is erfc(1/u) itself.
     #[test]
     fn matches_published_values() {
-        for (x, want) in [
-            (0.5, 0.479_500_122_186_953_5),
-            (1.5, 0.033_894_853_524_689_27),
-            (2.0, 0.004_677_734_981_047_266),
-            (3.0, 2.209_049_699_858_544e-5),
-            (5.0, 1.537_459_794_428_035e-12),
-            (10.0, 2.088_487_583_762_545e-45),
-            (20.0, 5.395_865_611_607_901e-176),
+        for (u, want) in [
+            (2.0, 0.479_500_122_186_953_46),
+            (0.625, 0.023_651_616_655_355_984),
+            (0.5, 0.004_677_734_981_047_265_8),
+            (0.25, 1.541_725_790_028_001_9e-8),
+            (0.125, 1.122_429_717_298_292_7e-29),
+            (0.0625, 2.328_485_751_571_530_7e-113),
+            (0.039_062_5, 5.292_035_239_117_209_7e-287),
         ] {
-            let got = erfc(x);
+            let got = erfc_recip(u);
             assert!(
-                (got - want).abs() <= 1e-13 * want,
-                "erfc({x}) = {got:e}, want {want:e}"
+                (got - want).abs() <= 3e-13 * want,
+                "erfc(1/{u}) = {got:e}, want {want:e}"
             );
         }
     }
 
     /// Within 1e-13 of FreeBSD's two-exponential erfc (an independent
-    /// evaluation of the same approximation) across the range where the
-    /// result is normal (beyond x ≈ 26.5 it is subnormal and both carry
-    /// the subnormal's coarser rounding).
+    /// evaluation of the same approximation) at the x = 1/u it sees, across
+    /// the range where the result is normal (beyond x ≈ 26.5 it is
+    /// subnormal and both carry the subnormal's coarser rounding).
     #[test]
     fn within_its_stated_error_of_the_one_ulp_erfc() {
         let mut worst: f64 = 0.0;
         for k in 0..20_000 {
-            let x = 1.0 + 25.5 * k as f64 / 20_000.0;
-            let want = libm::erfc(x);
-            worst = worst.max((erfc(x) - want).abs() / want);
-            // erfc(1/u) at the x = 1/u it sees (the rounding of 1/x would
-            // otherwise move the result by 2x²·ε, not an error of its own).
-            let u = 1.0 / x;
+            let u = 1.0 / (1.0 + 25.5 * k as f64 / 20_000.0);
             let want = libm::erfc(1.0 / u);
             worst = worst.max((erfc_recip(u) - want).abs() / want);
         }

@@ -242,7 +242,7 @@ fn kill_9_at_several_moments_then_resume_is_byte_identical() {
                 slowdown,
             );
             let k = kill_at(r, &dir, at, TIMEOUT);
-            if !(must_be_mid_run && k.finished_first) || slowdown > 16.0 * slow {
+            if !(must_be_mid_run && k.finished_first) || slowdown >= 16.0 * slow {
                 break k;
             }
             std::fs::remove_dir_all(&dir).expect("remove the finished run");

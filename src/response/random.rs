@@ -54,7 +54,7 @@ fn quad_fixed<const N: usize>(row: &[f64], p: &[f64]) -> f64 {
 #[inline]
 fn quadratic_moments(q: &[f64], p: &[f64], n: usize) -> (f64, f64) {
     if n == 4 {
-        return quadratic_moments_fixed::<4>(q, p);
+        return quadratic_moments_strided::<4>(q, 4, p);
     }
     let mut storage = [0.0; MAX_VEHICLE_STATES * MAX_VEHICLE_STATES];
     let m = &mut storage[..n * n];
@@ -73,14 +73,9 @@ fn quadratic_moments(q: &[f64], p: &[f64], n: usize) -> (f64, f64) {
     (trace, 2.0 * trace_sq + trace * trace)
 }
 
-/// [`quadratic_moments`] with the order known at compile time.
-fn quadratic_moments_fixed<const N: usize>(q: &[f64], p: &[f64]) -> (f64, f64) {
-    quadratic_moments_strided::<N>(q, N, p)
-}
-
-/// [`quadratic_moments_fixed`] of the leading N×N block of a form laid out
-/// with row length `stride` (the states' block of a form over `ξ`), read
-/// in place.
+/// [`quadratic_moments`] with the order known at compile time, of the
+/// leading N×N block of a form laid out with row length `stride` (N itself,
+/// or the states' block of a form over `ξ`, read in place).
 fn quadratic_moments_strided<const N: usize>(q: &[f64], stride: usize, p: &[f64]) -> (f64, f64) {
     let p = &p[..N * N];
     let mut m = [[0.0; N]; N];

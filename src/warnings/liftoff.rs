@@ -14,47 +14,13 @@
 
 use super::warning::Warning;
 use crate::figures::number;
+use crate::response::{liftoff, Distribution};
 use crate::rundir::RunDir;
 use crate::table::{stream, Layout};
 
 /// Probability of lift-off above which a design is flagged: Φ(−3)
 /// rounded up, i.e. `tire_load_ratio` > 1/3 (0.33337).
 pub const LIFTOFF_THRESHOLD: f64 = 1.35e-3;
-
-/// `erfc(x)` with fractional error below 1.2·10⁻⁷ everywhere (the
-/// Chebyshev fit of Numerical Recipes, `erfcc`).
-pub fn erfc(x: f64) -> f64 {
-    let z = x.abs();
-    let t = 1.0 / (1.0 + 0.5 * z);
-    let poly = -z * z - 1.26551223
-        + t * (1.00002368
-            + t * (0.37409196
-                + t * (0.09678418
-                    + t * (-0.18628806
-                        + t * (0.27886807
-                            + t * (-1.13520398
-                                + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277))))))));
-    let r = t * poly.exp();
-    if x >= 0.0 {
-        r
-    } else {
-        2.0 - r
-    }
-}
-
-/// The standard normal distribution function `Φ(x)`.
-pub fn normal_cdf(x: f64) -> f64 {
-    0.5 * erfc(-x / std::f64::consts::SQRT_2)
-}
-
-/// `P(lift-off)` from a tire load ratio: `Φ(−1/ratio)` (0 for ratio 0).
-pub fn liftoff_from_ratio(ratio: f64) -> f64 {
-    if ratio <= 0.0 {
-        0.0
-    } else {
-        normal_cdf(-1.0 / ratio)
-    }
-}
 
 /// Which column gives the lift-off probability of a header: its index and
 /// whether it is a probability (else a tire load ratio).
@@ -85,7 +51,12 @@ pub fn liftoff_warning(run: &RunDir) -> Result<Option<Warning>, String> {
             return;
         }
         total += 1;
-        let p = if is_p { v } else { liftoff_from_ratio(v) };
+        // The written column's own formula when only the ratio is there.
+        let p = if is_p {
+            v
+        } else {
+            liftoff(v.max(0.0), Distribution::Gaussian)
+        };
         if p > LIFTOFF_THRESHOLD {
             flagged += 1;
             if worst.as_ref().is_none_or(|(w, _)| p > *w) {
@@ -129,28 +100,4 @@ pub fn liftoff_warning(run: &RunDir) -> Result<Option<Warning>, String> {
             number(p, 3)
         ),
     }))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn normal_cdf_matches_tables() {
-        // Φ(−1) = 0.158655254, Φ(−3) = 1.349898e-3, Φ(−5) = 2.866516e-7.
-        for (x, p) in [
-            (-1.0, 0.158655254),
-            (-3.0, 1.349898e-3),
-            (-5.0, 2.866516e-7),
-            (0.0, 0.5),
-        ] {
-            assert!(
-                (normal_cdf(x) - p).abs() <= 2e-7 * p,
-                "{x}: {}",
-                normal_cdf(x)
-            );
-        }
-        assert!((liftoff_from_ratio(1.0 / 3.0) - 1.349898e-3).abs() < 1e-9);
-        assert_eq!(liftoff_from_ratio(0.0), 0.0);
-    }
 }
