@@ -116,6 +116,7 @@ mod tests {
     /// digits, rounded to 17), not by any f64 code; every `u` is exact in
     /// binary, so the reference is erfc(1/u) itself.
     #[test]
+    #[allow(clippy::excessive_precision)] // the references as published, 17 digits
     fn matches_published_values() {
         for (u, want) in [
             (2.0, 0.479_500_122_186_953_46),
