@@ -243,10 +243,14 @@ pub enum DesignError {
     Road(String),
     /// The harmonic road's `road.mode` does not apply to the model.
     Mode(String),
-    /// A multi-wheel model's road cannot be realised (the warp is not
-    /// stationary: infinite variances; or the wheelbase delay is too long
-    /// for the automatic Padé order).
-    WheelRoad(String),
+    /// A per-axle actuator (`[actuator.front]` or `[actuator.rear]` merged
+    /// with `[actuator]`, half-4dof and full-7dof) is not physical.
+    AxleActuator { axle: &'static str, reason: String },
+    /// The road's warp is not stationary on a multi-wheel model: infinite
+    /// variances (the message names the cause and the remedies).
+    Warp(String),
+    /// The wheelbase delay is too long for the automatic Padé order.
+    Delay(String),
     /// No parameter at this dotted path in this design.
     UnknownParameter(String),
 }
@@ -258,8 +262,28 @@ impl std::fmt::Display for DesignError {
             | DesignError::Actuator(m)
             | DesignError::Road(m)
             | DesignError::Mode(m)
-            | DesignError::WheelRoad(m) => f.write_str(m),
+            | DesignError::Warp(m)
+            | DesignError::Delay(m) => f.write_str(m),
+            DesignError::AxleActuator { axle, reason } => {
+                write!(f, "[actuator.{axle}] (with [actuator]): {reason}")
+            }
             DesignError::UnknownParameter(p) => write!(f, "no parameter {p} in this design"),
+        }
+    }
+}
+
+impl DesignError {
+    /// The message, moved out where the error holds it (an invalid grid
+    /// point's row reason without a second allocation).
+    pub fn into_message(self) -> String {
+        match self {
+            DesignError::Vehicle(m)
+            | DesignError::Actuator(m)
+            | DesignError::Road(m)
+            | DesignError::Mode(m)
+            | DesignError::Warp(m)
+            | DesignError::Delay(m) => m,
+            other => other.to_string(),
         }
     }
 }
@@ -485,8 +509,9 @@ impl Design {
         if parts.actuator || parts.vehicle {
             // Per-axle overrides (half-4dof, full-7dof) merged with [actuator].
             let axles = self.vehicle.setup();
-            if let Some(why) = axles.and_then(|s| s.actuator_invalidity(&self.actuator)) {
-                return Err(DesignError::Actuator(why));
+            if let Some((axle, reason)) = axles.and_then(|s| s.actuator_invalidity(&self.actuator))
+            {
+                return Err(DesignError::AxleActuator { axle, reason });
             }
         }
         if parts.road {
@@ -498,21 +523,16 @@ impl Design {
             if let Some(why) = self.mode_refusal() {
                 return Err(DesignError::Mode(why));
             }
-            if let Some(why) = self.wheel_road_refusal() {
-                return Err(DesignError::WheelRoad(why));
+            if let (Some(wheels), Some(road)) = (self.vehicle.wheels(), self.road.random_road()) {
+                if let Some(why) = crate::model::wheels::warp_refusal(&wheels, &road) {
+                    return Err(DesignError::Warp(why));
+                }
+                if let Some(why) = crate::model::wheels::delay_refusal(&wheels, &road) {
+                    return Err(DesignError::Delay(why));
+                }
             }
         }
         Ok(())
-    }
-
-    /// Why a multi-wheel model cannot be evaluated on this random road
-    /// (the road's warp is not stationary: infinite variances; or a delay
-    /// too long for the automatic Padé order), if it cannot: the cause and
-    /// the remedies ([`crate::model::wheels::refusal`]).
-    pub fn wheel_road_refusal(&self) -> Option<String> {
-        let wheels = self.vehicle.wheels()?;
-        let road = self.road.random_road()?;
-        crate::model::wheels::refusal(&wheels, &road)
     }
 
     /// The multi-wheel route (half-4dof, full-7dof): the general dense
@@ -562,7 +582,9 @@ impl Design {
             return None;
         }
         if self.vehicle.wheels().is_some() {
-            return self.wheel_road_refusal();
+            // Tires filter the road; its warp was checked when the design
+            // was built (DesignError::Warp).
+            return None;
         }
         let system = self.vehicle.state_space(&self.actuator);
         system.has_feedthrough().then(|| {
@@ -601,7 +623,13 @@ impl Design {
                 // A damped quarter car is stable: an `Unstable` verdict for
                 // one is the stability test's tolerance, not the physics.
                 let plausible = !matches!(fast, Evaluation::Unstable) || !self.is_damped();
-                if within_fast_range(ev.system()) && complete(&fast, options) && plausible {
+                // The kernel's own residual check.
+                let accurate = !matches!(fast, Evaluation::IllConditioned(_));
+                if within_fast_range(ev.system())
+                    && complete(&fast, options)
+                    && plausible
+                    && accurate
+                {
                     return fast;
                 }
                 self.cross_checked(fast, options, stiffness_ratio(ev.system()))

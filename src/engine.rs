@@ -186,7 +186,7 @@ impl<'a> Workers<'a> {
             let index = first + i;
             let evaluation = match self.points.design(index) {
                 Ok(design) => design.evaluate_with(ev),
-                Err(why) => Evaluation::Invalid(why.to_string()),
+                Err(why) => Evaluation::Invalid(why.into_message()),
             };
             summary.count(&evaluation);
             *slot = PointResult { index, evaluation };

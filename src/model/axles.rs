@@ -212,14 +212,11 @@ impl AxleSetup {
 
     /// Why the per-axle actuators are not physical, if they are not (the
     /// message names the axle).
-    pub fn actuator_invalidity(&self, base: &Actuator) -> Option<String> {
+    pub fn actuator_invalidity(&self, base: &Actuator) -> Option<(&'static str, String)> {
         let (f, r) = self.actuators(base);
-        for (axle, a) in [("front", f), ("rear", r)] {
-            if let Some(why) = a.invalidity() {
-                return Some(format!("[actuator.{axle}] (with [actuator]): {why}"));
-            }
-        }
-        None
+        [("front", f), ("rear", r)]
+            .into_iter()
+            .find_map(|(axle, a)| Some((axle, a.invalidity()?)))
     }
 
     /// The axle (`"front"` or `"rear"`) whose override sets `key`, if any.

@@ -155,13 +155,9 @@ pub struct Realisation {
     pub warp: Option<Vec<f64>>,
 }
 
-/// Why `road` cannot be evaluated on `wheels`, if it cannot: the warp is
-/// not stationary ([`warp_refusal`]), or the wheelbase delay is longer
-/// than the automatic Padé order is verified for.
-pub fn refusal(wheels: &Wheels, road: &RandomRoad) -> Option<String> {
-    if let Some(why) = warp_refusal(wheels, road) {
-        return Some(why);
-    }
+/// Why the wheelbase delay of `road` on `wheels` is longer than the
+/// automatic Padé order is verified for, if it is.
+pub fn delay_refusal(wheels: &Wheels, road: &RandomRoad) -> Option<String> {
     let tau = wheels.delay(road.speed)?;
     let max = super::axles::MAX_AUTO_DELAY;
     (wheels.road.pade_order == super::axles::AUTO_PADE_ORDER && tau > max).then(|| {
@@ -447,9 +443,9 @@ pub fn random_response(
     road: &RandomRoad,
     weighted: bool,
 ) -> Evaluation {
-    if let Some(why) = refusal(wheels, road) {
-        return Evaluation::Invalid(why);
-    }
+    // A Design refuses these roads when it is built (DesignError::Warp,
+    // ::Delay), so the per-point path does not check them again.
+    debug_assert!(warp_refusal(wheels, road).is_none() && delay_refusal(wheels, road).is_none());
     let aug = augmented(wheels, sys, road, weighted);
     let (n, nr, nw, t, wk) = (aug.n, aug.nr, aug.nw, &aug.t, &aug.wk);
     let q = &aug.g * aug.g.transpose();

@@ -219,13 +219,13 @@ impl Study {
             // Field checks above name the key; this catches combinations.
             let key = match &e {
                 DesignError::Vehicle(_) => "vehicle",
-                DesignError::Actuator(r) if r.starts_with("[actuator.front]") => "actuator.front",
-                DesignError::Actuator(r) if r.starts_with("[actuator.rear]") => "actuator.rear",
+                DesignError::AxleActuator { axle: "front", .. } => "actuator.front",
+                DesignError::AxleActuator { .. } => "actuator.rear",
                 DesignError::Actuator(_) => "actuator",
                 DesignError::Mode(_) => "road.mode",
-                DesignError::WheelRoad(r) if r.contains("road.pade_order") => "road.speed",
-                DesignError::WheelRoad(_) if raw.road.tracks.is_some() => "road.tracks",
-                DesignError::WheelRoad(_) => "road.kind",
+                DesignError::Delay(_) => "road.speed",
+                DesignError::Warp(_) if raw.road.tracks.is_some() => "road.tracks",
+                DesignError::Warp(_) => "road.kind",
                 DesignError::Road(_) | DesignError::UnknownParameter(_) => "road",
             };
             cx.error(key, e.to_string())
