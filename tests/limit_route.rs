@@ -175,13 +175,19 @@ fn errors(o: &regenopt::response::Outputs, p: &Params) -> [f64; 6] {
     let x = exact_moments(p, white_q(GQ, SPEED));
     let got = [
         o.a_rms().powi(2),
-        o.values()[2].powi(2),
-        o.values()[4].powi(2),
-        o.values()[5].powi(2),
-        o.values()[6].powi(2),
+        o.get("tire_defl_rms").unwrap().powi(2),
+        o.get("travel_rms").unwrap().powi(2),
+        o.get("rel_vel_rms").unwrap().powi(2),
+        o.get("force_rms").unwrap().powi(2),
         o.power_mean(),
     ];
-    std::array::from_fn(|k| (got[k] - x[k]).abs() / x[k].abs())
+    // Mean power against its scale σ_F σ_w (it crosses zero with skyhook:
+    // a relative error there means nothing), the variances against themselves.
+    let power_scale = x[5].abs().max((x[3] * x[4]).sqrt());
+    std::array::from_fn(|k| {
+        let scale = if k == 5 { power_scale } else { x[k].abs() };
+        (got[k] - x[k]).abs() / scale
+    })
 }
 
 const PAPER: Params = Params {
@@ -304,14 +310,9 @@ fn ok_rows_match_the_exact_moments_and_few_are_withheld() {
                 Evaluation::Stable(o) => {
                     ok.set(ok.get() + 1);
                     let err = errors(&o, &p);
-                    if p.csky == 0.0 {
-                        prop_assert!(err.iter().all(|e| *e <= 1e-6), "{p:?}: {err:?}");
-                    } else if err.iter().any(|e| *e > 1e-6) {
-                        // Open (see the report): with skyhook, stiff tires
-                        // and heavy bodies the fast kernel passes its check
-                        // yet errs (a = −(k1 z1 + c w + c_sky v1)/m1 is a
-                        // small difference of large covariances).
+                    if err.iter().any(|e| *e > 1e-6) {
                         wrong.set(wrong.get() + 1);
+                        println!("off: {p:?}: {err:?}");
                     }
                     // The closed form is right wherever its estimate says so.
                     let m = closed_form(&p);
@@ -346,9 +347,13 @@ fn ok_rows_match_the_exact_moments_and_few_are_withheld() {
         .unwrap();
     let (ok, withheld) = (ok.get(), withheld.get());
     println!(
-        "{ok} ok, {withheld} ill_conditioned; {} skyhook rows off the exact moments by more than 1e-6",
+        "{ok} ok, {withheld} ill_conditioned; {} rows off the exact moments by more than 1e-6",
         wrong.get()
     );
+    // With skyhook, stiff tires and heavy bodies the body acceleration is a
+    // small difference of large covariances: the kernel's cancellation
+    // check must send those rows to a route that is right.
+    assert_eq!(wrong.get(), 0, "ok rows off the exact moments");
     // Before the closed-form route about a third were withheld.
     assert!(
         withheld * 50 <= ok + withheld,

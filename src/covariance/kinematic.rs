@@ -251,6 +251,73 @@ impl KinematicQuarter {
     }
 }
 
+/// Largest componentwise relative residual of the kinematic covariance
+/// solve at which its outputs are written (a backward-stable solve leaves a
+/// few ulps).
+pub const MAX_RESIDUAL: f64 = 1e-12;
+
+impl KinematicQuarter {
+    /// `max_ij |R_ij| / (Σ_k |A_ik P_kj| + |P_ik A_jk| + |S_ij|)` with
+    /// `R = A P + P Aᵀ + S` (P, S symmetric, row-major): the backward error
+    /// of a solution of [`KinematicQuarter::lyapunov`], entry by entry.
+    /// Needed because the solve substitutes before it pivots, so it is not
+    /// backward stable everywhere (skyhook-locked bodies on stiff tires).
+    pub fn residual(&self, p: &[f64; 16], s: &[f64; 16]) -> f64 {
+        let (r, scale) = self.residual_terms(p, s);
+        // 0/0 (an entry with no terms) is NaN and compares false.
+        (0..10).fold(0.0f64, |worst, k| {
+            let e = r[k] / scale[k];
+            if e > worst {
+                e
+            } else {
+                worst
+            }
+        })
+    }
+
+    /// Whether [`KinematicQuarter::residual`] is at most `tol`, without its
+    /// ten divisions (the hot path asks only this).
+    pub fn residual_within(&self, p: &[f64; 16], s: &[f64; 16], tol: f64) -> bool {
+        let (r, scale) = self.residual_terms(p, s);
+        (0..10).all(|k| r[k] <= tol * scale[k])
+    }
+
+    /// `|R_ij|` and its scale `Σ_k |A_ik P_kj| + |P_ik A_jk| + |S_ij|` for
+    /// the ten entries i ≤ j. Rows 0 and 1 of A are kinematic (`[0 0 1 −1]`,
+    /// `[0 0 0 1]`), so only rows 2 and 3 multiply, and no zero is added.
+    fn residual_terms(&self, p: &[f64; 16], s: &[f64; 16]) -> ([f64; 10], [f64; 10]) {
+        let [a20, a22, a23, a30, a31, a32, a33] = self.entries();
+        // (A P)_ij and Σ_k |A_ik P_kj|, column j of P at a time.
+        let mut m = [[0.0; 4]; 4];
+        let mut t = [[0.0; 4]; 4];
+        for j in 0..4 {
+            let [p0, p1, p2, p3] = [p[j], p[4 + j], p[8 + j], p[12 + j]];
+            m[0][j] = p2 - p3;
+            t[0][j] = p2.abs() + p3.abs();
+            m[1][j] = p3;
+            t[1][j] = p3.abs();
+            let row2 = [a20 * p0, a22 * p2, a23 * p3];
+            m[2][j] = row2[0] + row2[1] + row2[2];
+            t[2][j] = row2[0].abs() + row2[1].abs() + row2[2].abs();
+            let row3 = [a30 * p0, a31 * p1, a32 * p2, a33 * p3];
+            m[3][j] = row3[0] + row3[1] + row3[2] + row3[3];
+            t[3][j] = row3[0].abs() + row3[1].abs() + row3[2].abs() + row3[3].abs();
+        }
+        let mut r = [0.0; 10];
+        let mut scale = [0.0; 10];
+        let mut k = 0;
+        for i in 0..4 {
+            for j in i..4 {
+                let sij = s[i * 4 + j];
+                r[k] = (m[i][j] + m[j][i] + sij).abs();
+                scale[k] = t[i][j] + t[j][i] + sij.abs();
+                k += 1;
+            }
+        }
+        (r, scale)
+    }
+}
+
 /// `c₀ + Σ c_k u_k` over the four unknowns of [`KinematicQuarter::lyapunov`].
 #[derive(Debug, Clone, Copy)]
 struct Affine([f64; 5]);
@@ -517,5 +584,51 @@ mod tests {
             }
         }
         println!("worst {worst:e}");
+    }
+
+    /// The residual against `A P + P Aᵀ + S` formed by plain dense
+    /// products; a backward-stable solution passes, a perturbed one fails.
+    #[test]
+    fn residual_is_the_componentwise_backward_error() {
+        let mut g = Gen(9);
+        for _ in 0..200 {
+            let a = g.quarter();
+            let q = KinematicQuarter::from_row_major(&a).unwrap();
+            let b = [0.0, -1.0, 0.0, g.unit() * 10.0];
+            let s: [f64; 16] = std::array::from_fn(|k| b[k / 4] * b[k % 4]);
+            let mut p = q.lyapunov(&s);
+            assert!(
+                q.residual_within(&p, &s, MAX_RESIDUAL),
+                "{}",
+                q.residual(&p, &s)
+            );
+            // Perturb one off-diagonal pair by 1e-6 of its size.
+            let k = 1 + (g.unit() * 2.999) as usize;
+            p[k] *= 1.0 + 1e-6;
+            p[k * 4] = p[k];
+            let mut worst = 0.0f64;
+            for i in 0..4 {
+                for j in 0..4 {
+                    let (mut r, mut t) = (s[i * 4 + j], s[i * 4 + j].abs());
+                    for l in 0..4 {
+                        let (x, y) = (a[i * 4 + l] * p[l * 4 + j], p[i * 4 + l] * a[j * 4 + l]);
+                        r += x + y;
+                        t += x.abs() + y.abs();
+                    }
+                    if t > 0.0 {
+                        worst = worst.max(r.abs() / t);
+                    }
+                }
+            }
+            let got = q.residual(&p, &s);
+            // Both are |R|/T with R a cancelling sum: they agree to rounding
+            // in T, a few ulps of 1 (not of R).
+            assert!((got - worst).abs() <= 1e-15, "{got:e} vs {worst:e}");
+            assert_eq!(
+                q.residual_within(&p, &s, MAX_RESIDUAL),
+                worst <= MAX_RESIDUAL
+            );
+            assert!(worst > MAX_RESIDUAL, "a 1e-6 perturbation left {worst:e}");
+        }
     }
 }

@@ -28,7 +28,7 @@
 //! characteristic polynomial; the fixed filters are stable by construction
 //! (checked once).
 
-use super::kinematic::KinematicQuarter;
+use super::kinematic::{KinematicQuarter, MAX_RESIDUAL};
 use super::lyapunov::{solve_lyapunov, LyapunovError};
 use crate::linalg::{solve_array, solve_dense_in_place};
 use crate::statespace::Siso;
@@ -294,6 +294,10 @@ pub struct BlockCovariance {
     pub p_vv: Vec<f64>,
     /// `var(a_w)`, (m/s²)²; NaN without a weighting filter.
     pub a_w_var: f64,
+    /// The largest componentwise relative residual of `A P + P Aᵀ + S = 0`
+    /// for P_vv where it exceeds [`MAX_RESIDUAL`] (the quarter car's
+    /// kinematic solve), else 0: within the bound it is not computed.
+    pub residual: f64,
 }
 
 /// Solves the coupled covariance blocks for one vehicle.
@@ -337,6 +341,7 @@ pub fn solve_blocks(
         out.p_vv = vec![0.0; n * n];
     }
     symmetric_lyapunov(a_v, n, ws, &mut out.p_vv);
+    out.residual = 0.0;
     out.a_w_var = match &env.wk {
         Some(w) => weighted_variance(env, w, None, a_v, b_v, c_a, &out.p_vv, ws),
         None => f64::NAN,
@@ -376,6 +381,11 @@ fn solve_blocks_kinematic(
         *sk = b[i] * h[j] + h[i] * b[j] + d2 * b[i] * b[j];
     }
     let p = quarter.lyapunov(&s);
+    out.residual = if quarter.residual_within(&p, &s, MAX_RESIDUAL) {
+        0.0
+    } else {
+        quarter.residual(&p, &s)
+    };
     out.p_vv.clear();
     out.p_vv.extend_from_slice(&p);
     out.a_w_var = match &env.wk {

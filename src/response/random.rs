@@ -5,7 +5,7 @@ use super::harmonic::{fill_resolvent_system, harmonic_inputs, harmonic_outputs};
 use super::outputs::{
     evaluate_columns, life, liftoff, Distribution, Evaluation, Moments, Outputs, INLINE_COLUMNS,
 };
-use crate::covariance::kinematic::KinematicQuarter;
+use crate::covariance::kinematic::{KinematicQuarter, MAX_RESIDUAL};
 use crate::covariance::lyapunov::{solve_lyapunov, LyapunovError};
 use crate::covariance::structured::{
     is_hurwitz, solve_blocks, BlockCovariance, Environment, Workspace,
@@ -414,6 +414,12 @@ impl Evaluator {
             &mut self.cov,
         ) {
             return Evaluation::Unstable;
+        }
+        if self.cov.residual > MAX_RESIDUAL {
+            return Evaluation::IllConditioned(format!(
+                "the kinematic covariance solve's residual {:.3e} exceeds {MAX_RESIDUAL:e}",
+                self.cov.residual
+            ));
         }
         outputs_from_covariance(sys, columns, &self.cov.p_vv, self.cov.a_w_var, *deficit)
     }

@@ -1,0 +1,38 @@
+//! A fixed-work loop over one of `regenopt bench`'s cases, for counting
+//! instructions per design point under callgrind (docs/performance.md, "The
+//! quarter car through the model layer"); not a criterion benchmark, and
+//! `cargo bench` runs it once with a small N.
+//!
+//! `scripts/instructions.sh` runs it at two sizes and prints the difference
+//! per point, so start-up cancels. Usage: `point_loop N CASE` (CASE 0–3:
+//! white, white + Wk, w = 2.1, w = 2.1 + Wk).
+use regenopt::bench::cases;
+use regenopt::response::{Evaluation, Evaluator};
+use std::hint::black_box;
+
+fn main() {
+    // `cargo bench` passes `--bench`; positional arguments are ours.
+    let args: Vec<usize> = std::env::args()
+        .skip(1)
+        .filter_map(|a| a.parse().ok())
+        .collect();
+    let n = args.first().copied().unwrap_or(1000);
+    let only = args.get(1).copied();
+    for (k, case) in cases().into_iter().enumerate() {
+        if only.is_some_and(|o| o != k) {
+            continue;
+        }
+        let mut ev = Evaluator::with_options(case.options);
+        let mut sink = 0.0;
+        for i in 0..n {
+            // As a grid over R runs it: a checked copy, then the evaluation.
+            let mut a = *case.design.actuator();
+            a.load_resistance = 5.0 + (i % 1000) as f64 * 0.05;
+            let d = case.design.with_actuator(a).expect("a physical resistance");
+            if let Evaluation::Stable(o) = d.evaluate_with(&mut ev) {
+                sink += o.a_rms();
+            }
+        }
+        println!("{}: {n} points, Σ a_rms = {}", case.name, black_box(sink));
+    }
+}
