@@ -12,7 +12,7 @@
 //! ([`RandomRoad::velocity_psd`], not the fitted filter). The weighted
 //! acceleration variance is the same integral of `|Wk|² |c_a X|²`. Every
 //! output then follows from `P` exactly as for the full spectrum
-//! ([`outputs_from_covariance`], with no low-frequency deficit: the band
+//! ([`crate::response::outputs_from_covariance`], with no low-frequency deficit: the band
 //! integral already uses the exact spectrum).
 //!
 //! Quadrature: composite Gauss–Legendre in `ln f` (16 nodes per panel,

@@ -67,7 +67,7 @@ impl SweepSummary {
 /// Nothing between two chunks is serial: the counts are taken by the
 /// threads as they evaluate, the buffers are reused (first touched by the
 /// threads in parallel), and work is handed out a block of
-/// [`BLOCK_POINTS`] at a time, so the threads also finish a chunk within a
+/// `BLOCK_POINTS` (256) at a time, so the threads also finish a chunk within a
 /// block of each other.
 pub fn sweep<E: Send>(
     study: &Study,

@@ -89,7 +89,7 @@ pub struct QuarterParameters {
 pub struct WhiteQuarter {
     p: QuarterParameters,
     q: f64,
-    /// E[z1²], E[z2²], E[w²], E[w v1], E[v1²], E[a²] (a = v1'), E[F²] and
+    /// E\[z1²\], E\[z2²\], E\[w²\], E\[w v1\], E\[v1²\], E\[a²\] (a = v1'), E\[F²\] and
     /// E[−F w] (F = −c_e w − c_sky v1, the actuator force).
     pub travel: f64,
     pub tire: f64,

@@ -58,7 +58,7 @@ pub struct FrontOptions {
     /// Keep all feasible points for the picture's background up to this
     /// many input rows.
     pub background_limit: u64,
-    /// Bytes of text one thread parses as one task ([`front_of_bytes`]).
+    /// Bytes of text one thread parses as one task ([`super::front_of_bytes`]).
     pub piece_bytes: usize,
 }
 

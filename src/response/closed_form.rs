@@ -19,7 +19,7 @@ const MAX_ESTIMATE: f64 = 1e-3 * ACCURACY;
 
 /// Outputs of `car` with `actuator` on `road` by the closed form, if it
 /// applies (a white road-velocity spectrum: waviness 2, no cut-off) and
-/// reaches [`MAX_ESTIMATE`] in every output; `weighted` asks for `a_w_rms`.
+/// reaches `MAX_ESTIMATE` in every output; `weighted` asks for `a_w_rms`.
 pub fn white_road_outputs(
     car: &QuarterCar,
     actuator: &Actuator,

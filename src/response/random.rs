@@ -425,7 +425,7 @@ impl Evaluator {
     }
 
     /// Harmonic steady-state outputs of the vehicle in [`Evaluator::system`]
-    /// on `road` (as [`harmonic_response`], allocation-free): stability by
+    /// on `road` (as [`super::harmonic_response`], allocation-free): stability by
     /// the Routh–Hurwitz test of the random-road kernel, the state
     /// amplitudes by a complex solve on the stack, and Wk from its section
     /// formulas ([`wk_response`]).
