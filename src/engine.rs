@@ -28,13 +28,6 @@ pub struct SweepSummary {
 }
 
 impl SweepSummary {
-    /// Adds the counts of a chunk of results.
-    pub fn add(&mut self, chunk: &[PointResult]) {
-        for r in chunk {
-            self.count(&r.evaluation);
-        }
-    }
-
     /// Adds one point.
     fn count(&mut self, evaluation: &Evaluation) {
         self.points += 1;

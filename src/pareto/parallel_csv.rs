@@ -68,10 +68,6 @@ struct Mapping {
     len: usize,
 }
 
-// SAFETY: the mapping is read-only and owned; its bytes are plain memory.
-unsafe impl Send for Mapping {}
-unsafe impl Sync for Mapping {}
-
 impl Mapping {
     /// The mapping of `file`, or None if it is empty or cannot be mapped.
     fn of(file: &std::fs::File) -> Option<Mapping> {
