@@ -26,19 +26,26 @@
 
 use crate::covariance::lyapunov::spectral_abscissa;
 use crate::model::{Vehicle, VehicleSystem};
-use crate::response::{evaluate_columns, Covariance, Evaluation, MAX_VEHICLE_STATES};
+use crate::response::{evaluate_columns, Covariance, Evaluation};
 use crate::road::RandomRoad;
 use crate::statespace::Siso;
 use crate::weighting::wk_filter;
 use num_complex::Complex64;
 use std::f64::consts::PI;
 
+/// Largest state-plus-road-velocity dimension the band-limited solve
+/// takes (stack arrays): the full car's 15 states (`model::corners`) and
+/// its 4 wheels' road velocities.
+pub const MAX_BAND_STATES: usize = 19;
 /// Gauss–Legendre nodes per panel.
 pub const NODES_PER_PANEL: usize = 16;
 /// Largest panel width in `ln f` at level 0.
 pub const BASE_PANEL_WIDTH: f64 = 0.1;
 /// Relative change between successive levels accepted as converged.
 pub const TOLERANCE: f64 = 1e-12;
+/// Variance, relative to the largest state variance, below which a state
+/// counts as not excited by the road (left out of the convergence test).
+pub const UNEXCITED: f64 = 1e-20;
 /// Finest level tried (2^MAX_LEVEL times the level-0 panel count).
 pub const MAX_LEVEL: usize = 12;
 /// Levels whose nodes are precomputed (finer ones are built on demand).
@@ -81,9 +88,9 @@ pub fn gauss_legendre(m: usize) -> (Vec<f64>, Vec<f64>) {
 /// without allocating.
 pub fn amplitudes(vehicle: &VehicleSystem, omega: f64, xi: &mut [Complex64]) {
     let (n, e) = (vehicle.order(), vehicle.extended());
-    assert!(e <= MAX_VEHICLE_STATES && xi.len() == e);
+    assert!(e <= MAX_BAND_STATES && xi.len() == e);
     let zero = Complex64::new(0.0, 0.0);
-    let mut m = [[zero; MAX_VEHICLE_STATES]; MAX_VEHICLE_STATES];
+    let mut m = [[zero; MAX_BAND_STATES]; MAX_BAND_STATES];
     let (x, u) = xi.split_at_mut(n);
     crate::response::fill_resolvent_system(vehicle, omega, u, &mut m[..n], x);
     crate::linalg::complex_solve_in_place(&mut m[..n], x);
@@ -183,9 +190,13 @@ impl BandQuadrature {
         let (n, e) = (vehicle.order(), vehicle.extended());
         let mut p = vec![0.0; e * e];
         let mut a_w = 0.0;
-        let mut x = [Complex64::new(0.0, 0.0); MAX_VEHICLE_STATES];
-        for node in nodes {
-            model.random_inputs(self.road.speed, node.omega, &mut x[n..e]);
+        let mut x = [Complex64::new(0.0, 0.0); MAX_BAND_STATES];
+        // Independent road processes (tracks, axles): their spectra add.
+        for (node, process) in nodes
+            .iter()
+            .flat_map(|node| (0..model.random_processes()).map(move |k| (node, k)))
+        {
+            model.random_inputs(self.road.speed, node.omega, process, &mut x[n..e]);
             amplitudes(vehicle, node.omega, &mut x[..e]);
             for i in 0..e {
                 for j in i..e {
@@ -239,8 +250,14 @@ impl BandQuadrature {
             if p2.iter().any(|v| !v.is_finite()) || !a_w2.is_finite() {
                 return Err("non-finite band-limited covariance".into());
             }
-            let converged = (0..n).all(|i| {
-                (0..n).all(|j| {
+            // A state the road does not excite (the full car's warp on
+            // identical tracks) holds rounding residue, 1e-30 of the others'
+            // variances, that never converges: it is left out. No excited
+            // state of a car in SI units is 1e-20 of another.
+            let largest = (0..n).map(|i| p2[i * e + i]).fold(0.0, f64::max);
+            let excited = |i: usize| p2[i * e + i] > UNEXCITED * largest;
+            let converged = (0..n).filter(|&i| excited(i)).all(|i| {
+                (0..n).filter(|&j| excited(j)).all(|j| {
                     let scale = (p2[i * e + i] * p2[j * e + j]).abs().sqrt();
                     (p2[i * e + j] - p[i * e + j]).abs() <= TOLERANCE * scale
                 })
@@ -266,10 +283,14 @@ impl BandQuadrature {
     /// All outputs of `vehicle` on the band-limited road. Unstable systems
     /// have no stationary response and give [`Evaluation::Unstable`].
     pub fn response(&self, model: &Vehicle, vehicle: &VehicleSystem) -> Evaluation {
-        if vehicle.extended() > MAX_VEHICLE_STATES {
+        if vehicle.extended() > MAX_BAND_STATES {
             return Evaluation::Invalid("vehicle model too large".into());
         }
-        match spectral_abscissa(vehicle.a_mat().as_ref()) {
+        let abscissa = match model.wheels() {
+            Some(w) => crate::model::wheels::stability_abscissa(&w, vehicle),
+            None => spectral_abscissa(vehicle.a_mat().as_ref()),
+        };
+        match abscissa {
             Ok(re) if re < 0.0 => {}
             Ok(_) => return Evaluation::Unstable,
             Err(e) => return Evaluation::Invalid(e.to_string()),

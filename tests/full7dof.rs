@@ -6,7 +6,7 @@
 
 mod multiwheel_ref;
 
-use multiwheel_ref::{random_moments, RefCar, RefCorner, RefRoad};
+use multiwheel_ref::{random_moments, random_moments_in, RefCar, RefCorner, RefRoad};
 use num_complex::Complex64 as C;
 use regenopt::response::Evaluation;
 use regenopt::study::Study;
@@ -670,4 +670,53 @@ fn lyapunov_residuals_at_the_new_sizes() {
         assert!(r < 1e-13, "{} states: residual {r:e}", aug.a.nrows());
     }
     assert_eq!(sizes, [14, 22, 34, 62]);
+}
+
+/// Band-limited outputs (`regenopt schedule`'s) of the full car on every
+/// track model: the independent tracks' and axles' spectra add
+/// (`Vehicle::random_inputs` per process, the exact delay e^{−jωτ}), against
+/// adaptive quadrature of the exact cross-spectral matrix over the band.
+#[test]
+fn band_limited_outputs_match_quadrature_on_every_track_model() {
+    let car = loaded();
+    let cases = [
+        ("independent", true, "wheelbase_delay = true"),
+        (
+            "identical",
+            true,
+            "tracks = \"identical\"\nwheelbase_delay = true",
+        ),
+        ("independent", false, "wheelbase_delay = false"),
+        (
+            "identical",
+            false,
+            "tracks = \"identical\"\nwheelbase_delay = false",
+        ),
+    ];
+    for (tracks, delay, keys) in cases {
+        for band in [[0.5, 20.0], [2.0, 8.0]] {
+            let speed = 20.0;
+            // A cut-off: the loaded car's unequal tracks make the warp
+            // non-stationary otherwise, and the design is refused.
+            let road = ref_road(&car, speed, 2.5, 0.01, tracks, delay);
+            let m = random_moments_in(&reference(&car), &road, 1e-11, band);
+            let text = study_text(
+                &car,
+                &iso_c(speed, &format!("waviness = 2.5\ncutoff = 0.01\n{keys}")),
+            );
+            let study = Study::from_toml(&text, "t.toml").expect("study loads");
+            let o = match regenopt::bandlimited::band_response(&study.base, band, true) {
+                Evaluation::Stable(o) => o,
+                other => panic!("{tracks}, delay {delay}: {other:?}"),
+            };
+            // 1e-7: on identical tracks the roll is not excited, and its
+            // rms (relative to the body's acceleration) is the square root
+            // of rounding residue, about 2e-8, in both quadratures.
+            let (e, name) = worst(&random_pairs(&o, &m));
+            assert!(
+                e < 1e-7,
+                "{tracks}, delay {delay}, band {band:?} Hz: {e:e} ({name})"
+            );
+        }
+    }
 }

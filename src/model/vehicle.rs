@@ -206,29 +206,37 @@ impl Vehicle {
         }
     }
 
-    /// Road velocity at each input per unit road velocity at the first on
-    /// a random road at `speed` (m/s), at angular frequency `omega`: the
-    /// half car's rear end sees the front's track a wheelbase later,
-    /// `e^{−jωτ}` with `τ = (a + b)/V` exactly.
-    pub fn random_inputs(&self, speed: f64, omega: f64, out: &mut [Complex64]) {
-        out[0] = Complex64::new(1.0, 0.0);
+    /// Number of independent road processes a random road drives this
+    /// model with: one track, or a multi-wheel model's independent tracks
+    /// and axles ([`crate::model::wheels::Wheels::processes`]).
+    pub fn random_processes(&self) -> usize {
+        self.wheels().map_or(1, |w| w.processes())
+    }
+
+    /// Road velocity at each input per unit velocity of road process
+    /// `process` (< [`Vehicle::random_processes`]) on a random road at
+    /// `speed` (m/s), at angular frequency `omega`: 1 where the process
+    /// arrives first, `e^{−jωτ}` with `τ = (a + b)/V` exactly where it
+    /// arrives a wheelbase later (the half car's rear end; a multi-wheel
+    /// model's rear wheels with `road.wheelbase_delay`), 0 at the wheels
+    /// other processes feed. The processes are independent, so spectra add.
+    pub fn random_inputs(&self, speed: f64, omega: f64, process: usize, out: &mut [Complex64]) {
+        let one = Complex64::new(1.0, 0.0);
+        out[0] = one;
         if let Vehicle::Half2Dof(h) = self {
             let tau = (h.front_distance + h.rear_distance) / speed;
             out[1] = Complex64::from_polar(1.0, -omega * tau);
         }
         if let Some(w) = self.wheels() {
-            // One coherent track: every front wheel 1, every rear wheel
-            // the exact delay (or 1 without it).
-            let rear = match w.delay(speed) {
+            let late = match w.delay(speed) {
                 Some(tau) => Complex64::from_polar(1.0, -omega * tau),
-                None => Complex64::new(1.0, 0.0),
+                None => one,
             };
-            let n = w.count();
-            for (c, o) in out.iter_mut().enumerate().take(n) {
-                *o = if c >= n / 2 {
-                    rear
-                } else {
-                    Complex64::new(1.0, 0.0)
+            for (c, o) in out.iter_mut().enumerate().take(w.count()) {
+                *o = match w.source(c) {
+                    (k, _) if k != process => Complex64::new(0.0, 0.0),
+                    (_, true) => late,
+                    (_, false) => one,
                 };
             }
         }

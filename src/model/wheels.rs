@@ -69,23 +69,32 @@ impl Wheels {
     /// Independent processes and the one feeding each wheel: `(process,
     /// delayed)` per wheel.
     fn sources(&self) -> (usize, Vec<(usize, bool)>) {
-        let delay = self.road.wheelbase_delay;
-        let identical = self.road.tracks == Tracks::Identical;
-        let n = self.count();
-        let map: Vec<(usize, bool)> = (0..n)
-            .map(|c| {
-                let rear = self.is_rear(c);
-                let side = if self.full { c % 2 } else { 0 };
-                match (delay, identical) {
-                    (true, true) => (0, rear),
-                    (true, false) => (side, rear),
-                    (false, true) => (usize::from(rear), false),
-                    (false, false) => (c, false),
-                }
-            })
-            .collect();
-        let processes = map.iter().map(|(k, _)| k + 1).max().unwrap_or(0);
-        (processes, map)
+        let map: Vec<(usize, bool)> = (0..self.count()).map(|c| self.source(c)).collect();
+        (self.processes(), map)
+    }
+
+    /// The independent track process feeding wheel `c`, and whether it
+    /// arrives there a wheelbase late.
+    pub fn source(&self, c: usize) -> (usize, bool) {
+        let rear = self.is_rear(c);
+        let side = if self.full { c % 2 } else { 0 };
+        match (
+            self.road.wheelbase_delay,
+            self.road.tracks == Tracks::Identical,
+        ) {
+            (true, true) => (0, rear),
+            (true, false) => (side, rear),
+            (false, true) => (usize::from(rear), false),
+            (false, false) => (c, false),
+        }
+    }
+
+    /// Number of independent track processes (1 to 4).
+    pub fn processes(&self) -> usize {
+        (0..self.count())
+            .map(|c| self.source(c).0 + 1)
+            .max()
+            .unwrap_or(0)
     }
 }
 
@@ -532,6 +541,19 @@ pub fn mode_pattern(full: bool, mode: HarmonicMode, out: &mut [Complex64]) {
     }
 }
 
+/// The spectral abscissa of a multi-wheel model's A with the warp
+/// invariant removed: the warp's exact zero eigenvalue (no restoring force
+/// in these states, see [`super::corners`]) is not an instability.
+pub fn stability_abscissa(wheels: &Wheels, sys: &VehicleSystem) -> Result<f64, LyapunovError> {
+    let n = sys.order();
+    let a = Mat::from_fn(n, n, |i, j| sys.a(i, j));
+    let reduced = match vehicle_warp(wheels, n) {
+        Some(h) => reduce(&a, &Mat::zeros(n, 0), &h, 4).0,
+        None => a,
+    };
+    spectral_abscissa(reduced.as_ref())
+}
+
 /// Harmonic steady-state outputs of a multi-wheel model: stability of the
 /// model with the warp invariant removed, then the direct complex solve
 /// `(jωI − A) X = B U` (regular at ω > 0 even where A has the warp's zero
@@ -543,13 +565,7 @@ pub fn harmonic_response(
     road: &HarmonicRoad,
     weighted: bool,
 ) -> Evaluation {
-    let n = sys.order();
-    let a = Mat::from_fn(n, n, |i, j| sys.a(i, j));
-    let reduced = match vehicle_warp(wheels, n) {
-        Some(h) => reduce(&a, &Mat::zeros(n, 0), &h, 4).0,
-        None => a,
-    };
-    match spectral_abscissa(reduced.as_ref()) {
+    match stability_abscissa(wheels, sys) {
         Ok(max_re) if max_re < 0.0 => {}
         Ok(_) | Err(LyapunovError::NotStable { .. }) => return Evaluation::Unstable,
         Err(e) => return Evaluation::Invalid(e.to_string()),

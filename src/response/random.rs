@@ -57,7 +57,14 @@ fn quadratic_moments(q: &[f64], p: &[f64], n: usize) -> (f64, f64) {
         return quadratic_moments_strided::<4>(q, 4, p);
     }
     let mut storage = [0.0; MAX_VEHICLE_STATES * MAX_VEHICLE_STATES];
-    let m = &mut storage[..n * n];
+    // Larger forms (the full car's band-limited ξ, 19 long) on the heap.
+    let mut heap = Vec::new();
+    let m = if n <= MAX_VEHICLE_STATES {
+        &mut storage[..n * n]
+    } else {
+        heap.resize(n * n, 0.0);
+        &mut heap[..]
+    };
     for i in 0..n {
         for j in 0..n {
             m[i * n + j] = (0..n).map(|k| q[i * n + k] * p[k * n + j]).sum();

@@ -212,19 +212,15 @@ impl ScheduleSpec {
                 ),
             ));
         }
-        if let Some(w) = study.base.vehicle().wheels() {
-            // Band-limited outputs take one coherent road track
-            // (`Vehicle::random_inputs`): right for the half car with the
-            // delay, not for independent tracks or axles.
-            if w.full || !w.road.wheelbase_delay {
-                return Err(cx.error(
-                    "schedule",
-                    format!(
-                        "band-limited schedules of model \"{}\" are not available yet (they need the multi-track cross-spectrum); use model \"half-4dof\" with road.wheelbase_delay = true, or `regenopt run` for random-road outputs",
-                        study.base.vehicle().name()
-                    ),
-                ));
-            }
+        let overriding = study.base.vehicle().setup().and_then(|s| {
+            let key = VARIABLE.strip_prefix("actuator.").expect("an actuator key");
+            s.overriding_axle(key)
+        });
+        if let Some(axle) = overriding {
+            return Err(cx.error(
+                &format!("actuator.{axle}.load_resistance"),
+                format!("[actuator.{axle}] sets load_resistance, so a schedule of {VARIABLE} (every corner) would not reach that axle: remove it from [actuator.{axle}] to schedule one R for all corners"),
+            ));
         }
         let RoadSpec::Random {
             level, speed, fit, ..

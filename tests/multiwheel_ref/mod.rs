@@ -369,6 +369,13 @@ pub struct RefRoad {
 /// of body acc, tire deflection, travel, relative velocity, force, and the
 /// mean electrical power −E[F ż] − loss E[F²].
 pub fn random_moments(car: &RefCar, road: &RefRoad, rtol: f64) -> Vec<f64> {
+    random_moments_in(car, road, rtol, [1e-10, 1e8])
+}
+
+/// [`random_moments`] of the road's power between `band[0]` and `band[1]`
+/// Hz only (a brick-wall band).
+#[allow(dead_code)] // not every test binary that includes this module uses it
+pub fn random_moments_in(car: &RefCar, road: &RefRoad, rtol: f64, band: [f64; 2]) -> Vec<f64> {
     let nc = car.corners.len();
     let g = |t: f64| -> Vec<f64> {
         let f = t.exp();
@@ -422,7 +429,7 @@ pub fn random_moments(car: &RefCar, road: &RefRoad, rtol: f64) -> Vec<f64> {
         out
     };
     check_coupling(car, road);
-    integrate(&g, (1e-10f64).ln(), (1e8f64).ln(), rtol)
+    integrate(&g, band[0].ln(), band[1].ln(), rtol)
 }
 
 /// At and above [`DELAY_COUPLING_LIMIT`] a front wheel's input moves every
