@@ -5,12 +5,15 @@
 //!
 //! `scripts/instructions.sh` runs it at two sizes and prints the difference
 //! per point, so start-up cancels. Usage: `point_loop N CASE` (CASE 0–3:
-//! white, white + Wk, w = 2.1, w = 2.1 + Wk).
-use regenopt::bench::cases;
+//! white, white + Wk, w = 2.1, w = 2.1 + Wk; 4–5: the multi-wheel cases of
+//! `wheel_cases`, full-7dof and half-4dof).
+use regenopt::bench::{cases, wheel_cases};
 use regenopt::response::{Evaluation, Evaluator};
 use std::hint::black_box;
 
 fn main() {
+    // As `regenopt run` and `bench` do: no threads inside a design point.
+    faer::set_global_parallelism(faer::Par::Seq);
     // `cargo bench` passes `--bench`; positional arguments are ours.
     let args: Vec<usize> = std::env::args()
         .skip(1)
@@ -18,7 +21,7 @@ fn main() {
         .collect();
     let n = args.first().copied().unwrap_or(1000);
     let only = args.get(1).copied();
-    for (k, case) in cases().into_iter().enumerate() {
+    for (k, case) in cases().into_iter().chain(wheel_cases()).enumerate() {
         if only.is_some_and(|o| o != k) {
             continue;
         }
