@@ -537,22 +537,24 @@ impl Design {
 
     /// The multi-wheel route (half-4dof, full-7dof): the general dense
     /// solve of the vehicle with its multi-wheel road, or the harmonic
-    /// steady state. None for the other models.
-    fn evaluate_wheels(&self, weighted: bool) -> Option<Evaluation> {
+    /// steady state, with `ev`'s options, system buffer and kept road
+    /// realisations. None for the other models.
+    fn evaluate_wheels(&self, ev: &mut Evaluator) -> Option<Evaluation> {
         let wheels = self.vehicle.wheels()?;
-        let system = self.vehicle.state_space(&self.actuator);
-        let columns = self.vehicle.columns();
+        self.vehicle
+            .state_space_into(&self.actuator, ev.system_mut());
+        let weighted = ev.options().weighted_acceleration;
         Some(match self.road {
             RoadSpec::Harmonic(h) => crate::model::wheels::harmonic_response(
                 &self.vehicle,
                 &wheels,
-                &system,
+                ev.system(),
                 &h,
                 weighted,
             ),
             RoadSpec::Random { .. } => {
                 let road = self.road.random_road().expect("random road");
-                crate::model::wheels::random_response(&wheels, &system, columns, &road, weighted)
+                ev.wheels_random_response(&wheels, &road, self.vehicle.columns())
             }
         })
     }
@@ -604,7 +606,7 @@ impl Design {
     /// [`Design::evaluate`] with a reusable per-thread [`Evaluator`]: the
     /// structured covariance kernel, allocation-free once warm.
     pub fn evaluate_with(&self, ev: &mut Evaluator) -> Evaluation {
-        if let Some(e) = self.evaluate_wheels(ev.options().weighted_acceleration) {
+        if let Some(e) = self.evaluate_wheels(ev) {
             return e;
         }
         self.vehicle
@@ -687,7 +689,7 @@ impl Design {
     /// The same outputs by the general route (one dense faer Lyapunov solve
     /// of the whole augmented system): the reference for the fast kernel.
     pub fn evaluate_reference(&self) -> Evaluation {
-        if let Some(e) = self.evaluate_wheels(true) {
+        if let Some(e) = self.evaluate_wheels(&mut Evaluator::new()) {
             return e;
         }
         let system = self.vehicle.state_space(&self.actuator);
@@ -707,7 +709,7 @@ impl Design {
     /// kernel's accuracy check fails (extreme damping); harmonic roads are
     /// solved directly and need no second route.
     pub fn evaluate_accurate(&self, options: EvalOptions) -> Evaluation {
-        if let Some(e) = self.evaluate_wheels(options.weighted_acceleration) {
+        if let Some(e) = self.evaluate_wheels(&mut Evaluator::with_options(options)) {
             return e;
         }
         let mut system = crate::model::VehicleSystem::default();

@@ -671,3 +671,57 @@ fn lyapunov_residuals_at_the_new_sizes() {
     }
     assert_eq!(sizes, [14, 22, 34, 62]);
 }
+
+/// The per-thread dense route (road realisations kept by road and wheels
+/// in the evaluator) changes no bit: one evaluator over designs whose
+/// road, wheel geometry and actuator change from point to point (more
+/// roads than it keeps, so realisations are also dropped and remade)
+/// gives every output that a fresh evaluation of each point gives, on
+/// the delayed, identical-track, fitted and deficit roads, and on the
+/// half car.
+#[test]
+fn kept_road_realisations_change_no_bit() {
+    use regenopt::response::{EvalOptions, Evaluator};
+    let mut car = loaded();
+    car.tr = car.tf;
+    let roads = [
+        iso_c(30.0, ""),
+        iso_c(25.0, "tracks = \"identical\"\nwaviness = 2.1"),
+        iso_c(20.0, "waviness = 2.3\ncutoff = 0.01\npade_order = 4"),
+        iso_c(30.0, "wheelbase_delay = false\ntracks = \"identical\""),
+    ];
+    let mut designs = Vec::new();
+    for road in &roads {
+        let base = Study::from_toml(&study_text(&car, road), "t.toml")
+            .unwrap()
+            .base;
+        for k in 0..20 {
+            let d = base
+                .with("road.speed", 20.0 + k as f64)
+                .unwrap()
+                .with("vehicle.front_distance", 1.0 + 0.01 * (k % 3) as f64)
+                .unwrap()
+                .with("actuator.front.load_resistance", 5.0 + 7.0 * k as f64)
+                .unwrap();
+            designs.push(d);
+        }
+    }
+    let half = regenopt::bench::wheel_cases()[1].design;
+    designs.extend((0..5).map(|k| half.with("road.speed", 20.0 + k as f64).unwrap()));
+    let bits = |e: &Evaluation| match e {
+        Evaluation::Stable(o) => o.values().iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        other => panic!("not stable: {other:?}"),
+    };
+    for weighted in [false, true] {
+        let options = EvalOptions {
+            weighted_acceleration: weighted,
+        };
+        let mut ev = Evaluator::with_options(options);
+        // Twice over, so that the second pass meets kept and remade keys.
+        for d in designs.iter().chain(&designs) {
+            let kept = d.evaluate_with(&mut ev);
+            let fresh = d.evaluate_with(&mut Evaluator::with_options(options));
+            assert_eq!(bits(&kept), bits(&fresh), "{d:?}");
+        }
+    }
+}

@@ -2,7 +2,8 @@
 //! `full-7dof`): the multi-wheel road realisation (per-track shaping
 //! filters, identical or independent tracks, the wheelbase delay by its
 //! Padé approximant), the warp refusal, and the general dense route
-//! (one faer Lyapunov solve of the whole augmented system).
+//! (one Lyapunov solve of the whole augmented system; [`DenseRoute`]
+//! keeps the realisation per thread across design points).
 //!
 //! Road realisation: `r' = A_R r + G_R w`, wheel velocities
 //! `u = C_u r + D_u w`, `w` unit white noise, one per independent track
@@ -21,14 +22,19 @@
 //! Where it is not stationary (a random walk), travel, tire deflection and
 //! tire load have infinite variance and the study is refused.
 
+mod dense;
+
+pub use self::dense::{augmented, random_response, Augmented, DenseRoute};
+
+use self::dense::Reduction;
 use super::axles::{Tracks, WheelRoad};
-use super::{OutputSet, Vehicle, VehicleSystem};
-use crate::covariance::lyapunov::{solve_lyapunov, spectral_abscissa, LyapunovError};
+use super::{Vehicle, VehicleSystem};
+use crate::covariance::lyapunov::{spectral_abscissa, LyapunovError};
 use crate::response::harmonic::harmonic_outputs;
-use crate::response::{evaluate_columns, state_amplitudes, Covariance, Evaluation};
+use crate::response::{state_amplitudes, Evaluation};
 use crate::road::{HarmonicMode, HarmonicRoad, RandomRoad};
 use crate::statespace::Siso;
-use crate::weighting::{wk_filter, wk_response};
+use crate::weighting::wk_response;
 use faer::Mat;
 use num_complex::Complex64;
 use std::f64::consts::PI;
@@ -143,6 +149,7 @@ fn track(road: &RandomRoad) -> Track {
 }
 
 /// The multi-wheel road realisation (see the module docs).
+#[derive(Debug)]
 pub struct Realisation {
     pub a: Mat<f64>,
     /// Noise input, states × processes.
@@ -321,198 +328,17 @@ fn vehicle_warp(wheels: &Wheels, n: usize) -> Option<Vec<f64>> {
     Some(g)
 }
 
-/// Eliminates state `k` with the invariant `h·x = 0`: `x = T x_r`,
-/// `A_r = S A T`, `G_r = S G` (`S` drops row `k`). Returns `(A_r, G_r, T)`.
-fn reduce(a: &Mat<f64>, g: &Mat<f64>, h: &[f64], k: usize) -> (Mat<f64>, Mat<f64>, Mat<f64>) {
-    let n = a.nrows();
-    let keep: Vec<usize> = (0..n).filter(|&i| i != k).collect();
-    let t = Mat::from_fn(n, n - 1, |i, j| {
-        if i == k {
-            -h[keep[j]] / h[k]
-        } else if i == keep[j] {
-            1.0
-        } else {
-            0.0
-        }
-    });
-    let at = a * &t;
-    let ar = Mat::from_fn(n - 1, n - 1, |i, j| at[(keep[i], j)]);
-    let gr = Mat::from_fn(n - 1, g.ncols(), |i, j| g[(keep[i], j)]);
-    (ar, gr, t)
-}
-
-/// The augmented system of a multi-wheel model on its road, with the warp
-/// invariant eliminated: states `[x_v, r, x_wk]` (less one), `A`, the
-/// noise input `G` (unit white noise per track process) and the map `T`
-/// back to the full states; `n` vehicle, `nr` road and `nw` Wk states.
-pub struct Augmented {
-    pub a: Mat<f64>,
-    pub g: Mat<f64>,
-    pub t: Mat<f64>,
-    pub n: usize,
-    pub nr: usize,
-    pub nw: usize,
-    wk: Option<Siso>,
-}
-
-/// Builds the [`Augmented`] system (the caller checks [`refusal`]).
-pub fn augmented(
-    wheels: &Wheels,
-    sys: &VehicleSystem,
-    road: &RandomRoad,
-    weighted: bool,
-) -> Augmented {
-    augmented_with(wheels, sys, realise(wheels, road), weighted)
-}
-
-fn augmented_with(
-    wheels: &Wheels,
-    sys: &VehicleSystem,
-    r: Realisation,
-    weighted: bool,
-) -> Augmented {
-    let (n, m) = (sys.order(), sys.inputs);
-    let nr = r.a.nrows();
-    let wk = weighted.then(wk_filter);
-    let nw = wk.as_ref().map_or(0, Siso::order);
-    let big = n + nr + nw;
-    let processes = r.g.ncols();
-    let mut a = Mat::zeros(big, big);
-    let mut g = Mat::zeros(big, processes);
-    for i in 0..n {
-        for j in 0..n {
-            a[(i, j)] = sys.a(i, j);
-        }
-        for j in 0..nr {
-            a[(i, n + j)] = (0..m).map(|c| sys.b(i, c) * r.cu[(c, j)]).sum();
-        }
-        for k in 0..processes {
-            g[(i, k)] = (0..m).map(|c| sys.b(i, c) * r.du[(c, k)]).sum();
-        }
-    }
-    for i in 0..nr {
-        for j in 0..nr {
-            a[(n + i, n + j)] = r.a[(i, j)];
-        }
-        for k in 0..processes {
-            g[(n + i, k)] = r.g[(i, k)];
-        }
-    }
-    if let Some(w) = &wk {
-        let o = n + nr;
-        let acc = sys.state_signal(0);
-        for i in 0..nw {
-            for j in 0..n {
-                a[(o + i, j)] = w.b[i] * acc[j];
-            }
-            for j in 0..nw {
-                a[(o + i, o + j)] = w.a[(i, j)];
-            }
-        }
-    }
-    let (ar, gr, t) = match vehicle_warp(wheels, n) {
-        Some(gv) => {
-            let mut h = vec![0.0; big];
-            h[..n].copy_from_slice(&gv);
-            if let Some(row) = &r.warp {
-                h[n..n + nr].copy_from_slice(row);
-            }
-            // Eliminate the front-left tire deflection.
-            reduce(&a, &g, &h, 4)
-        }
-        None => (a, g, Mat::identity(big, big)),
-    };
-    Augmented {
-        a: ar,
-        g: gr,
-        t,
-        n,
-        nr,
-        nw,
-        wk,
-    }
-}
-
-/// Stationary random-road outputs of a multi-wheel model by the general
-/// dense route. `sys` is the model's state space; refuses (Invalid) where
-/// the road cannot be evaluated ([`refusal`]).
-pub fn random_response(
-    wheels: &Wheels,
-    sys: &VehicleSystem,
-    columns: OutputSet,
-    road: &RandomRoad,
-    weighted: bool,
-) -> Evaluation {
-    // A Design refuses these roads when it is built (DesignError::Warp,
-    // ::Delay), so the per-point path does not check them again.
-    debug_assert!(warp_refusal(wheels, road).is_none() && delay_refusal(wheels, road).is_none());
-    let aug = augmented(wheels, sys, road, weighted);
-    let (n, nr, nw, t, wk) = (aug.n, aug.nr, aug.nw, &aug.t, &aug.wk);
-    let q = &aug.g * aug.g.transpose();
-    let pr = match solve_lyapunov(aug.a.as_ref(), q.as_ref()) {
-        Ok(p) => p,
-        Err(LyapunovError::NotStable { .. }) => return Evaluation::Unstable,
-        Err(e) => return Evaluation::Invalid(e.to_string()),
-    };
-    let p = t * &pr * t.transpose();
-    let mut p_vv: Vec<f64> = (0..n * n).map(|k| p[(k / n, k % n)]).collect();
-    if road.cutoff == 0.0 && !road.is_rational() {
-        let deficit = road.low_frequency_deficit();
-        if deficit != 0.0 {
-            for x in quasi_static(wheels, sys, road) {
-                for i in 0..n {
-                    for j in 0..n {
-                        p_vv[i * n + j] += x[i] * x[j] * deficit;
-                    }
-                }
-            }
-        }
-    }
-    let a_w_var = match wk {
-        Some(w) => {
-            let o = n + nr;
-            (0..nw)
-                .map(|i| {
-                    (0..nw)
-                        .map(|j| w.c[i] * p[(o + i, o + j)] * w.c[j])
-                        .sum::<f64>()
-                })
-                .sum()
-        }
-        None => f64::NAN,
-    };
-    let moments = Covariance {
-        p: &p_vv,
-        dim: n,
-        stride: sys.extended(),
-        a_w_rms: if a_w_var.is_nan() {
-            f64::NAN
-        } else {
-            a_w_var.max(0.0).sqrt()
-        },
-    };
-    evaluate_columns(sys, columns, &moments)
-}
-
-/// The vehicle's quasi-static response to a unit constant velocity of
-/// each track process: the DC response of the vehicle with its delay
-/// blocks (the Padé block holds the warp `τ u` a delay leaves at zero
-/// frequency), with the warp invariant removed. Vehicle states only.
-fn quasi_static(wheels: &Wheels, sys: &VehicleSystem, road: &RandomRoad) -> Vec<Vec<f64>> {
-    let unit = Track {
+/// A track process of unit white velocity (no filter states): the
+/// realisation of a unit constant velocity per process, whose DC response
+/// is the quasi-static term of the road fit's deficit.
+fn unit_track() -> Track {
+    Track {
         a: Mat::zeros(0, 0),
         b: Vec::new(),
         cv: Vec::new(),
         dv: 1.0,
         cd: None,
-    };
-    let r = realise_track(wheels, &unit, road.speed, true);
-    let aug = augmented_with(wheels, sys, r, false);
-    let x = faer::linalg::solvers::Solve::solve(&aug.a.partial_piv_lu(), &aug.g);
-    let full = &aug.t * &x;
-    (0..aug.g.ncols())
-        .map(|k| (0..aug.n).map(|i| -full[(i, k)]).collect())
-        .collect()
+    }
 }
 
 /// Road velocity at each wheel per unit, for a harmonic excitation in
@@ -546,7 +372,11 @@ pub fn harmonic_response(
     let n = sys.order();
     let a = Mat::from_fn(n, n, |i, j| sys.a(i, j));
     let reduced = match vehicle_warp(wheels, n) {
-        Some(h) => reduce(&a, &Mat::zeros(n, 0), &h, 4).0,
+        Some(h) => {
+            let (mut ar, mut gr) = (Mat::zeros(0, 0), Mat::zeros(0, 0));
+            Reduction::new(&h, 4).apply(a.as_ref(), Mat::zeros(n, 0).as_ref(), &mut ar, &mut gr);
+            ar
+        }
         None => a,
     };
     match spectral_abscissa(reduced.as_ref()) {

@@ -11,6 +11,7 @@ use crate::covariance::structured::{
     is_hurwitz, solve_blocks, BlockCovariance, Environment, Workspace,
 };
 use crate::linalg::solve_dense_in_place;
+use crate::model::wheels::{DenseRoute, Wheels};
 use crate::model::{quarter, OutputSet, Vehicle, VehicleSystem};
 use crate::road::{HarmonicRoad, RandomRoad};
 use crate::statespace::Siso;
@@ -351,6 +352,9 @@ pub struct Evaluator {
     system: VehicleSystem,
     /// Routh–Hurwitz work arrays of the harmonic path.
     routh: (Vec<f64>, Vec<f64>),
+    /// The multi-wheel models' dense route: road realisations by (road,
+    /// wheels) and its work arrays.
+    wheels: DenseRoute,
 }
 
 impl Evaluator {
@@ -457,6 +461,20 @@ impl Evaluator {
             .weighted_acceleration
             .then(|| wk_response(omega).norm());
         harmonic_outputs(sys, model.columns(), &x[..e], wk_gain)
+    }
+
+    /// Random-road outputs of the multi-wheel model (wheels `wheels`) in
+    /// [`Evaluator::system`] on `road` by the dense route, the road's
+    /// realisation made once per (road, wheels) and kept.
+    pub fn wheels_random_response(
+        &mut self,
+        wheels: &Wheels,
+        road: &RandomRoad,
+        columns: OutputSet,
+    ) -> Evaluation {
+        let weighted = self.options.weighted_acceleration;
+        self.wheels
+            .random_response(wheels, &self.system, columns, road, weighted)
     }
 
     /// The vehicle system buffer that the next evaluation uses.
