@@ -298,3 +298,30 @@ fn the_engine_allocates_per_sweep_and_the_csv_writer_per_512_rows() {
         );
     }
 }
+
+/// The multi-wheel models' dense route, warm (the road's realisation, the
+/// solver and the work arrays kept by the evaluator), allocates per point
+/// only what the point returns: the outputs of a model with more columns
+/// than [`regenopt::response::INLINE_COLUMNS`] live on the heap (their
+/// vector, and the one `evaluate_columns` gathers them in).
+#[test]
+fn warm_multi_wheel_points_allocate_only_their_outputs() {
+    for case in regenopt::bench::wheel_cases() {
+        let mut ev = Evaluator::with_options(case.options);
+        let mut d = case.design;
+        assert!(
+            d.evaluate_with(&mut ev).outputs().is_some(),
+            "{}",
+            case.name
+        );
+        let ((), n) = counted(|| {
+            for i in 0..50 {
+                d = d
+                    .with("actuator.load_resistance", 5.0 + i as f64 * 2.0)
+                    .unwrap();
+                assert!(d.evaluate_with(&mut ev).outputs().is_some());
+            }
+        });
+        assert!(n <= 2 * 50, "{}: {n} allocations in 50 points", case.name);
+    }
+}

@@ -177,11 +177,8 @@ pub fn build(
         sys.b[i * nc..(i + 1) * nc].copy_from_slice(&row[n..e]);
     }
     let point_acc = |px: f64, py: f64| {
-        let mut terms = vec![(1.0, &body_acc[0]), (px, &body_acc[1])];
-        if nb == 3 {
-            terms.push((py, &body_acc[2]));
-        }
-        combine(&terms)
+        let terms = [(1.0, &body_acc[0]), (px, &body_acc[1]), (py, &body_acc[2])];
+        combine(&terms[..nb])
     };
     sys.push_signal(&point_acc(seat[0], seat[1])[..e]);
     for acc in body_acc.iter().take(nb).skip(1) {
