@@ -112,7 +112,9 @@ pub fn rate(budget: Duration, mut f: impl FnMut(usize)) -> f64 {
 
 /// Design points per second on one thread: the fast kernel (varying the
 /// load resistance so nothing is cached but the road) and the general
-/// faer route as the baseline.
+/// faer route as the baseline. For the multi-wheel cases ([`wheel_cases`])
+/// both are the dense route: with the evaluator's kept road realisations,
+/// and with a fresh evaluator per point.
 pub fn single_point_rates(case: &Case, budget: Duration) -> (f64, f64) {
     let mut ev = Evaluator::with_options(case.options);
     // Through the checked setter, as a grid over R sets it.

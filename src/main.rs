@@ -463,7 +463,7 @@ fn schedule(study_path: &Path, out: &Path) -> Result<(), String> {
 
 /// Prints the benchmark table (markdown, to paste into an issue).
 fn bench(quick: bool, points: usize) -> Result<(), String> {
-    use regenopt::bench::{cases, lyapunov_rate, single_point_rates, sweep_scaling};
+    use regenopt::bench::{cases, lyapunov_rate, single_point_rates, sweep_scaling, wheel_cases};
     use std::time::Duration;
     faer::set_global_parallelism(faer::Par::Seq);
     let budget = Duration::from_millis(if quick { 300 } else { 1500 });
@@ -488,6 +488,19 @@ fn bench(quick: bool, points: usize) -> Result<(), String> {
             "| {} | {fast:.0} | {general:.0} | {:.1}x |",
             case.name,
             fast / general
+        ))?;
+    }
+    say(String::new())?;
+    // The multi-wheel dense route with the evaluator's kept realisations,
+    // against a fresh evaluator per point (everything realised again).
+    say("| multi-wheel point, 1 thread | road realisation kept, points/s | realised per point (baseline), points/s | speed-up |".into())?;
+    say("|---|---:|---:|---:|".into())?;
+    for case in wheel_cases() {
+        let (kept, fresh) = single_point_rates(&case, budget);
+        say(format!(
+            "| {} | {kept:.0} | {fresh:.0} | {:.2}x |",
+            case.name,
+            kept / fresh
         ))?;
     }
     say(String::new())?;
