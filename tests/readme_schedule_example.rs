@@ -118,3 +118,34 @@ fn readme_example_schedule_is_what_the_shipped_study_gives() {
     let capped = optimum(&class_c, wheel_hop).load_resistance();
     assert_prose(&prose, &format!("caps the wheel-hop band at {capped:.0} Ω"));
 }
+
+/// The full car's schedule table in "Half and full cars on random roads" is
+/// what `studies/full-car-highway.toml` gives (band-limited outputs with two
+/// independent tracks and the exact wheelbase delay).
+#[test]
+fn readme_full_car_schedule_is_what_the_shipped_study_gives() {
+    const FULL: &str = "studies/full-car-highway.toml";
+    let text = std::fs::read_to_string(manifest_path(FULL)).unwrap();
+    let study = Study::from_toml(&text, FULL).expect("valid study");
+    let schedule = compute_schedule(&study).expect("schedule");
+    let table = format_table(&schedule);
+    let table_rows: Vec<&str> = table.lines().map(str::trim).collect();
+    let readme = std::fs::read_to_string(manifest_path("README.md")).unwrap();
+    let from = readme
+        .find("regenopt schedule studies/full-car-highway.toml")
+        .expect("README shows the full car's schedule");
+    let block = readme[from..].split("```").next().unwrap();
+    let rows: Vec<&str> = block
+        .lines()
+        .skip(1)
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect();
+    assert_eq!(rows.len(), 2 + 5, "group, header and five bands");
+    for row in rows {
+        assert!(
+            table_rows.contains(&row),
+            "README row {row:?} is not in the table the study gives:\n{table}"
+        );
+    }
+}
