@@ -427,12 +427,6 @@ impl DenseRoute {
         road: &RandomRoad,
         weighted: bool,
     ) -> Evaluation {
-        // A Design refuses these roads when it is built (DesignError::Warp,
-        // ::Delay), so the per-point path does not check them again.
-        debug_assert!(
-            super::warp_refusal(wheels, road).is_none()
-                && super::delay_refusal(wheels, road).is_none()
-        );
         let slot = self.slot(wheels, sys, road, weighted);
         let Prepared { main, quasi, .. } = &mut self.prepared[slot];
         let ws = &mut self.ws;
@@ -472,6 +466,13 @@ impl DenseRoute {
             .iter()
             .position(|p| p.is_for(wheels, sys, road, weighted));
         kept.unwrap_or_else(|| {
+            // A Design refuses these roads when it is built
+            // (DesignError::Warp, ::Delay): checked once per realisation,
+            // not per point (the check allocates).
+            debug_assert!(
+                super::warp_refusal(wheels, road).is_none()
+                    && super::delay_refusal(wheels, road).is_none()
+            );
             if self.prepared.len() == PREPARED {
                 self.prepared.remove(0);
             }
