@@ -289,9 +289,10 @@ fn params() -> impl Strategy<Value = Params> {
         })
 }
 
-/// The property test of tests/accuracy.rs's domain, with and without
-/// skyhook: every `ok` row matches the exact moments to 1e-6 (and the
-/// closed-form power without skyhook), and few rows are withheld.
+/// The property test over the whole domain, with and without skyhook:
+/// every `ok` row matches the exact moments to 1e-6 (and the closed-form
+/// power without skyhook), every damped point is stable, and few rows are
+/// withheld.
 #[test]
 fn ok_rows_match_the_exact_moments_and_few_are_withheld() {
     let (ok, withheld) = (std::cell::Cell::new(0), std::cell::Cell::new(0));
@@ -350,14 +351,56 @@ fn ok_rows_match_the_exact_moments_and_few_are_withheld() {
         "{ok} ok, {withheld} ill_conditioned; {} rows off the exact moments by more than 1e-6",
         wrong.get()
     );
-    // With skyhook, stiff tires and heavy bodies the body acceleration is a
-    // small difference of large covariances: the kernel's cancellation
-    // check must send those rows to a route that is right.
+    // With skyhook, stiff tires and heavy bodies the kernel's solve is not
+    // backward stable: its residual check must send those rows to a route
+    // that is right.
     assert_eq!(wrong.get(), 0, "ok rows off the exact moments");
     // Before the closed-form route about a third were withheld.
     assert!(
         withheld * 50 <= ok + withheld,
         "{withheld} of {}",
         ok + withheld
+    );
+}
+
+/// Without skyhook, c2 = 0 and no coil loss, the mean power is exactly
+/// k2·q/2 whatever the damping (DESIGN.md §3.1): a cheap reference, so
+/// the domain is drawn more densely than the exact-moment test can afford.
+/// Every `ok` row has it to 1e-6, the rest are `ill_conditioned`, and at
+/// most 1 % are.
+#[test]
+fn ok_rows_without_skyhook_have_the_exact_power_over_3000_designs() {
+    let (ok, withheld) = (std::cell::Cell::new(0), std::cell::Cell::new(0));
+    let mut runner = TestRunner::new_with_rng(
+        Config {
+            cases: 3000,
+            failure_persistence: None,
+            ..Config::default()
+        },
+        TestRng::from_seed(RngAlgorithm::ChaCha, &[10; 32]),
+    );
+    let q = white_q(GQ, SPEED);
+    runner
+        .run(&params(), |p| {
+            let p = Params { csky: 0.0, ..p };
+            let exact = p.k2 * q / 2.0;
+            match evaluate(&p) {
+                Evaluation::Stable(o) => {
+                    ok.set(ok.get() + 1);
+                    let err = (o.power_mean() - exact).abs() / exact;
+                    prop_assert!(err <= 1e-6, "{p:?}: {} vs {exact}", o.power_mean());
+                    prop_assert_eq!(o.a_w_rms().is_finite(), p.wk);
+                }
+                Evaluation::IllConditioned(_) => withheld.set(withheld.get() + 1),
+                other => prop_assert!(false, "{p:?}: damped, so stable: {other:?}"),
+            }
+            Ok(())
+        })
+        .unwrap();
+    let (ok, withheld) = (ok.get(), withheld.get());
+    println!("{ok} ok, {withheld} ill_conditioned");
+    assert!(
+        withheld * 100 <= ok + withheld,
+        "{withheld} ill_conditioned"
     );
 }
