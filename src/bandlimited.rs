@@ -24,7 +24,7 @@
 //! is returned. A lightly damped resonance inside the band (ζ ≈ 0.02) needs
 //! about three doublings; well damped designs stop at level 1.
 
-use crate::covariance::lyapunov::spectral_abscissa;
+use crate::covariance::lyapunov::{spectral_abscissa, LyapunovError};
 use crate::model::{Vehicle, VehicleSystem};
 use crate::response::{evaluate_columns, Covariance, Evaluation};
 use crate::road::RandomRoad;
@@ -292,7 +292,7 @@ impl BandQuadrature {
         };
         match abscissa {
             Ok(re) if re < 0.0 => {}
-            Ok(_) => return Evaluation::Unstable,
+            Ok(_) | Err(LyapunovError::NotStable { .. }) => return Evaluation::Unstable,
             Err(e) => return Evaluation::Invalid(e.to_string()),
         }
         match self.covariance(model, vehicle) {

@@ -745,10 +745,14 @@ fn kept_road_realisations_change_no_bit() {
             .unwrap()
             .base;
         for k in 0..20 {
+            // Keys change (speed, wheelbase) every third point; between,
+            // only the actuator does, so the kept realisation is reloaded
+            // with another design's vehicle rows.
+            let key = k / 3;
             let d = base
-                .with("road.speed", 20.0 + k as f64)
+                .with("road.speed", 20.0 + key as f64)
                 .unwrap()
-                .with("vehicle.front_distance", 1.0 + 0.01 * (k % 3) as f64)
+                .with("vehicle.front_distance", 1.0 + 0.01 * (key % 3) as f64)
                 .unwrap()
                 .with("actuator.front.load_resistance", 5.0 + 7.0 * k as f64)
                 .unwrap();
@@ -766,7 +770,8 @@ fn kept_road_realisations_change_no_bit() {
             weighted_acceleration: weighted,
         };
         let mut ev = Evaluator::with_options(options);
-        // Twice over, so that the second pass meets kept and remade keys.
+        // Twice over: 4 x 7 + 5 keys, more than the 16 kept, so the second
+        // pass meets dropped and remade keys too.
         for d in designs.iter().chain(&designs) {
             let kept = d.evaluate_with(&mut ev);
             let fresh = d.evaluate_with(&mut Evaluator::with_options(options));

@@ -170,9 +170,8 @@ fn evaluate(p: &Params) -> Evaluation {
 }
 
 /// Relative differences of every reference-checked output of `o` from the
-/// exact moments.
-fn errors(o: &regenopt::response::Outputs, p: &Params) -> [f64; 6] {
-    let x = exact_moments(p, white_q(GQ, SPEED));
+/// exact moments `x` of its design ([`exact_moments`]).
+fn errors(o: &regenopt::response::Outputs, x: &[f64; 6]) -> [f64; 6] {
     let got = [
         o.a_rms().powi(2),
         o.get("tire_defl_rms").unwrap().powi(2),
@@ -216,7 +215,7 @@ fn nearly_locked_suspension_has_the_exact_power_and_moments() {
                 "R = {r}: {}",
                 o.power_mean()
             );
-            let err = errors(&o, &p);
+            let err = errors(&o, &exact_moments(&p, white_q(GQ, SPEED)));
             assert!(err.iter().all(|e| *e <= 1e-9), "R = {r}: {err:?}");
             assert_eq!(o.a_w_rms().is_finite(), wk);
         }
@@ -238,7 +237,7 @@ fn skyhook_locked_body_has_the_true_acceleration() {
         };
         // 0.899 m/s² per the issue, never 96 720.
         assert!((o.a_rms() - 0.899).abs() < 1e-3, "a_rms {}", o.a_rms());
-        let err = errors(&o, &p);
+        let err = errors(&o, &exact_moments(&p, white_q(GQ, SPEED)));
         assert!(err.iter().all(|e| *e <= 1e-9), "{err:?}");
     }
 }
@@ -310,7 +309,8 @@ fn ok_rows_match_the_exact_moments_and_few_are_withheld() {
             match evaluate(&p) {
                 Evaluation::Stable(o) => {
                     ok.set(ok.get() + 1);
-                    let err = errors(&o, &p);
+                    let x = exact_moments(&p, white_q(GQ, SPEED));
+                    let err = errors(&o, &x);
                     if err.iter().any(|e| *e > 1e-6) {
                         wrong.set(wrong.get() + 1);
                         println!("off: {p:?}: {err:?}");
@@ -318,7 +318,6 @@ fn ok_rows_match_the_exact_moments_and_few_are_withheld() {
                     // The closed form is right wherever its estimate says so.
                     let m = closed_form(&p);
                     if m.relative_error <= 1e-9 {
-                        let x = exact_moments(&p, white_q(GQ, SPEED));
                         let got = [m.accel, m.tire, m.travel, m.rel_vel, m.force, m.absorbed];
                         for k in 0..6 {
                             let tol = if k == 5 {

@@ -18,11 +18,9 @@
 //! are named, every numerator and the common denominator is a sum of
 //! positive monomials (the tables below): evaluated term by term they have
 //! a relative error of a few ε for any positive parameters, however
-//! extreme. The one signed quantity is the cross-covariance
-//! `E[w v1] = −q (c c_sky − k1 m1) Y / (2Δ)`, whose factor is a
-//! difference; its error is carried into every output it enters
-//! ([`WhiteQuarter`]'s error estimates) and a caller rejects a result whose
-//! estimate exceeds its tolerance.
+//! extreme. The signed quantities (the absorbed power, and `Y` in the Wk
+//! route) carry their own error estimates ([`WhiteQuarter`]), and a caller
+//! rejects a result whose estimate exceeds its tolerance.
 //!
 //! The Wk-weighted acceleration needs more than the covariance: with
 //! `F(s) = ∫₀^∞ R_a(τ) e^{−sτ} dτ` the causal half of the acceleration
@@ -89,21 +87,19 @@ pub struct QuarterParameters {
 pub struct WhiteQuarter {
     p: QuarterParameters,
     q: f64,
-    /// E\[z1²\], E\[z2²\], E\[w²\], E\[w v1\], E\[v1²\], E\[a²\] (a = v1'), E\[F²\] and
+    /// E\[z1²\], E\[z2²\], E\[w²\], E\[v1²\], E\[a²\] (a = v1'), E\[F²\] and
     /// E[−F w] (F = −c_e w − c_sky v1, the actuator force).
     pub travel: f64,
     pub tire: f64,
     pub rel_vel: f64,
-    pub cross: f64,
     pub body_vel: f64,
     pub accel: f64,
     pub force: f64,
     pub absorbed: f64,
-    /// Relative error estimate of the positive moments (all but `cross`
-    /// and `absorbed`).
+    /// Relative error estimate of the positive moments (all but
+    /// `absorbed`).
     pub relative_error: f64,
-    /// Absolute error estimates of `cross` and `absorbed`.
-    pub cross_error: f64,
+    /// Absolute error estimate of `absorbed`.
     pub absorbed_error: f64,
     /// `Δ`, `X`, `Y` (see the module comment), for the Wk route.
     delta: f64,
@@ -167,24 +163,17 @@ impl WhiteQuarter {
         let force = poly(FF, &va) * h / m2;
         let (absorbed, magnitude) = poly_with_magnitude(PW, &va);
         let absorbed_error = magnitude * h / m2 * (relative_error + 16.0 * f64::EPSILON);
-        // E[w v1] = −q (c c_sky − k1 m1) Y / (2Δ): the difference's rounding
-        // is relative to the larger of its terms.
-        let (cc, kk) = (c * c_sky, k1 * m1);
-        let cross = -(cc - kk) * y * h;
-        let cross_error = (cc + kk) * y * h * relative_error;
         Some(WhiteQuarter {
             p,
             q,
             travel: zz1 * h / k1,
             tire: zz2 * h,
             rel_vel: ww * h / m2,
-            cross,
             body_vel: vv * h,
             accel: aa * h / (m1 * m2),
             force,
             absorbed: absorbed * h / m2,
             relative_error,
-            cross_error,
             absorbed_error,
             delta,
             x,

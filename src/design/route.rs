@@ -154,10 +154,14 @@ impl Design {
         if let Some(limit) = self.closed_form(options) {
             return limit;
         }
-        let accurate = self.evaluate_accurate(options);
-        if let (Evaluation::Stable(a), Evaluation::Stable(f)) = (&accurate, &fast) {
-            if complete(&accurate, options) && agree(a, f) {
-                return accurate;
+        // The accurate route confirms a fast result; it cannot stand in for
+        // an unstable or withheld one, so it is not run for those.
+        if let Evaluation::Stable(f) = &fast {
+            let accurate = self.evaluate_accurate(options);
+            if let Evaluation::Stable(a) = &accurate {
+                if complete(&accurate, options) && agree(a, f) {
+                    return accurate;
+                }
             }
         }
         if !self.is_damped() {

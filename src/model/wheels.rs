@@ -24,7 +24,7 @@
 
 mod dense;
 
-pub use self::dense::{augmented, random_response, Augmented, DenseRoute};
+pub use self::dense::{augmented, Augmented, DenseRoute};
 
 use self::dense::Reduction;
 use super::axles::{Tracks, WheelRoad};
@@ -192,14 +192,12 @@ pub fn warp_refusal(wheels: &Wheels, road: &RandomRoad) -> Option<String> {
     if road.cutoff > 0.0 {
         return None;
     }
-    let (processes, map) = wheels.sources();
+    // Checked at every grid point that changes the vehicle or road: no Vec.
     let scale = warp.iter().fold(0.0f64, |m, w| m.max(w.abs()));
-    let unbalanced = (0..processes).any(|k| {
-        let sigma: f64 = map
-            .iter()
-            .zip(&warp)
-            .filter(|((p, _), _)| *p == k)
-            .map(|(_, w)| w)
+    let unbalanced = (0..wheels.processes()).any(|k| {
+        let sigma: f64 = (0..wheels.count())
+            .filter(|&c| wheels.source(c).0 == k)
+            .map(|c| warp[c])
             .sum();
         sigma.abs() > 1e-12 * scale
     });

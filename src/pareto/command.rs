@@ -3,7 +3,7 @@
 
 use super::front_csv::{read_header, FrontOptions, FrontResult};
 use super::objective::Sense;
-use super::parallel_csv::front_of_csv;
+use super::parallel_csv::front_of_file;
 use super::refine::{apply_refinements, refine_front};
 use super::selection::{Selection, SELECTION_FILE};
 use super::summary::FrontSummary;
@@ -55,7 +55,7 @@ pub fn pareto_command(
             out.display()
         ));
     }
-    let result = front_of_csv(input, &selection, &FrontOptions::default())?;
+    let result = front_of_file(input, &selection, &FrontOptions::default())?;
     let title = format!("Pareto front of {}", input.display());
     let files = write_front(&result, &selection, out, &title)?;
     let mut summary = FrontSummary::new(&result, &selection);
@@ -73,7 +73,7 @@ pub fn run_front(
     refine: Option<(&Study, usize)>,
 ) -> Result<FrontSummary, String> {
     let points = dir.join(&selection.input);
-    let mut result = front_of_csv(&points, selection, &FrontOptions::default())?;
+    let mut result = front_of_file(&points, selection, &FrontOptions::default())?;
     let mut stats = None;
     if let Some((study, k)) = refine {
         let refinements = refine_front(study, selection, &result, k);

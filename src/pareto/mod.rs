@@ -56,7 +56,7 @@ pub use self::front_csv::*;
 pub use self::limits::*;
 pub use self::nondominated::*;
 pub use self::objective::*;
-pub use self::parallel_csv::{front_of_bytes, front_of_csv, front_of_file};
+pub use self::parallel_csv::{front_of_bytes, front_of_file};
 pub use self::plot::{column_label, column_unit, front_svg};
 pub use self::refine::*;
 pub use self::selection::*;

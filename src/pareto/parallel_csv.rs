@@ -419,16 +419,6 @@ fn scan_piece(
     }
 }
 
-/// The front of the CSV file at `path` under `selection`, parsed in place
-/// in parallel ([`front_of_file`]).
-pub fn front_of_csv(
-    path: &Path,
-    selection: &Selection,
-    options: &FrontOptions,
-) -> Result<FrontResult, String> {
-    front_of_file(path, selection, options)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

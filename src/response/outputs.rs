@@ -261,7 +261,8 @@ pub fn life(a: &ActuatorSignals, force: f64, stroke: f64, distribution: Distribu
 /// load) falls below −1: `Φ(−1/ratio)` for a Gaussian, the fraction of the
 /// period with `√2·ratio·sin φ < −1` for a sinusoid.
 pub fn liftoff(ratio: f64, distribution: Distribution) -> f64 {
-    if ratio == 0.0 {
+    // No dynamic load (or a meaningless negative or NaN ratio): no lift-off.
+    if ratio.is_nan() || ratio <= 0.0 {
         return 0.0;
     }
     match distribution {

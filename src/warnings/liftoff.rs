@@ -55,7 +55,7 @@ pub fn liftoff_warning(run: &RunDir) -> Result<Option<Warning>, String> {
         let p = if is_p {
             v
         } else {
-            liftoff(v.max(0.0), Distribution::Gaussian)
+            liftoff(v, Distribution::Gaussian)
         };
         if p > LIFTOFF_THRESHOLD {
             flagged += 1;

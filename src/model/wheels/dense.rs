@@ -61,20 +61,6 @@ pub fn augmented(
     }
 }
 
-/// Stationary random-road outputs of a multi-wheel model by the general
-/// dense route (one-shot: [`DenseRoute::random_response`] on a fresh
-/// route). `sys` is the model's state space; the caller has refused the
-/// roads it cannot evaluate.
-pub fn random_response(
-    wheels: &Wheels,
-    sys: &VehicleSystem,
-    columns: OutputSet,
-    road: &RandomRoad,
-    weighted: bool,
-) -> Evaluation {
-    DenseRoute::default().random_response(wheels, sys, columns, road, weighted)
-}
-
 /// The augmented system of one realisation: the design-independent blocks
 /// (road, Wk's own dynamics, zeros) filled once, the vehicle rows
 /// rewritten per design point by [`Skeleton::load`].
