@@ -364,3 +364,65 @@ fn quadrature_reference_reproduces_closed_form() {
         assert!(e < 1e-9, "reference E[p] rel err {e:e} for {c:?}");
     }
 }
+
+/// The closed-form route itself (`response::closed_form::white_road_outputs`,
+/// the fallback for extreme damping), every output it writes — `a_w_rms`
+/// by its residues at the Wk poles, `power_rms` by its Gaussian moments —
+/// against frequency-domain quadrature of the 2-DOF response in physical
+/// coordinates (tests/support), on moderate designs where both are exact:
+/// with skyhook and coil loss too (with skyhook, Wk is declined).
+#[test]
+fn closed_form_route_matches_quadrature_in_every_output() {
+    let mut cases = sweep_cases(7, 12);
+    cases.extend([
+        Case {
+            csky: 2500.0,
+            ..base()
+        },
+        Case { rc: 0.5, ..base() },
+        Case {
+            rc: 2.0,
+            csky: 800.0,
+            cp: 300.0,
+            ..base()
+        },
+    ]);
+    for c in cases.iter().step_by(3) {
+        let d = c.design();
+        let car = d.vehicle().quarter().unwrap();
+        let road = d.road().random_road().unwrap();
+        // With skyhook the route declines Wk (a known disagreement, see
+        // src/response/closed_form.rs); its other outputs are checked.
+        let weighted = c.csky == 0.0;
+        if !weighted {
+            let declined =
+                regenopt::response::closed_form::white_road_outputs(car, d.actuator(), &road, true);
+            assert!(
+                declined.is_none(),
+                "{c:?}: Wk with skyhook must be declined"
+            );
+        }
+        let Some(Evaluation::Stable(o)) =
+            regenopt::response::closed_form::white_road_outputs(car, d.actuator(), &road, weighted)
+        else {
+            panic!("{c:?}: the closed form does not apply");
+        };
+        let reference = support::random_reference(
+            &Car::new(car, d.actuator()),
+            &RefRoad::iso(c.gq, 2.0, c.speed, 0.0),
+        );
+        let got = support::lib_values(&o);
+        for (k, name) in support::NAMES.iter().enumerate() {
+            if *name == "a_w_rms" && !weighted {
+                continue;
+            }
+            let e = rel(got[k], reference.values[k]);
+            assert!(
+                e < 1e-8,
+                "{c:?}: {name} {} vs {} ({e:e})",
+                got[k],
+                reference.values[k]
+            );
+        }
+    }
+}

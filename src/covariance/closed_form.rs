@@ -205,7 +205,7 @@ impl WhiteQuarter {
             m,
             c * (m1 + m2) + c2 * m1 + c_sky * m2,
             c * (c2 + c_sky) + c2 * c_sky + k1 * (m1 + m2) + k2 * m1,
-            c * k2 + c2 * k1 + c_sky * k2,
+            c * k2 + c2 * k1 + c_sky * (k1 + k2),
             k1 * k2,
         ];
         let horner = |coefs: &[f64]| {

@@ -29,6 +29,13 @@ pub fn white_road_outputs(
     if !(road.is_rational() && road.cutoff == 0.0) {
         return None;
     }
+    // With skyhook the Wk residue route disagrees with quadrature (0.5 % in
+    // a_w_rms on the paper's car with c_sky = 2500 N s/m, after its
+    // characteristic polynomial's c_sky k1 term was mended; the causal
+    // spectrum's numerator is suspect): declined, not written.
+    if weighted && actuator.skyhook_gain > 0.0 {
+        return None;
+    }
     let p = QuarterParameters {
         m1: car.sprung_mass,
         m2: car.unsprung_mass,
