@@ -8,6 +8,7 @@
 //! white, white + Wk, w = 2.1, w = 2.1 + Wk; 4–5: the multi-wheel cases of
 //! `wheel_cases`, full-7dof and half-4dof).
 use regenopt::bench::{cases, wheel_cases};
+use regenopt::design::Setters;
 use regenopt::response::{Evaluation, Evaluator};
 use std::hint::black_box;
 
@@ -27,11 +28,14 @@ fn main() {
         }
         let mut ev = Evaluator::with_options(case.options);
         let mut sink = 0.0;
+        // As a grid over R runs it: the checked in-place setter, then the
+        // evaluation.
+        let setters = Setters::new(["actuator.load_resistance"]);
+        let mut d = case.design;
         for i in 0..n {
-            // As a grid over R runs it: a checked copy, then the evaluation.
-            let mut a = *case.design.actuator();
-            a.load_resistance = 5.0 + (i % 1000) as f64 * 0.05;
-            let d = case.design.with_actuator(a).expect("a physical resistance");
+            setters
+                .set(&mut d, |_| 5.0 + (i % 1000) as f64 * 0.05)
+                .expect("a physical resistance");
             if let Evaluation::Stable(o) = d.evaluate_with(&mut ev) {
                 sink += o.a_rms();
             }

@@ -114,10 +114,25 @@ impl Actuator {
     /// row-major into `q` (n×n).
     pub fn power_form(&self, f: &[f64], g: &[f64], q: &mut [f64]) {
         let n = f.len();
+        if let (Ok(f), Ok(g)) = (<&[f64; 5]>::try_from(f), <&[f64; 5]>::try_from(g)) {
+            // The quarter car's ξ (once per design point): unrolled.
+            return self.power_form_fixed(f, g, q);
+        }
         let loss = self.coil_resistance / self.motor_constant.powi(2);
         for i in 0..n {
             for j in 0..n {
                 q[i * n + j] = -0.5 * (f[i] * g[j] + g[i] * f[j]) - loss * f[i] * f[j];
+            }
+        }
+    }
+
+    /// [`Actuator::power_form`] with the length known at compile time (the
+    /// same arithmetic per entry).
+    fn power_form_fixed<const N: usize>(&self, f: &[f64; N], g: &[f64; N], q: &mut [f64]) {
+        let loss = self.coil_resistance / self.motor_constant.powi(2);
+        for (i, row) in q[..N * N].chunks_exact_mut(N).enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = -0.5 * (f[i] * g[j] + g[i] * f[j]) - loss * f[i] * f[j];
             }
         }
     }

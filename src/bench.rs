@@ -3,7 +3,7 @@
 
 use crate::actuator::Actuator;
 use crate::covariance::lyapunov::{LyapunovMethod, LyapunovPath, LyapunovSolver};
-use crate::design::{Design, RoadLevel, RoadSpec};
+use crate::design::{Design, RoadLevel, RoadSpec, Setters};
 use crate::engine::sweep;
 use crate::model::half4dof::HalfCar4;
 use crate::model::quarter::QuarterCar;
@@ -117,19 +117,22 @@ pub fn rate(budget: Duration, mut f: impl FnMut(usize)) -> f64 {
 /// and with a fresh evaluator per point.
 pub fn single_point_rates(case: &Case, budget: Duration) -> (f64, f64) {
     let mut ev = Evaluator::with_options(case.options);
-    // Through the checked setter, as a grid over R sets it.
-    let vary = |d: &Design, i: usize| {
-        let actuator = Actuator {
-            load_resistance: 5.0 + (i % 1000) as f64 * 0.2,
-            ..*d.actuator()
-        };
-        d.with_actuator(actuator).expect("a positive resistance")
-    };
+    // Through the checked in-place setter, as a grid over R sets it.
+    let setters = Setters::new(["actuator.load_resistance"]);
+    let resistance = |i: usize| 5.0 + (i % 1000) as f64 * 0.2;
+    let mut d = case.design;
     let fast = rate(budget, |i| {
-        black_box(vary(&case.design, i).evaluate_with(&mut ev));
+        setters
+            .set(&mut d, |_| resistance(i))
+            .expect("a positive resistance");
+        black_box(d.evaluate_with(&mut ev));
     });
+    let mut d = case.design;
     let general = rate(budget, |i| {
-        black_box(general_evaluation(&vary(&case.design, i)));
+        setters
+            .set(&mut d, |_| resistance(i))
+            .expect("a positive resistance");
+        black_box(general_evaluation(&d));
     });
     (fast, general)
 }

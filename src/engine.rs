@@ -175,10 +175,12 @@ impl<'a> Workers<'a> {
         }
         .get_or_insert_with(|| Evaluator::with_options(self.options));
         let mut summary = SweepSummary::default();
+        // One design for the block, its axes set per point.
+        let mut design = *self.points.base();
         for (i, slot) in block.iter_mut().enumerate() {
             let index = first + i;
-            let evaluation = match self.points.design(index) {
-                Ok(design) => design.evaluate_with(ev),
+            let evaluation = match self.points.set(index, &mut design) {
+                Ok(()) => design.evaluate_with(ev),
                 Err(why) => Evaluation::Invalid(why.into_message()),
             };
             summary.count(&evaluation);

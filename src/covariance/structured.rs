@@ -298,6 +298,10 @@ pub struct BlockCovariance {
     /// for P_vv where it exceeds [`MAX_RESIDUAL`] (the quarter car's
     /// kinematic solve), else 0: within the bound it is not computed.
     pub residual: f64,
+    /// `[1, c1, c2, c3, c4]` of `det(sI − A_v)` when the solve took the
+    /// kinematic quarter car's route (written before its stability test),
+    /// else None: the route's accuracy check reads it.
+    pub characteristic: Option<[f64; 5]>,
 }
 
 /// Solves the coupled covariance blocks for one vehicle.
@@ -318,6 +322,7 @@ pub fn solve_blocks(
     if let Some(quarter) = KinematicQuarter::from_row_major(a_v) {
         return solve_blocks_kinematic(env, &quarter, a_v, b_v, c_a, ws, out);
     }
+    out.characteristic = None;
     if !is_hurwitz(a_v, n, &mut ws.poly, &mut ws.tmp) {
         return false;
     }
@@ -360,8 +365,9 @@ fn solve_blocks_kinematic(
     ws: &mut Workspace,
     out: &mut BlockCovariance,
 ) -> bool {
-    if a_v.iter().any(|v| !v.is_finite()) || !routh_hurwitz_4(&quarter.characteristic_polynomial())
-    {
+    let characteristic = quarter.characteristic_polynomial();
+    out.characteristic = Some(characteristic);
+    if a_v.iter().any(|v| !v.is_finite()) || !routh_hurwitz_4(&characteristic) {
         return false;
     }
     let b = [b_v[0], b_v[1], b_v[2], b_v[3]];

@@ -198,5 +198,16 @@ mod tests {
         assert!(setters.apply(&d, |k| [10.0, 20.0][k]).is_ok());
         assert!(setters.apply(&d, |k| [10.0, 0.0][k]).is_err());
         assert!(setters.apply(&d, |k| [-10.0, 20.0][k]).is_err());
+        // In place: set, and left as it was by a failed check.
+        let mut e = d;
+        setters.set(&mut e, |k| [10.0, 20.0][k]).unwrap();
+        assert_eq!(e, setters.apply(&d, |k| [10.0, 20.0][k]).unwrap());
+        let before = e;
+        assert!(setters.set(&mut e, |k| [12.0, 0.0][k]).is_err());
+        assert_eq!(e, before);
+        // A path given twice gets its first value back.
+        let twice = Setters::new(["actuator.load_resistance", "actuator.load_resistance"]);
+        assert!(twice.set(&mut e, |k| [13.0, -1.0][k]).is_err());
+        assert_eq!(e, before);
     }
 }

@@ -72,13 +72,49 @@ impl Setters {
         value: impl Fn(usize) -> f64,
     ) -> Result<Design, DesignError> {
         let mut d = *base;
+        self.set(&mut d, value)?;
+        Ok(d)
+    }
+
+    /// [`Setters::apply`] in place: `design` with path `k` set to
+    /// `value(k)`, checked where it changed. On an error `design` is left
+    /// as it was. A sweep keeps one design per thread and sets it per
+    /// point: a [`Design`] is a few hundred bytes, and copying it in and
+    /// out of every point cost the quarter car's hot loop about 5 % of its
+    /// instructions.
+    pub fn set(
+        &self,
+        design: &mut Design,
+        value: impl Fn(usize) -> f64,
+    ) -> Result<(), DesignError> {
+        // The previous values, to restore on a failed check (a grid has few
+        // axes; more than `KEPT` fall back to a copy of the design).
+        const KEPT: usize = 8;
+        let mut kept = [0.0; KEPT];
+        let backup = (self.accessors.len() > KEPT).then_some(*design);
         for (k, access) in self.accessors.iter().enumerate() {
-            if let Some(p) = access.and_then(|f| f(&mut d)) {
+            if let Some(p) = access.and_then(|f| f(design)) {
+                if k < KEPT {
+                    kept[k] = *p;
+                }
                 *p = value(k);
             }
         }
-        d.check(self.parts)?;
-        Ok(d)
+        let Err(why) = design.check(self.parts) else {
+            return Ok(());
+        };
+        match backup {
+            Some(d) => *design = d,
+            None => {
+                // In reverse, so that a path set twice gets its first value.
+                for (k, access) in self.accessors.iter().enumerate().rev() {
+                    if let Some(p) = access.and_then(|f| f(design)) {
+                        *p = kept[k];
+                    }
+                }
+            }
+        }
+        Err(why)
     }
 }
 

@@ -36,14 +36,12 @@ pub fn stiffness_ratio(system: &crate::model::VehicleSystem) -> f64 {
     }
 }
 
-/// `stiffness_ratio(system) <= MAX_FAST_STIFFNESS_RATIO` without roots:
-/// `|c1|⁴, c2², |c3|^{4/3}` against `T⁴ |c4|` (a few multiplications per
-/// point, the only cost the check adds to the common regime).
-fn within_fast_range(system: &crate::model::VehicleSystem) -> bool {
-    let Some(q) = crate::covariance::kinematic::KinematicQuarter::from_row_major(&system.a) else {
-        return false;
-    };
-    let [_, c1, c2, c3, c4] = q.characteristic_polynomial();
+/// `stiffness_ratio <= MAX_FAST_STIFFNESS_RATIO` without roots, from the
+/// characteristic polynomial the kernel computed: `|c1|⁴, c2², |c3|^{4/3}`
+/// against `T⁴ |c4|` (a few multiplications per point, the only cost the
+/// check adds to the common regime).
+fn within_fast_range(characteristic: [f64; 5]) -> bool {
+    let [_, c1, c2, c3, c4] = characteristic;
     let t2 = MAX_FAST_STIFFNESS_RATIO * MAX_FAST_STIFFNESS_RATIO;
     let bound = t2 * t2 * c4.abs();
     let c1sq = c1 * c1;
@@ -132,7 +130,9 @@ impl Design {
                 let plausible = !matches!(fast, Evaluation::Unstable) || !self.is_damped();
                 // The kernel's own residual check.
                 let accurate = !matches!(fast, Evaluation::IllConditioned(_));
-                if within_fast_range(ev.system())
+                if ev
+                    .characteristic_polynomial()
+                    .is_some_and(within_fast_range)
                     && complete(&fast, options)
                     && plausible
                     && accurate

@@ -156,7 +156,11 @@ impl QuarterCar {
             f,
         ];
         sys.signals.extend_from_slice(rows.as_flattened());
-        actuator.power_form(&f, &g, sys.push_power());
+        // Formed on the stack and appended: `push_power`'s zero fill was a
+        // memset call per point.
+        let mut q = [0.0; 25];
+        actuator.power_form(&f, &g, &mut q);
+        sys.push_power_form(&q);
         sys.scales.push(k2 / ((m1 + m2) * G));
         sys.actuators.push(actuator.signals(4, 3));
     }

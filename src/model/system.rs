@@ -158,6 +158,12 @@ impl VehicleSystem {
         }
     }
 
+    /// Appends the power form `q` ((n+m)² entries, row-major).
+    pub fn push_power_form(&mut self, q: &[f64]) {
+        debug_assert_eq!(q.len(), self.extended() * self.extended());
+        self.powers.extend_from_slice(q);
+    }
+
     /// Appends a power form and returns it for filling: every entry must
     /// be written (its previous contents are unspecified).
     pub fn push_power(&mut self) -> &mut [f64] {

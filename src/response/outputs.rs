@@ -13,11 +13,15 @@ use std::f64::consts::SQRT_2;
 /// car's, so that its hot loop does not allocate (larger models spill).
 pub const INLINE_COLUMNS: usize = 11;
 
-/// Whether every value is admissible for its column: all finite is the
-/// common case, checked first without reading the rules.
+/// Whether every value is admissible for its column ([`admissible`]),
+/// reading a column's rule only for a value that is not finite.
 fn all_admissible(columns: OutputSet, values: &[f64]) -> bool {
-    values.iter().fold(true, |ok, v| ok & v.is_finite())
-        || columns.iter().zip(values).all(|(c, v)| admissible(c, *v))
+    // The rule is read only for a value that is not finite (an uncomputed
+    // a_w_rms is NaN on every unweighted point).
+    columns
+        .iter()
+        .zip(values)
+        .all(|(c, v)| v.is_finite() || admissible(c, *v))
 }
 
 /// Stationary outputs of a stable design point: one value per column of

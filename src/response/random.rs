@@ -259,7 +259,14 @@ pub fn outputs_from_covariance(
 /// the hot loop about a fifth of its time.
 pub fn quarter_columns(sys: &VehicleSystem, m: &Covariance) -> Evaluation {
     let signal = |s: usize| m.rms(sys.signal(s));
-    let rms = [signal(0), signal(1), signal(2), signal(3), signal(4)];
+    // Tire deflection and travel are the states z2 and z1 in both of the
+    // quarter car's state choices: their rows are unit vectors, and the
+    // quadratic form of a unit row is the diagonal entry bit for bit (the
+    // other terms are exact zeros), so it is read directly.
+    debug_assert_eq!(sys.signal(1)[..4], [0.0, 1.0, 0.0, 0.0]);
+    debug_assert_eq!(sys.signal(2)[..4], [1.0, 0.0, 0.0, 0.0]);
+    let diagonal = |k: usize| m.p[k * 4 + k].max(0.0).sqrt();
+    let rms = [signal(0), diagonal(1), diagonal(0), signal(3), signal(4)];
     let (mean, mean_sq) = m.power(sys.power(0));
     let ratio = rms[1] * sys.scales[0];
     let a = &sys.actuators[0];
@@ -387,6 +394,7 @@ impl Evaluator {
     /// [`Evaluator::system`] (filled by the model's `state_space_into`) on
     /// `road`.
     pub fn random_response(&mut self, road: &RandomRoad, columns: OutputSet) -> Evaluation {
+        self.cov.characteristic = None;
         let weighted = self.options.weighted_acceleration;
         let cached = self
             .envs
@@ -433,6 +441,13 @@ impl Evaluator {
             ));
         }
         outputs_from_covariance(sys, columns, &self.cov.p_vv, self.cov.a_w_var, *deficit)
+    }
+
+    /// `[1, c1, c2, c3, c4]` of `det(sI − A)` for the quarter car the last
+    /// [`Evaluator::random_response`] solved by the kinematic kernel (None
+    /// for another route or an early refusal).
+    pub fn characteristic_polynomial(&self) -> Option<[f64; 5]> {
+        self.cov.characteristic
     }
 
     /// Harmonic steady-state outputs of the vehicle in [`Evaluator::system`]

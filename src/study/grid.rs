@@ -65,6 +65,19 @@ impl<'a> GridPoints<'a> {
     pub fn design(&self, index: usize) -> Result<Design, DesignError> {
         self.setters.apply(self.base, |k| self.value(index, k))
     }
+
+    /// The design the grid's points vary: every point is it with the axes
+    /// set ([`GridPoints::set`]).
+    pub fn base(&self) -> &Design {
+        self.base
+    }
+
+    /// [`GridPoints::design`] in place: sets the axes of `design` (the base
+    /// design or an earlier point of this grid) to grid point `index`,
+    /// checked; on an error `design` is left as it was.
+    pub fn set(&self, index: usize, design: &mut Design) -> Result<(), DesignError> {
+        self.setters.set(design, |k| self.value(index, k))
+    }
 }
 
 pub(super) fn grid(
