@@ -35,7 +35,7 @@ pub(crate) fn minimize_1d(
     hi: f64,
 ) -> Result<f64, String> {
     let solver = BrentOpt::new(lo, hi).set_tolerance(f64::EPSILON.sqrt(), 1e-10);
-    run_scalar(Cost1(f), solver, "Brent minimiser")
+    run_scalar(Cost1(f), solver, "Brent minimiser", Pick::Best)
 }
 
 /// Brent's root finder (argmin) on `[lo, hi]` (a sign change), to 1e-12.
@@ -44,11 +44,30 @@ pub(crate) fn root_1d(
     lo: f64,
     hi: f64,
 ) -> Result<f64, String> {
-    run_scalar(Cost1(f), BrentRoot::new(lo, hi, 1e-12), "Brent root finder")
+    // The last iterate, not the best: argmin ranks a root finder's iterates
+    // by |f|, and where f is flat and tiny on one side of the sign change
+    // (a constraint another variable holds at its limit, slack ~1e-15 for
+    // a whole range) an early iterate on that plateau has the smallest
+    // |f| while lying far from the crossing the bracket converged to.
+    run_scalar(
+        Cost1(f),
+        BrentRoot::new(lo, hi, 1e-12),
+        "Brent root finder",
+        Pick::Last,
+    )
 }
 
-/// Runs a scalar argmin solver for at most 500 iterations; its best point.
-fn run_scalar<C, S>(cost: C, solver: S, what: &str) -> Result<f64, String>
+/// Which point of an argmin run is the answer.
+enum Pick {
+    /// The lowest cost seen (a minimiser's).
+    Best,
+    /// The final iterate (a root finder's converged bracket end).
+    Last,
+}
+
+/// Runs a scalar argmin solver for at most 500 iterations; its best or
+/// final point.
+fn run_scalar<C, S>(cost: C, solver: S, what: &str, pick: Pick) -> Result<f64, String>
 where
     C: CostFunction<Param = f64, Output = f64>,
     S: Solver<C, IterState<f64, (), (), (), (), f64>>,
@@ -57,10 +76,13 @@ where
         .configure(|s| s.max_iters(500))
         .run()
         .map_err(|e| e.to_string())?;
-    res.state()
-        .get_best_param()
-        .copied()
-        .ok_or_else(|| format!("{what} returned no point"))
+    let state = res.state();
+    match pick {
+        Pick::Best => state.get_best_param(),
+        Pick::Last => state.get_param(),
+    }
+    .copied()
+    .ok_or_else(|| format!("{what} returned no point"))
 }
 
 /// The best point Nelder–Mead found and why it stopped.

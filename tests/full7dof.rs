@@ -4,66 +4,15 @@
 //! cross-spectral matrix with the exact wheelbase delay, the decoupling
 //! limit, the power identity and the warp refusals.
 
+mod full_car;
 mod multiwheel_ref;
 
+use full_car::{iso_c, paper, study_text, Car};
 use multiwheel_ref::{random_moments, random_moments_in, RefCar, RefCorner, RefRoad};
 use num_complex::Complex64 as C;
 use regenopt::response::Evaluation;
 use regenopt::study::Study;
 use std::f64::consts::PI;
-
-/// A full-car design as study-file values.
-#[derive(Clone, Debug)]
-struct Car {
-    m: f64,
-    ip: f64,
-    ir: f64,
-    a: f64,
-    b: f64,
-    tf: f64,
-    tr: f64,
-    mwf: f64,
-    mwr: f64,
-    ksf: f64,
-    ksr: f64,
-    ktf: f64,
-    ktr: f64,
-    ct: f64,
-    cpf: f64,
-    cpr: f64,
-    arbf: f64,
-    arbr: f64,
-    /// (k_a, r_c, R, c_sky) front and rear.
-    front: [f64; 4],
-    rear: [f64; 4],
-    seat: [f64; 2],
-}
-
-fn paper() -> Car {
-    Car {
-        m: 1120.0,
-        ip: 1720.0,
-        ir: 450.0,
-        a: 1.056,
-        b: 1.584,
-        tf: 1.49,
-        tr: 1.48,
-        mwf: 30.0,
-        mwr: 28.0,
-        ksf: 16000.0,
-        ksr: 20000.0,
-        ktf: 128000.0,
-        ktr: 128000.0,
-        ct: 0.0,
-        cpf: 0.0,
-        cpr: 0.0,
-        arbf: 0.0,
-        arbr: 0.0,
-        front: [209.6, 0.0, 35.0, 0.0],
-        rear: [209.6, 0.0, 35.0, 0.0],
-        seat: [0.0, 0.0],
-    }
-}
 
 /// A car with every feature on: anti-roll bars, skyhook, coil
 /// resistance, tire and passive damping, an off-centre seat.
@@ -79,69 +28,6 @@ fn loaded() -> Car {
         seat: [0.3, 0.35],
         ..paper()
     }
-}
-
-fn study_text(car: &Car, road: &str) -> String {
-    let [kaf, rcf, rf, skf] = car.front;
-    let [kar, rcr, rr, skr] = car.rear;
-    format!(
-        r#"name = "t"
-[vehicle]
-model = "full-7dof"
-body_mass = {}
-pitch_inertia = {}
-roll_inertia = {}
-front_distance = {}
-rear_distance = {}
-front_track = {}
-rear_track = {}
-front_unsprung_mass = {}
-rear_unsprung_mass = {}
-front_suspension_stiffness = {}
-rear_suspension_stiffness = {}
-front_tire_stiffness = {}
-rear_tire_stiffness = {}
-tire_damping = {}
-front_passive_damping = {}
-rear_passive_damping = {}
-front_antiroll_stiffness = {}
-rear_antiroll_stiffness = {}
-[actuator]
-motor_constant = {kaf:?}
-coil_resistance = {rcf:?}
-load_resistance = {rf:?}
-skyhook_gain = {skf:?}
-[actuator.rear]
-motor_constant = {kar:?}
-coil_resistance = {rcr:?}
-load_resistance = {rr:?}
-skyhook_gain = {skr:?}
-[outputs]
-seat = [{:?}, {:?}]
-[road]
-{road}
-"#,
-        car.m,
-        car.ip,
-        car.ir,
-        car.a,
-        car.b,
-        car.tf,
-        car.tr,
-        car.mwf,
-        car.mwr,
-        car.ksf,
-        car.ksr,
-        car.ktf,
-        car.ktr,
-        car.ct,
-        car.cpf,
-        car.cpr,
-        car.arbf,
-        car.arbr,
-        car.seat[0],
-        car.seat[1],
-    )
 }
 
 fn evaluate(car: &Car, road: &str) -> regenopt::response::Outputs {
@@ -319,10 +205,6 @@ fn worst(pairs: &[(String, f64, f64)]) -> (f64, String) {
             ((g - w).abs() / scale, n.clone())
         })
         .fold((0.0, String::new()), |a, b| if b.0 > a.0 { b } else { a })
-}
-
-fn iso_c(speed: f64, extra: &str) -> String {
-    format!("kind = \"iso8608\"\nclass = \"C\"\nspeed = {speed:?}\n{extra}")
 }
 
 /// The reference road for the paper's class C road on `car`: processes

@@ -148,4 +148,46 @@ fn readme_full_car_schedule_is_what_the_shipped_study_gives() {
             "README row {row:?} is not in the table the study gives:\n{table}"
         );
     }
+    // The prose's comparison with one R for all corners: the same study
+    // with the single scheduled variable.
+    let total = |s: &Schedule| -> f64 {
+        s.groups[0]
+            .rows
+            .iter()
+            .map(|r| {
+                r.refined
+                    .as_ref()
+                    .unwrap()
+                    .outputs
+                    .get("power_mean")
+                    .unwrap()
+            })
+            .sum()
+    };
+    let single = text
+        .lines()
+        .filter(|l| !l.starts_with("also = "))
+        .map(|l| {
+            if l.starts_with("variable = ") {
+                "variable = \"actuator.load_resistance\""
+            } else {
+                l
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let single = schedule_of(&single);
+    let prose = readme[from..]
+        .split("## ")
+        .next()
+        .unwrap()
+        .replace('\n', " ");
+    assert_prose(
+        &prose,
+        &format!(
+            "harvests {:.0} W against {:.0} W for one R on all four corners",
+            total(&schedule),
+            total(&single)
+        ),
+    );
 }

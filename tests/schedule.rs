@@ -389,7 +389,7 @@ fn band_limited_covariances_add_over_adjacent_bands() {
 /// the scan's step.
 fn dense_scan(p: &BandProblem<'_>, spec: &ScheduleSpec, c_sky: f64) -> (f64, f64, f64) {
     let n = 10_001;
-    let [lo, hi] = spec.search;
+    let [lo, hi] = spec.variable.search;
     let step = (hi - lo) / (n - 1) as f64;
     let sign = spec.goal.sign();
     let best = (0..n)
@@ -411,12 +411,9 @@ fn check_against_scan(schedule: &str, band: usize, expect: &str) {
     let p = spec.band_problem(0, 0, band).unwrap();
     let outcome = p.optimise().unwrap();
     let o = optimum(&outcome);
-    let (x_scan, phi_scan, step) = dense_scan(&p, &spec, o.skyhook_gain);
+    let (x_scan, phi_scan, step) = dense_scan(&p, &spec, o.other);
     let r = o.load_resistance();
-    assert!(
-        p.is_feasible(r, o.skyhook_gain).unwrap(),
-        "optimum infeasible"
-    );
+    assert!(p.is_feasible(r, o.other).unwrap(), "optimum infeasible");
     let phi = spec.goal.sign() * o.objective;
     println!(
         "{expect}: band {:?}: x* = {:.6} (R = {:.4}), scan {:.6}, step {:.1e}; objective {} vs scan {}",
@@ -436,7 +433,8 @@ fn check_against_scan(schedule: &str, band: usize, expect: &str) {
         "interior" => assert!(o.ln_r > o.interval[0] + 1e-3 && o.ln_r < o.interval[1] - 1e-3),
         "constraint" => assert!(limits.contains("Constraints"), "{limits}"),
         "bound" => assert!(
-            (o.ln_r - spec.search[1]).abs() < 1e-9 || (o.ln_r - spec.search[0]).abs() < 1e-9
+            (o.ln_r - spec.variable.search[1]).abs() < 1e-9
+                || (o.ln_r - spec.variable.search[0]).abs() < 1e-9
         ),
         _ => unreachable!(),
     }
@@ -476,11 +474,11 @@ fn skyhook_optimum_is_feasible_and_beats_a_grid() {
     let p = spec.band_problem(0, 0, 0).unwrap();
     let outcome = p.optimise().unwrap();
     let o = optimum(&outcome);
-    assert!(p.is_feasible(o.load_resistance(), o.skyhook_gain).unwrap());
-    assert!((0.0..=3000.0).contains(&o.skyhook_gain));
+    assert!(p.is_feasible(o.load_resistance(), o.other).unwrap());
+    assert!((0.0..=3000.0).contains(&o.other));
     // A 41 × 31 grid over (ln R, c_sky): the optimum is at least as good
     // as its best feasible point.
-    let [lo, hi] = spec.search;
+    let [lo, hi] = spec.variable.search;
     let best = (0..41 * 31)
         .into_par_iter()
         .filter_map(|k| {
@@ -494,7 +492,7 @@ fn skyhook_optimum_is_feasible_and_beats_a_grid() {
     println!(
         "skyhook: R* = {:.3} ohm, c_sky* = {:.1} N s/m, power {:.6} W (grid best {best:.6}; without skyhook {:.6})",
         o.load_resistance(),
-        o.skyhook_gain,
+        o.other,
         o.objective,
         optimum(&spec_of(SMOOTH_HIGHWAY).band_problem(0, 0, 0).unwrap().optimise().unwrap()).objective
     );
@@ -1013,7 +1011,7 @@ fn bad_keys_and_values_are_clear_errors() {
     );
     // R_min = 0: searched from 1e-3 r_c when the coil has resistance.
     let spec = spec_of(&s("bounds = [0.0, 500.0]\nmaximize = \"power_mean\""));
-    assert!((spec.search[0] - (3e-3f64).ln()).abs() < 1e-12);
+    assert!((spec.variable.search[0] - (3e-3f64).ln()).abs() < 1e-12);
     let text = BASE.replace("coil_resistance = 3.0", "coil_resistance = 0.0");
     let full =
         format!("{text}\n[schedule]\n{bands}\nbounds = [0.0, 500.0]\nmaximize = \"power_mean\"\n");

@@ -1,16 +1,23 @@
 //! One band: its feasible interval in ln R and its optimum.
 
-use super::spec::{
-    sig, RoadCase, ScheduleSpec, CURVATURE_STEP, SCAN_2D, SCAN_POINTS, SKYHOOK, VARIABLE,
-};
+use super::spec::{sig, RoadCase, ScheduleSpec, CURVATURE_STEP, SCAN_2D, SCAN_POINTS, SKYHOOK};
+use super::variables::{Also, Axis};
 
-use crate::actuator::Actuator;
 use crate::bandlimited::BandQuadrature;
-use crate::design::{Design, DesignError};
+use crate::design::{Design, DesignError, Setters};
 use crate::optim::{self, axis_simplex};
 use crate::response::{Evaluation, Outputs};
 
-/// Iteration cap of the two-variable (R, c_sky) Nelder-Mead searches.
+/// Normalised constraint slack the other axle's slice of a per-axle
+/// schedule tolerates ([`BandProblem::swapped`]): the scheduled axle's
+/// refined R often sits on a constraint both axles share (the worst
+/// corner's tire load) to within its last bit, so without a tolerance the
+/// slice's feasibility would flip with rounding from one R to the next.
+/// 1e-9 of the constraint's size is far below any engineering margin.
+pub const SHARED_SLACK_TOLERANCE: f64 = 1e-9;
+
+/// Iteration cap of the two-variable (R, c_sky or R_rear) Nelder-Mead
+/// searches.
 const NELDER_MEAD_ITERATIONS: u64 = 1000;
 
 /// What ends a band's feasible interval on one side.
@@ -28,12 +35,13 @@ pub enum Limit {
 pub struct BandOptimum {
     /// `x*_b = ln R*_b`.
     pub ln_r: f64,
-    /// `R*_b`, ohm ([`ScheduleSpec::resistance`] of `ln_r`).
+    /// `R*_b`, ohm ([`Axis::value`] of `ln_r`).
     pub resistance: f64,
-    /// `c_sky` of the band (its optimum when it is a decision variable,
-    /// otherwise the base design's), N s/m.
-    pub skyhook_gain: f64,
-    /// Feasible interval `[a_b, b_b]` in `ln R` at that `c_sky`.
+    /// The second variable ([`ScheduleSpec::second_path`]) of the band:
+    /// `c_sky` (N s/m; its optimum when it is a decision variable,
+    /// otherwise the base design's) or the other axle's R (ohm).
+    pub other: f64,
+    /// Feasible interval `[a_b, b_b]` in `ln R` at that second value.
     pub interval: [f64; 2],
     /// What ends the interval below and above.
     pub limits: [Limit; 2],
@@ -99,11 +107,20 @@ fn normalised_margin(s: &Sample, scales: &[f64]) -> f64 {
 }
 
 /// One band of one (speed, road): the band-limited evaluator, the baseline
-/// design's band-limited outputs, and the goal and constraints.
+/// design's band-limited outputs, and the goal and constraints; its
+/// one-dimensional slices run over `axis` with the second variable fixed.
 #[derive(Debug, Clone)]
 pub struct BandProblem<'a> {
     spec: &'a ScheduleSpec,
     design: Design,
+    /// The R the slices vary.
+    axis: Axis,
+    /// `[axis.path, the second variable's path]`.
+    paths: [&'static str; 2],
+    setters: Setters,
+    /// Normalised slack a slice still counts as feasible (0, or
+    /// [`SHARED_SLACK_TOLERANCE`] on the other axle's slice).
+    tolerance: f64,
     quad: BandQuadrature,
     baseline: Option<Outputs>,
     /// Speed, m/s.
@@ -145,9 +162,14 @@ impl<'a> BandProblem<'a> {
                 }
             }
         };
+        let paths = [spec.variable.path, spec.second_path()];
         Ok(BandProblem {
             spec,
             design,
+            axis: spec.variable.clone(),
+            paths,
+            setters: Setters::new(paths),
+            tolerance: 0.0,
             quad,
             baseline,
             speed,
@@ -155,18 +177,47 @@ impl<'a> BandProblem<'a> {
         })
     }
 
-    /// The design at `R` (ohm) and `c_sky` (N s/m).
-    pub fn design(&self, r: f64, c_sky: f64) -> Result<Design, DesignError> {
-        self.design.with_actuator(Actuator {
-            load_resistance: r,
-            skyhook_gain: c_sky,
-            ..*self.design.actuator()
-        })
+    /// The design at `R` (ohm, the slice variable) and the second
+    /// variable's value (`c_sky` in N s/m, or the other axle's R in ohm).
+    pub fn design(&self, r: f64, other: f64) -> Result<Design, DesignError> {
+        self.setters.apply(&self.design, |k| [r, other][k])
     }
 
     /// The base `c_sky` (used when it is not a decision variable).
     pub fn base_skyhook(&self) -> f64 {
         self.design.actuator().skyhook_gain
+    }
+
+    /// The same band sliced along the other axle's R (`also` a
+    /// resistance), with this problem's R as the second variable; None
+    /// for any other `also`.
+    pub fn swapped(&self) -> Option<BandProblem<'a>> {
+        let Some(Also::Resistance(axis)) = &self.spec.also else {
+            return None;
+        };
+        let paths = [axis.path, self.paths[0]];
+        Some(BandProblem {
+            axis: axis.clone(),
+            paths,
+            setters: Setters::new(paths),
+            tolerance: SHARED_SLACK_TOLERANCE,
+            ..self.clone()
+        })
+    }
+
+    /// The R the slices vary.
+    pub fn axis(&self) -> &Axis {
+        &self.axis
+    }
+
+    /// " at <second variable> = <value>" for messages (empty for the base
+    /// `c_sky` of 0 when it is not a decision variable).
+    fn at_other(&self, other: f64) -> String {
+        match self.paths[1] {
+            SKYHOOK if self.spec.also.is_none() && other == 0.0 => String::new(),
+            SKYHOOK => format!(" at c_sky = {} N s/m", sig(other)),
+            path => format!(" at {path} = {} ohm", sig(other)),
+        }
     }
 
     /// The baseline design's band-limited outputs, if there is a baseline.
@@ -189,10 +240,10 @@ impl<'a> BandProblem<'a> {
 
     fn lookup<'o>(&'o self, o: &'o Outputs, r: f64, c_sky: f64) -> Lookup<'o> {
         Box::new(move |name: &str| {
-            if name == VARIABLE {
+            if name == self.paths[0] {
                 return Some(r);
             }
-            if name == SKYHOOK {
+            if name == self.paths[1] {
                 return Some(c_sky);
             }
             match name.strip_prefix("baseline.") {
@@ -224,7 +275,7 @@ impl<'a> BandProblem<'a> {
     }
 
     fn sample(&self, x: f64, c_sky: f64) -> Result<Sample, String> {
-        let r = self.spec.resistance(x);
+        let r = self.axis.value(x);
         let o = self.outputs(r, c_sky)?;
         let look = self.lookup(&o, r, c_sky);
         let phi = self.spec.goal.sign() * self.spec.goal.expr.eval(&look);
@@ -254,15 +305,24 @@ impl<'a> BandProblem<'a> {
 
     /// Optimises the band: its feasible interval, optimum and curvature.
     pub fn optimise(&self) -> Result<BandOutcome, String> {
-        match self.spec.skyhook {
+        match &self.spec.also {
             None => self.slice(self.base_skyhook()),
-            Some(bounds) => self.optimise_with_skyhook(bounds),
+            Some(Also::Skyhook([lo, hi])) => {
+                let span = hi - lo;
+                self.optimise_jointly(|y| lo + span * y, &format!("c_sky in [{lo}, {hi}] N s/m"))
+            }
+            Some(Also::Resistance(a)) => {
+                let [lo, hi] = a.search;
+                let range = format!("{} in [{}, {}] ohm", a.path, a.bounds[0], a.bounds[1]);
+                self.optimise_jointly(|y| a.value(lo + (hi - lo) * y), &range)
+            }
         }
     }
 
-    /// The optimum over `R` alone at fixed `c_sky`.
+    /// The optimum over `R` alone at a fixed second variable (`c_sky`, or
+    /// the other axle's R).
     pub fn slice(&self, c_sky: f64) -> Result<BandOutcome, String> {
-        let [x_lo, x_hi] = self.spec.search;
+        let [x_lo, x_hi] = self.axis.search;
         let xs = crate::study::linspace(x_lo, x_hi, SCAN_POINTS, false);
         let samples = xs
             .iter()
@@ -270,7 +330,7 @@ impl<'a> BandProblem<'a> {
             .collect::<Result<Vec<Sample>, String>>()?;
         let m = self.spec.constraints.len();
         let scales = constraint_scales(m, samples.iter());
-        let margin = |s: &Sample| normalised_margin(s, &scales);
+        let margin = |s: &Sample| normalised_margin(s, &scales) + self.tolerance;
         let g = |x: f64| -> Result<f64, String> { Ok(margin(&self.sample(x, c_sky)?)) };
         let flags: Vec<bool> = samples.iter().map(|s| margin(s) >= 0.0).collect();
 
@@ -352,8 +412,8 @@ impl<'a> BandProblem<'a> {
         let (curvature_raw, curvature) = self.curvature(x_opt, phi_opt, c_sky)?;
         Ok(BandOutcome::Feasible(BandOptimum {
             ln_r: x_opt,
-            resistance: self.spec.resistance(x_opt),
-            skyhook_gain: c_sky,
+            resistance: self.axis.value(x_opt),
+            other: c_sky,
             interval: [a, b],
             limits: [limit_lo, limit_hi],
             objective: self.spec.goal.sign() * phi_opt,
@@ -395,7 +455,7 @@ impl<'a> BandProblem<'a> {
 
     /// Why no scanned value was feasible.
     fn infeasibility(&self, samples: &[Sample], scales: &[f64], c_sky: f64) -> String {
-        let [lo, hi] = self.spec.bounds;
+        let [lo, hi] = self.axis.bounds;
         let mut never = Vec::new();
         for (i, c) in self.spec.constraints.iter().enumerate() {
             let best = samples
@@ -412,11 +472,7 @@ impl<'a> BandProblem<'a> {
                 ));
             }
         }
-        let sky = if self.spec.skyhook.is_some() || c_sky != 0.0 {
-            format!(" at c_sky = {} N s/m", sig(c_sky))
-        } else {
-            String::new()
-        };
+        let sky = self.at_other(c_sky);
         if never.is_empty() {
             format!("the constraints cannot all hold at one R in [{lo}, {hi}] ohm{sky}")
         } else {
@@ -443,14 +499,19 @@ impl<'a> BandProblem<'a> {
         Ok((raw, floored))
     }
 
-    /// `(R, c_sky)`: Nelder–Mead on a penalised objective from the best
-    /// feasible point of a grid, then the exact `R` slice at the `c_sky`
-    /// found (and at the grid's best `c_sky`; the better is kept).
-    fn optimise_with_skyhook(&self, c_bounds: [f64; 2]) -> Result<BandOutcome, String> {
-        let [x_lo, x_hi] = self.spec.search;
+    /// `(R, second variable)`: Nelder–Mead on a penalised objective from
+    /// the best feasible point of a grid, then the exact `R` slice at the
+    /// second value found (and at the grid's best; the better is kept).
+    /// `value` maps `y ∈ [0, 1]` to the second variable (linear for `c_sky`,
+    /// in `ln R` for a resistance); `range` describes its bounds.
+    fn optimise_jointly(
+        &self,
+        value: impl Fn(f64) -> f64,
+        range: &str,
+    ) -> Result<BandOutcome, String> {
+        let [x_lo, x_hi] = self.axis.search;
         let [nx, ny] = SCAN_2D;
-        let c_span = c_bounds[1] - c_bounds[0];
-        let to_c = |y: f64| c_bounds[0] + c_span * y.clamp(0.0, 1.0);
+        let to_c = |y: f64| value(y.clamp(0.0, 1.0));
         let mut grid = Vec::with_capacity(nx * ny);
         for &x in &crate::study::linspace(x_lo, x_hi, nx, false) {
             for &y in &crate::study::linspace(0.0, 1.0, ny, false) {
@@ -494,10 +555,7 @@ impl<'a> BandProblem<'a> {
                         &scales,
                         to_c(y),
                     );
-                    why = why.replace(
-                        &format!(" at c_sky = {} N s/m", sig(to_c(y))),
-                        &format!(" and c_sky in [{}, {}] N s/m", c_bounds[0], c_bounds[1]),
-                    );
+                    why = why.replace(&self.at_other(to_c(y)), &format!(" and {range}"));
                     return Ok(BandOutcome::Infeasible(why));
                 }
                 (y, x, s.phi)
@@ -537,8 +595,8 @@ impl<'a> BandProblem<'a> {
         match best {
             Some(o) => Ok(BandOutcome::Feasible(o)),
             None => Ok(BandOutcome::Infeasible(format!(
-                "no feasible R at the c_sky found ({} N s/m)",
-                sig(to_c(p[1]))
+                "no feasible R{} (the joint search's optimum)",
+                self.at_other(to_c(p[1]))
             ))),
         }
     }

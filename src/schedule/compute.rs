@@ -3,6 +3,7 @@
 
 use super::band::{BandOptimum, BandOutcome, BandProblem, Limit};
 use super::spec::{context, ScheduleError, ScheduleSpec, BINDING_TOLERANCE};
+use super::variables::Also;
 
 use super::qp::RefineProblem;
 
@@ -15,15 +16,29 @@ use rayon::prelude::*;
 pub struct RefinedBand {
     /// Refined `R`, ohm.
     pub load_resistance: f64,
-    /// `c_e = n k_a² / (r_c + R)` at the refined `R`, N s/m.
+    /// `c_e = n k_a² / (r_c + R)` at the refined `R` (of the scheduled
+    /// variable's actuator), N s/m.
     pub electrical_damping: f64,
-    /// `c_sky`, N s/m.
-    pub skyhook_gain: f64,
+    /// The second variable ([`ScheduleSpec::second_path`]): `c_sky` (N s/m)
+    /// or the other axle's refined R (ohm).
+    pub other: f64,
+    /// With the other axle's R as `also`: its slice at the refined R of
+    /// the scheduled axle (interval, optimum, curvature) and its `c_e`.
+    pub other_axle: Option<OtherAxle>,
     /// Band-limited outputs at the refined value.
     pub outputs: Outputs,
     /// What is active at the refined value: constraint texts, "bounds",
     /// "rate limit" (empty: nothing).
     pub binding: Vec<String>,
+}
+
+/// The other axle of a per-axle schedule, in one band.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OtherAxle {
+    /// Its R's slice at the scheduled axle's refined R.
+    pub slice: BandOptimum,
+    /// `c_e` at its refined R, N s/m.
+    pub electrical_damping: f64,
 }
 
 /// One row of `schedule.csv`.
@@ -122,26 +137,23 @@ fn refine_group(
             BandOutcome::Infeasible(_) => None,
         })
         .collect();
-    let qp = RefineProblem {
-        target: feasible.iter().map(|(_, o)| o.ln_r).collect(),
-        curvature: feasible.iter().map(|(_, o)| o.curvature).collect(),
-        lower: feasible.iter().map(|(_, o)| o.interval[0]).collect(),
-        upper: feasible.iter().map(|(_, o)| o.interval[1]).collect(),
-        smoothing: spec.smoothing,
-        max_step: spec.max_step,
-        spacing: feasible
-            .windows(2)
-            .map(|w| (w[1].0 - w[0].0) as f64)
-            .collect(),
+    let fail = |problem: &BandProblem<'_>, reason: String| ScheduleError::Evaluation {
+        context: format!(
+            "{}, band [{}, {}] Hz",
+            context(speed, &road),
+            problem.band[0],
+            problem.band[1]
+        ),
+        reason,
     };
-    let refined = qp.solve().map_err(|message| ScheduleError::Refinement {
+    let chain = refine_chain(spec, &feasible).map_err(|message| ScheduleError::Refinement {
         context: context(speed, &road),
         message,
     })?;
     let qp_status = if feasible.is_empty() {
         "no feasible band".to_string()
     } else {
-        refined.status.to_string()
+        chain.status.clone()
     };
     let mut rows: Vec<BandRow> = bands
         .iter()
@@ -151,48 +163,86 @@ fn refine_group(
             refined: None,
         })
         .collect();
+    // A per-axle schedule: the other axle's R on its slice at each band's
+    // refined R, refined by its own QP (Also::Resistance).
+    let others = match &spec.also {
+        Some(Also::Resistance(_)) => {
+            let mut slices = Vec::with_capacity(feasible.len());
+            for (k, &(i, _)) in feasible.iter().enumerate() {
+                let problem = &bands[i].0;
+                let swapped = problem.swapped().expect("a per-axle schedule");
+                let r = spec.resistance(chain.x[k]);
+                slices.push(swapped.slice(r).map_err(|e| fail(problem, e))?);
+            }
+            Some(slices)
+        }
+        _ => None,
+    };
+    let other_feasible: Vec<(usize, &BandOptimum)> = others
+        .iter()
+        .flatten()
+        .zip(&feasible)
+        .filter_map(|(o, &(i, _))| match o {
+            BandOutcome::Feasible(opt) => Some((i, opt)),
+            BandOutcome::Infeasible(_) => None,
+        })
+        .collect();
+    let other_chain = match others {
+        None => None,
+        Some(_) => Some(refine_chain(spec, &other_feasible).map_err(|message| {
+            ScheduleError::Refinement {
+                context: format!("{}, the other axle", context(speed, &road)),
+                message,
+            }
+        })?),
+    };
     for (k, &(i, opt)) in feasible.iter().enumerate() {
-        let x = refined.x[k].clamp(opt.interval[0], opt.interval[1]);
         let problem = &bands[i].0;
+        let x = chain.x[k];
         let r = spec.resistance(x);
-        let outputs =
-            problem
-                .outputs(r, opt.skyhook_gain)
-                .map_err(|reason| ScheduleError::Evaluation {
-                    context: format!(
-                        "{}, band [{}, {}] Hz",
-                        context(speed, &road),
-                        problem.band[0],
-                        problem.band[1]
-                    ),
-                    reason,
-                })?;
-        let mut binding = Vec::new();
-        for (end, limit) in opt.interval.iter().zip(&opt.limits) {
-            if (x - end).abs() <= BINDING_TOLERANCE {
-                match limit {
-                    Limit::Bound => binding.push("bounds".to_string()),
-                    Limit::Constraints(cs) => {
-                        binding.extend(cs.iter().map(|&c| spec.constraints[c].text.clone()))
+        let mut binding = chain.binding(spec, k, opt, "");
+        let (other, other_axle) = match (&others, &other_chain, &spec.also) {
+            (Some(slices), Some(other_chain), Some(Also::Resistance(axis))) => {
+                let slice = match &slices[k] {
+                    BandOutcome::Feasible(o) => o,
+                    BandOutcome::Infeasible(why) => {
+                        rows[i].outcome = BandOutcome::Infeasible(format!(
+                            "{why} (at {} = {} ohm, refined)",
+                            spec.variable.path,
+                            super::spec::sig(r)
+                        ));
+                        continue;
                     }
-                }
+                };
+                let j = other_feasible
+                    .iter()
+                    .position(|&(b, _)| b == i)
+                    .expect("a feasible slice");
+                let axle = axis.axle().unwrap_or("other");
+                binding.extend(other_chain.binding(spec, j, slice, &format!(" ({axle})")));
+                let r_other = axis.value(other_chain.x[j]);
+                let damping = problem
+                    .design(r, r_other)
+                    .map_or(f64::NAN, |d| axis.actuator(&d).electrical_damping());
+                let other_axle = OtherAxle {
+                    slice: slice.clone(),
+                    electrical_damping: damping,
+                };
+                (r_other, Some(other_axle))
             }
-        }
-        if let Some(delta) = spec.max_step {
-            let active = |j: usize| {
-                (refined.x[j + 1] - refined.x[j]).abs() >= delta * qp.spacing[j] - BINDING_TOLERANCE
-            };
-            if (k > 0 && active(k - 1)) || (k + 1 < feasible.len() && active(k)) {
-                binding.push("rate limit".to_string());
-            }
-        }
+            _ => (opt.other, None),
+        };
+        let outputs = problem
+            .outputs(r, other)
+            .map_err(|reason| fail(problem, reason))?;
         binding.dedup();
         rows[i].refined = Some(RefinedBand {
             load_resistance: r,
-            electrical_damping: problem
-                .design(r, opt.skyhook_gain)
-                .map_or(f64::NAN, |d| d.actuator().electrical_damping()),
-            skyhook_gain: opt.skyhook_gain,
+            electrical_damping: problem.design(r, other).map_or(f64::NAN, |d| {
+                spec.variable.actuator(&d).electrical_damping()
+            }),
+            other,
+            other_axle,
             outputs,
             binding,
         });
@@ -201,7 +251,86 @@ fn refine_group(
         speed,
         road,
         qp_status,
-        qp_objective: refined.objective,
+        qp_objective: chain.objective + other_chain.as_ref().map_or(0.0, |c| c.objective),
         rows,
     })
+}
+
+/// The refinement QP's solution over a chain of feasible band optima.
+struct RefinedChain {
+    /// Band-index gaps between consecutive optima.
+    spacing: Vec<f64>,
+    /// The QP's solution (unclamped), for the rate-limit test.
+    raw: Vec<f64>,
+    /// Refined `x_b` per optimum, clamped to its feasible interval.
+    x: Vec<f64>,
+    status: String,
+    objective: f64,
+}
+
+/// Solves the refinement QP of `optima` (band index, optimum).
+fn refine_chain(
+    spec: &ScheduleSpec,
+    optima: &[(usize, &BandOptimum)],
+) -> Result<RefinedChain, String> {
+    let qp = RefineProblem {
+        target: optima.iter().map(|(_, o)| o.ln_r).collect(),
+        curvature: optima.iter().map(|(_, o)| o.curvature).collect(),
+        lower: optima.iter().map(|(_, o)| o.interval[0]).collect(),
+        upper: optima.iter().map(|(_, o)| o.interval[1]).collect(),
+        smoothing: spec.smoothing,
+        max_step: spec.max_step,
+        spacing: optima
+            .windows(2)
+            .map(|w| (w[1].0 - w[0].0) as f64)
+            .collect(),
+    };
+    let refined = qp.solve()?;
+    let x = optima
+        .iter()
+        .zip(&refined.x)
+        .map(|((_, o), x)| x.clamp(o.interval[0], o.interval[1]))
+        .collect();
+    Ok(RefinedChain {
+        spacing: qp.spacing,
+        raw: refined.x,
+        x,
+        status: refined.status.to_string(),
+        objective: refined.objective,
+    })
+}
+
+impl RefinedChain {
+    /// What is active at optimum `k`'s refined value: its interval's
+    /// bounds or constraints, the rate limit; each text with `suffix`.
+    fn binding(
+        &self,
+        spec: &ScheduleSpec,
+        k: usize,
+        opt: &BandOptimum,
+        suffix: &str,
+    ) -> Vec<String> {
+        let x = self.x[k];
+        let mut binding = Vec::new();
+        for (end, limit) in opt.interval.iter().zip(&opt.limits) {
+            if (x - end).abs() <= BINDING_TOLERANCE {
+                match limit {
+                    Limit::Bound => binding.push(format!("bounds{suffix}")),
+                    Limit::Constraints(cs) => binding.extend(
+                        cs.iter()
+                            .map(|&c| format!("{}{suffix}", spec.constraints[c].text)),
+                    ),
+                }
+            }
+        }
+        if let Some(delta) = spec.max_step {
+            let active = |j: usize| {
+                (self.raw[j + 1] - self.raw[j]).abs() >= delta * self.spacing[j] - BINDING_TOLERANCE
+            };
+            if (k > 0 && active(k - 1)) || (k + 1 < self.x.len() && active(k)) {
+                binding.push(format!("rate limit{suffix}"));
+            }
+        }
+        binding
+    }
 }

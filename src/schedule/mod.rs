@@ -17,7 +17,10 @@
 //!   `also = "actuator.skyhook_gain"`, Nelder–Mead over `(ln R, c_sky)` on a
 //!   penalised objective first fixes `c_sky*_b`, then the `R` slice at that
 //!   `c_sky` is solved exactly as above, so the optimum is feasible by
-//!   construction.
+//!   construction. A per-axle schedule (`variable` one axle's R, `also`
+//!   the other's, [`Also::Resistance`]) searches both jointly the same way, then
+//!   refines the other axle by its own QP on each band's slice at the
+//!   scheduled axle's refined R ([`compute_schedule`]).
 //! - Curvature `h_b = φ_b''(x*_b)` by central differences (step
 //!   [`CURVATURE_STEP`] in `ln R`) of the normalised objective
 //!   `φ_b = ±J_b / |J_b(x*_b)|` (sign so that smaller is better), floored at
@@ -35,6 +38,7 @@ mod compute;
 mod qp;
 mod report;
 mod spec;
+mod variables;
 
 pub use self::band::*;
 pub use self::compute::*;

@@ -2,7 +2,8 @@
 
 use super::band::BandOutcome;
 use super::compute::{compute_schedule, Schedule};
-use super::spec::{context, sig, ScheduleError, ScheduleSpec, SKYHOOK, VARIABLE};
+use super::spec::{context, sig, ScheduleError, ScheduleSpec};
+use super::variables::{Also, Axis};
 use crate::output::write_atomic;
 use crate::study::Study;
 use std::path::{Path, PathBuf};
@@ -15,11 +16,18 @@ pub fn csv_header(spec: &ScheduleSpec) -> Vec<String> {
         .iter()
         .map(|s| s.to_string())
         .collect();
-    h.push(format!("{VARIABLE}_band_opt"));
-    h.push(VARIABLE.to_string());
-    h.push("c_e".to_string());
-    if spec.skyhook.is_some() {
-        h.push(SKYHOOK.to_string());
+    let v = spec.variable.path;
+    h.push(format!("{v}_band_opt"));
+    h.push(v.to_string());
+    h.push(damping_name(&spec.variable));
+    match &spec.also {
+        None => {}
+        Some(Also::Skyhook(_)) => h.push(spec.second_path().to_string()),
+        Some(Also::Resistance(a)) => {
+            h.push(format!("{}_band_opt", a.path));
+            h.push(a.path.to_string());
+            h.push(damping_name(a));
+        }
     }
     h.extend(
         spec.base
@@ -31,9 +39,21 @@ pub fn csv_header(spec: &ScheduleSpec) -> Vec<String> {
     h.push("binding".into());
     h.push("status".into());
     h.push("curvature".into());
-    h.push(format!("{VARIABLE}_feasible_lo"));
-    h.push(format!("{VARIABLE}_feasible_hi"));
+    h.push(format!("{v}_feasible_lo"));
+    h.push(format!("{v}_feasible_hi"));
+    if let Some(Also::Resistance(a)) = &spec.also {
+        h.push(format!("{}_curvature", a.path));
+        h.push(format!("{}_feasible_lo", a.path));
+        h.push(format!("{}_feasible_hi", a.path));
+    }
     h
+}
+
+/// `c_e` of the actuator an R belongs to: `c_e`, or `c_e_front` /
+/// `c_e_rear` for one axle's.
+fn damping_name(axis: &Axis) -> String {
+    axis.axle()
+        .map_or("c_e".to_string(), |axle| format!("c_e_{axle}"))
 }
 
 fn float(v: f64) -> String {
@@ -63,8 +83,15 @@ pub fn schedule_csv(s: &Schedule) -> Vec<u8> {
             let r = row.refined.as_ref();
             rec.push(r.map_or(String::new(), |r| float(r.load_resistance)));
             rec.push(r.map_or(String::new(), |r| float(r.electrical_damping)));
-            if s.spec.skyhook.is_some() {
-                rec.push(r.map_or(String::new(), |r| float(r.skyhook_gain)));
+            let other = r.and_then(|r| r.other_axle.as_ref());
+            match &s.spec.also {
+                None => {}
+                Some(Also::Skyhook(_)) => rec.push(r.map_or(String::new(), |r| float(r.other))),
+                Some(Also::Resistance(_)) => {
+                    rec.push(opt.map_or(String::new(), |o| float(o.other)));
+                    rec.push(r.map_or(String::new(), |r| float(r.other)));
+                    rec.push(other.map_or(String::new(), |o| float(o.electrical_damping)));
+                }
             }
             for k in 0..s.spec.base.vehicle().columns().len() {
                 rec.push(r.map_or(String::new(), |r| float(r.outputs.values()[k])));
@@ -74,6 +101,12 @@ pub fn schedule_csv(s: &Schedule) -> Vec<u8> {
             rec.push(opt.map_or(String::new(), |o| float(o.curvature)));
             rec.push(opt.map_or(String::new(), |o| float(s.spec.resistance(o.interval[0]))));
             rec.push(opt.map_or(String::new(), |o| float(s.spec.resistance(o.interval[1]))));
+            if let Some(Also::Resistance(a)) = &s.spec.also {
+                let slice = other.map(|o| &o.slice);
+                rec.push(slice.map_or(String::new(), |o| float(o.curvature)));
+                rec.push(slice.map_or(String::new(), |o| float(a.value(o.interval[0]))));
+                rec.push(slice.map_or(String::new(), |o| float(a.value(o.interval[1]))));
+            }
             w.write_record(&rec).expect("in-memory write");
         }
     }
@@ -108,24 +141,39 @@ pub fn schedule_svg(s: &Schedule) -> Result<String, String> {
         // per-band optima as markers, the feasible intervals shaded.
         let mut steps = Vec::new();
         let mut optima = Vec::new();
+        // A per-axle schedule's other axle: its refined R and joint optima.
+        let (mut other_steps, mut other_optima) = (Vec::new(), Vec::new());
         for row in &g.rows {
             match (&row.outcome, &row.refined) {
                 (BandOutcome::Feasible(o), Some(r)) => {
                     steps.push([row.band[0], r.load_resistance]);
                     steps.push([row.band[1], r.load_resistance]);
-                    optima.push([(row.band[0] * row.band[1]).sqrt(), o.load_resistance()]);
+                    let centre = (row.band[0] * row.band[1]).sqrt();
+                    optima.push([centre, o.load_resistance()]);
+                    if r.other_axle.is_some() {
+                        other_steps.push([row.band[0], r.other]);
+                        other_steps.push([row.band[1], r.other]);
+                        other_optima.push([centre, o.other]);
+                    }
                     panel.shades.push(Shade {
                         x: row.band,
                         y: [o.interval[0].exp(), o.interval[1].exp()],
                         color: PALETTE[gi % PALETTE.len()].into(),
                     });
                 }
-                _ => steps.push([f64::NAN, f64::NAN]),
+                _ => {
+                    steps.push([f64::NAN, f64::NAN]);
+                    other_steps.push([f64::NAN, f64::NAN]);
+                }
             }
         }
+        let axle = |a: &super::variables::Axis| {
+            a.axle().map_or(String::new(), |axle| format!(" ({axle})"))
+        };
+        let own = axle(&s.spec.variable);
         let mut line = Series::styled(
             gi,
-            format!("{} m/s, {}: refined", g.speed, g.road),
+            format!("{} m/s, {}: refined{own}", g.speed, g.road),
             steps,
             true,
         );
@@ -133,14 +181,35 @@ pub fn schedule_svg(s: &Schedule) -> Result<String, String> {
         panel.series.push(line);
         let mut opt = Series::styled(
             gi,
-            format!("{} m/s, {}: band optimum", g.speed, g.road),
+            format!("{} m/s, {}: band optimum{own}", g.speed, g.road),
             optima,
             false,
         );
         opt.marker = crate::figures::Marker::Circle;
         panel.series.push(opt);
+        if let Some(Also::Resistance(a)) = &s.spec.also {
+            let other = axle(a);
+            let mut line = Series::styled(
+                gi,
+                format!("{} m/s, {}: refined{other}", g.speed, g.road),
+                other_steps,
+                true,
+            );
+            line.marker = crate::figures::Marker::None;
+            line.dash = "6 3".into();
+            panel.series.push(line);
+            let mut opt = Series::styled(
+                gi,
+                format!("{} m/s, {}: band optimum{other}", g.speed, g.road),
+                other_optima,
+                false,
+            );
+            opt.marker = crate::figures::Marker::Square;
+            panel.series.push(opt);
+        }
     }
-    for (v, what) in [(s.spec.bounds[0], "R_min"), (s.spec.bounds[1], "R_max")] {
+    let bounds = s.spec.variable.bounds;
+    for (v, what) in [(bounds[0], "R_min"), (bounds[1], "R_max")] {
         if v > 0.0 {
             panel.limits.push(Limit {
                 vertical: false,
@@ -154,7 +223,11 @@ pub fn schedule_svg(s: &Schedule) -> Result<String, String> {
         panels: vec![panel],
         columns: 1,
         plot_size: [620.0, 380.0],
-        notes: vec!["lines: refined R; circles: per-band optimum; shaded: each band's feasible R interval; dashed red: the bounds".into()],
+        notes: vec![match &s.spec.also {
+            Some(Also::Resistance(_)) => "solid lines and circles: the scheduled axle's refined R and per-band optimum; dashed lines and squares: the other axle's; shaded: the scheduled axle's feasible R interval; dashed red: the bounds",
+            _ => "lines: refined R; circles: per-band optimum; shaded: each band's feasible R interval; dashed red: the bounds",
+        }
+        .into()],
     };
     Ok(fig.render())
 }
@@ -207,21 +280,36 @@ pub fn format_table(s: &Schedule) -> String {
     ));
     out.push_str(&format!(
         "R in [{}, {}] ohm, x = ln R, smoothing λ = {}, max_step Δ = {}\n",
-        spec.bounds[0],
-        spec.bounds[1],
+        spec.variable.bounds[0],
+        spec.variable.bounds[1],
         spec.smoothing,
         spec.max_step.map_or("none".into(), |d| d.to_string())
     ));
     let cols = used_outputs(spec);
+    let label = |a: &Axis| a.axle().map_or(String::new(), |axle| format!("_{axle}"));
+    let own = label(&spec.variable);
     let mut header: Vec<String> = vec![
         "band Hz".into(),
-        "R_opt ohm".into(),
-        "R ohm".into(),
-        "c_e N s/m".into(),
+        format!("R{own}_opt ohm"),
+        format!("R{own} ohm"),
+        format!("c_e{own} N s/m"),
     ];
-    if spec.skyhook.is_some() {
-        header.push("c_sky N s/m".into());
-    }
+    let extra = match &spec.also {
+        None => 0,
+        Some(Also::Skyhook(_)) => {
+            header.push("c_sky N s/m".into());
+            1
+        }
+        Some(Also::Resistance(a)) => {
+            let l = label(a);
+            header.extend([
+                format!("R{l}_opt ohm"),
+                format!("R{l} ohm"),
+                format!("c_e{l} N s/m"),
+            ]);
+            3
+        }
+    };
     header.extend(cols.iter().map(|c| c.to_string()));
     header.push("binding / status".into());
     for g in &s.groups {
@@ -238,8 +326,12 @@ pub fn format_table(s: &Schedule) -> String {
                     cells.push(sig(o.load_resistance()));
                     cells.push(sig(r.load_resistance));
                     cells.push(sig(r.electrical_damping));
-                    if spec.skyhook.is_some() {
-                        cells.push(sig(r.skyhook_gain));
+                    match (&spec.also, &r.other_axle) {
+                        (Some(Also::Skyhook(_)), _) => cells.push(sig(r.other)),
+                        (Some(Also::Resistance(_)), Some(a)) => {
+                            cells.extend([sig(o.other), sig(r.other), sig(a.electrical_damping)])
+                        }
+                        _ => {}
                     }
                     cells.extend(
                         cols.iter()
@@ -248,7 +340,7 @@ pub fn format_table(s: &Schedule) -> String {
                     cells.push(r.binding.join("; "));
                 }
                 _ => {
-                    let blanks = 3 + spec.skyhook.is_some() as usize + cols.len();
+                    let blanks = 3 + extra + cols.len();
                     cells.extend(std::iter::repeat_n("-".to_string(), blanks));
                     cells.push(row.status());
                 }

@@ -8,10 +8,7 @@ use crate::study::{Locator, Study, StudyError};
 use std::fmt;
 use std::path::PathBuf;
 
-/// The scheduled variable.
-pub const VARIABLE: &str = "actuator.load_resistance";
-/// The optional second decision variable (`also = ...`).
-pub const SKYHOOK: &str = "actuator.skyhook_gain";
+pub use super::variables::{Also, Axis, FRONT, REAR, SKYHOOK, VARIABLE, ZERO_R_FRACTION};
 /// Values of `ln R` scanned per band to bracket the feasible interval.
 pub const SCAN_POINTS: usize = 129;
 /// Grid of the `(ln R, c_sky)` start search: points in `ln R` and in `c_sky`.
@@ -25,9 +22,6 @@ pub const BAND_RANGE_HZ: [f64; 2] = [0.01, 1000.0];
 /// Distance in `ln R` within which the refined value counts as being on a
 /// limit (bound, constraint or rate limit) for the `binding` column.
 pub const BINDING_TOLERANCE: f64 = 1e-6;
-/// With `R_min = 0` the search in `ln R` starts at this fraction of the
-/// coil resistance (the damping is then within 0.1 % of `k_a²/r_c`).
-pub const ZERO_R_FRACTION: f64 = 1e-3;
 
 /// Keys of `[schedule]`.
 pub const KEYS: [&str; 13] = [
@@ -121,13 +115,10 @@ pub struct ScheduleSpec {
     /// Speeds, m/s.
     pub speeds: Vec<f64>,
     pub roads: Vec<RoadCase>,
-    /// `[R_min, R_max]`, ohm, as given.
-    pub bounds: [f64; 2],
-    /// The search interval in `x = ln R` (`ln R_min`, or
-    /// `ln(ZERO_R_FRACTION · r_c)` when `R_min = 0`; `ln R_max`).
-    pub search: [f64; 2],
-    /// Bounds of `c_sky` (N s/m) when it is a decision variable.
-    pub skyhook: Option<[f64; 2]>,
+    /// The scheduled R: path, `[R_min, R_max]` (ohm) and search interval.
+    pub variable: Axis,
+    /// The second decision variable, if any (`also`).
+    pub also: Option<Also>,
     pub goal: Goal,
     pub constraints: Vec<Constraint>,
     /// λ of the refinement QP.
@@ -161,19 +152,19 @@ fn number_pair(v: &toml::Value) -> Option<[f64; 2]> {
 
 /// Whether `name` is a variable of a schedule goal or constraint for a
 /// model with the output columns `outputs`.
-fn is_known(outputs: &[&str], name: &str) -> bool {
+fn is_known(outputs: &[&str], variables: &[&str], name: &str) -> bool {
     outputs.contains(&name)
-        || name == VARIABLE
-        || name == SKYHOOK
+        || variables.contains(&name)
         || name
             .strip_prefix("baseline.")
             .is_some_and(|c| outputs.contains(&c))
 }
 
-fn known_names(outputs: &[&str]) -> String {
+fn known_names(outputs: &[&str], variables: &[&str]) -> String {
     format!(
-        "an output column ({}), baseline.<column>, {VARIABLE} or {SKYHOOK}",
-        outputs.join(", ")
+        "an output column ({}), baseline.<column>, {}",
+        outputs.join(", "),
+        variables.join(" or ")
     )
 }
 
@@ -212,14 +203,15 @@ impl ScheduleSpec {
                 ),
             ));
         }
+        let path = super::variables::variable(t, &study.base, &cx)?;
         let overriding = study.base.vehicle().setup().and_then(|s| {
             let key = VARIABLE.strip_prefix("actuator.").expect("an actuator key");
             s.overriding_axle(key)
         });
-        if let Some(axle) = overriding {
+        if let (VARIABLE, Some(axle)) = (path, overriding) {
             return Err(cx.error(
                 &format!("actuator.{axle}.load_resistance"),
-                format!("[actuator.{axle}] sets load_resistance, so a schedule of {VARIABLE} (every corner) would not reach that axle: remove it from [actuator.{axle}] to schedule one R for all corners"),
+                format!("[actuator.{axle}] sets load_resistance, so a schedule of {VARIABLE} (every corner) would not reach that axle: remove it from [actuator.{axle}] to schedule one R for all corners, or schedule `variable = \"actuator.{axle}.load_resistance\"`"),
             ));
         }
         let RoadSpec::Random {
@@ -231,23 +223,6 @@ impl ScheduleSpec {
                 "a schedule needs a random road (kind = \"iso8608\" or \"power-law\"), not a harmonic one",
             ));
         };
-        if let Some(v) = t.get("variable") {
-            match v.as_str() {
-                Some(VARIABLE) => {}
-                Some(other) => {
-                    return Err(cx.error(
-                        "schedule.variable",
-                        format!("cannot schedule \"{other}\": the scheduled variable is \"{VARIABLE}\" (add `also = \"{SKYHOOK}\"` for a second decision variable)"),
-                    ))
-                }
-                None => {
-                    return Err(cx.error(
-                        "schedule.variable",
-                        format!("expected the string \"{VARIABLE}\", found {v}"),
-                    ))
-                }
-            }
-        }
         let speeds = match t.get("speeds") {
             None => vec![speed],
             Some(v) => {
@@ -305,74 +280,10 @@ impl ScheduleSpec {
         };
         let bands = parse_bands(t.get("bands"), &speeds, fit.band, &cx)?;
 
-        let bounds = match t.get("bounds") {
-            None => return Err(cx.error(
-                "schedule.bounds",
-                "missing required key `bounds`: expected [R_min, R_max] in ohm, e.g. [1.0, 500.0]",
-            )),
-            Some(v) => number_pair(v).ok_or_else(|| {
-                cx.error(
-                    "schedule.bounds",
-                    format!("expected [R_min, R_max] in ohm, found {v}"),
-                )
-            })?,
-        };
-        if !(bounds[0] >= 0.0 && bounds[1] > bounds[0] && bounds[1].is_finite()) {
-            return Err(cx.error(
-                "schedule.bounds",
-                format!(
-                    "expected [R_min, R_max] with 0 <= R_min < R_max (ohm), got [{}, {}]",
-                    bounds[0], bounds[1]
-                ),
-            ));
-        }
-        let r_c = study.base.actuator().coil_resistance;
-        let x_lo = if bounds[0] > 0.0 {
-            bounds[0].ln()
-        } else if r_c > 0.0 && ZERO_R_FRACTION * r_c < bounds[1] {
-            (ZERO_R_FRACTION * r_c).ln()
-        } else {
-            return Err(cx.error(
-                "schedule.bounds",
-                "R_min = 0 needs actuator.coil_resistance > 0 (and below 1000 R_max): with r_c = 0 a short circuit has infinite damping; give R_min > 0",
-            ));
-        };
-        let search = [x_lo, bounds[1].ln()];
-
-        let skyhook = match (t.get("also"), t.get("also_bounds")) {
-            (None, None) => None,
-            (None, Some(_)) => {
-                return Err(cx.error(
-                    "schedule.also_bounds",
-                    format!("`also_bounds` needs `also = \"{SKYHOOK}\"`"),
-                ))
-            }
-            (Some(v), b) => {
-                if v.as_str() != Some(SKYHOOK) {
-                    return Err(cx.error(
-                        "schedule.also",
-                        format!(
-                            "expected \"{SKYHOOK}\" (the only second decision variable), found {v}"
-                        ),
-                    ));
-                }
-                let b = b.ok_or_else(|| {
-                    cx.error(
-                        "schedule.also",
-                        "missing `also_bounds = [c_min, c_max]` (N s/m) for the skyhook gain",
-                    )
-                })?;
-                let pair = number_pair(b)
-                    .filter(|p| p[0] >= 0.0 && p[1] > p[0] && p[1].is_finite())
-                    .ok_or_else(|| {
-                        cx.error(
-                            "schedule.also_bounds",
-                            format!("expected [c_min, c_max] in N s/m with 0 <= c_min < c_max, found {b}"),
-                        )
-                    })?;
-                Some(pair)
-            }
-        };
+        let variable = super::variables::axis(path, t.get("bounds"), "bounds", &study.base, &cx)?;
+        let also = super::variables::also(t, &variable, &study.base, &cx)?;
+        // The names a goal or constraint may use besides the outputs.
+        let variables = [variable.path, also.as_ref().map_or(SKYHOOK, Also::path)];
 
         let text_of = |key: &str, v: &toml::Value| -> Result<String, StudyError> {
             v.as_str().map(str::to_string).ok_or_else(|| {
@@ -400,13 +311,13 @@ impl ScheduleSpec {
         };
         let goal_path = format!("schedule.{goal_key}");
         let outputs = study.output_names();
-        let known = |name: &str| is_known(&outputs, name);
+        let known = |name: &str| is_known(&outputs, &variables, name);
         let goal_text = text_of(goal_key, &t[goal_key])?;
         let goal = Goal {
             expr: Expr::parse(&goal_text, known).map_err(|e| {
                 cx.error(
                     &goal_path,
-                    format!("{e}; expected {}", known_names(&outputs)),
+                    format!("{e}; expected {}", known_names(&outputs, &variables)),
                 )
             })?,
             text: goal_text.trim().to_string(),
@@ -437,7 +348,7 @@ impl ScheduleSpec {
                                 format!(
                                     "constraint {}: {e}; expected {}",
                                     i + 1,
-                                    known_names(&outputs)
+                                    known_names(&outputs, &variables)
                                 ),
                             )
                         })?;
@@ -507,9 +418,8 @@ impl ScheduleSpec {
             bands,
             speeds,
             roads,
-            bounds,
-            search,
-            skyhook,
+            variable,
+            also,
             goal,
             constraints,
             smoothing,
@@ -521,16 +431,15 @@ impl ScheduleSpec {
         })
     }
 
-    /// `R = e^x`, ohm, exactly `R_min` or `R_max` at the ends of the
-    /// search interval.
+    /// The scheduled `R = e^x`, ohm ([`Axis::value`]).
     pub fn resistance(&self, x: f64) -> f64 {
-        if x == self.search[1] {
-            self.bounds[1]
-        } else if x == self.search[0] && self.bounds[0] > 0.0 {
-            self.bounds[0]
-        } else {
-            x.exp()
-        }
+        self.variable.value(x)
+    }
+
+    /// The path of the second variable every band sets: `also`'s, or the
+    /// skyhook gain (held at the base design's) without one.
+    pub fn second_path(&self) -> &'static str {
+        self.also.as_ref().map_or(SKYHOOK, Also::path)
     }
 
     /// The base design on `road` at `speed`.

@@ -8,7 +8,7 @@
 use super::warning::Warning;
 use crate::figures::number;
 use crate::output::{push_f64, write_atomic};
-use crate::schedule::{BandOutcome, Schedule, SKYHOOK, VARIABLE};
+use crate::schedule::{BandOutcome, Schedule};
 use crate::table::Table;
 use std::path::Path;
 
@@ -30,10 +30,14 @@ pub fn schedule_losses(s: &Schedule) -> Vec<(f64, String, [f64; 2], f64, f64, f6
             let (BandOutcome::Feasible(opt), Some(r)) = (&row.outcome, &row.refined) else {
                 continue;
             };
-            let look = |n: &str| match n {
-                VARIABLE => Some(r.load_resistance),
-                SKYHOOK => Some(r.skyhook_gain),
-                _ => r.outputs.get(n),
+            let look = |n: &str| {
+                if n == s.spec.variable.path {
+                    Some(r.load_resistance)
+                } else if n == s.spec.second_path() {
+                    Some(r.other)
+                } else {
+                    r.outputs.get(n)
+                }
             };
             let j = goal.expr.eval(&look);
             let loss = goal.sign() * (j - opt.objective) / opt.objective.abs();
