@@ -96,6 +96,43 @@ pub fn amplitudes(vehicle: &VehicleSystem, omega: f64, xi: &mut [Complex64]) {
     crate::linalg::complex_solve_in_place(&mut m[..n], x);
 }
 
+/// [`amplitudes`] for several road-velocity phasor vectors at one `ω`
+/// (one per independent road process): `jωI − A` is formed and eliminated
+/// once, and each `ξ` gets the same bits as its own [`amplitudes`].
+pub fn amplitudes_many(
+    vehicle: &VehicleSystem,
+    omega: f64,
+    xis: &mut [[Complex64; MAX_BAND_STATES]],
+) {
+    let (n, e) = (vehicle.order(), vehicle.extended());
+    assert!(e <= MAX_BAND_STATES && xis.len() <= MAX_PROCESSES);
+    let Some((first, rest)) = xis.split_first_mut() else {
+        return;
+    };
+    let zero = Complex64::new(0.0, 0.0);
+    let mut m = [[zero; MAX_BAND_STATES]; MAX_BAND_STATES];
+    let (x, u) = first[..e].split_at_mut(n);
+    crate::response::fill_resolvent_system(vehicle, omega, u, &mut m[..n], x);
+    let count = 1 + rest.len();
+    let mut rhs: [&mut [Complex64]; MAX_PROCESSES] = Default::default();
+    rhs[0] = x;
+    for (slot, xi) in rhs[1..].iter_mut().zip(rest.iter_mut()) {
+        let (x, u) = xi[..e].split_at_mut(n);
+        crate::response::fill_input(vehicle, u, x);
+        *slot = x;
+    }
+    crate::linalg::eliminate_many(
+        m[..n].as_flattened_mut(),
+        MAX_BAND_STATES,
+        &mut rhs[..count],
+        crate::linalg::Pivoting::COMPLEX,
+    );
+}
+
+/// Independent road processes [`amplitudes_many`] takes at once (a
+/// four-wheel model has at most four).
+pub const MAX_PROCESSES: usize = 4;
+
 /// One quadrature node: angular frequency, weight (including `f`, the
 /// `ln f` Jacobian and `G_u(f)`), and `|Wk(jω)|²`.
 #[derive(Debug, Clone, Copy)]
@@ -190,27 +227,35 @@ impl BandQuadrature {
         let (n, e) = (vehicle.order(), vehicle.extended());
         let mut p = vec![0.0; e * e];
         let mut a_w = 0.0;
-        let mut x = [Complex64::new(0.0, 0.0); MAX_BAND_STATES];
+        let mut xs = [[Complex64::new(0.0, 0.0); MAX_BAND_STATES]; MAX_PROCESSES];
+        let processes = model.random_processes();
         // Independent road processes (tracks, axles): their spectra add.
-        for (node, process) in nodes
-            .iter()
-            .flat_map(|node| (0..model.random_processes()).map(move |k| (node, k)))
-        {
-            model.random_inputs(self.road.speed, node.omega, process, &mut x[n..e]);
-            amplitudes(vehicle, node.omega, &mut x[..e]);
-            for i in 0..e {
-                for j in i..e {
-                    p[i * e + j] += node.weight * (x[i] * x[j].conj()).re;
-                }
+        // Each node's resolvent is eliminated once for up to four of them.
+        for (node, first) in nodes.iter().flat_map(|node| {
+            (0..processes)
+                .step_by(MAX_PROCESSES)
+                .map(move |k| (node, k))
+        }) {
+            let count = (processes - first).min(MAX_PROCESSES);
+            for (k, x) in xs[..count].iter_mut().enumerate() {
+                model.random_inputs(self.road.speed, node.omega, first + k, &mut x[n..e]);
             }
-            if self.wk.is_some() {
-                let acc: Complex64 = vehicle
-                    .signal(0)
-                    .iter()
-                    .zip(&x)
-                    .map(|(c, xi)| xi * *c)
-                    .sum();
-                a_w += node.weight * node.wk2 * acc.norm_sqr();
+            amplitudes_many(vehicle, node.omega, &mut xs[..count]);
+            for x in &xs[..count] {
+                for i in 0..e {
+                    for j in i..e {
+                        p[i * e + j] += node.weight * (x[i] * x[j].conj()).re;
+                    }
+                }
+                if self.wk.is_some() {
+                    let acc: Complex64 = vehicle
+                        .signal(0)
+                        .iter()
+                        .zip(x.iter())
+                        .map(|(c, xi)| xi * *c)
+                        .sum();
+                    a_w += node.weight * node.wk2 * acc.norm_sqr();
+                }
             }
         }
         for i in 0..e {

@@ -95,7 +95,23 @@ impl Pivoting {
 /// kernels (n = 2, 4, 8, 10) unroll with their bounds known.
 #[inline(always)]
 pub fn eliminate<T: Scalar>(m: &mut [T], ld: usize, rhs: &mut [T], pivoting: Pivoting) -> bool {
-    let n = rhs.len();
+    eliminate_many(m, ld, &mut [rhs], pivoting)
+}
+
+/// [`eliminate`] for several right-hand sides at once (each of length n,
+/// each becoming its solution): one elimination of `m`, and on every
+/// right-hand side the very operations, in the same order, that
+/// [`eliminate`] applies to one, so each solution has the same bits as
+/// its own solve.
+#[inline(always)]
+pub fn eliminate_many<T: Scalar>(
+    m: &mut [T],
+    ld: usize,
+    rhs: &mut [&mut [T]],
+    pivoting: Pivoting,
+) -> bool {
+    let n = rhs.first().map_or(0, |r| r.len());
+    debug_assert!(rhs.iter().all(|r| r.len() == n));
     let tiny = pivoting.tiny;
     assert!(ld >= n && m.len() >= n.saturating_sub(1) * ld + n);
     let floor = match tiny {
@@ -128,7 +144,9 @@ pub fn eliminate<T: Scalar>(m: &mut [T], ld: usize, rhs: &mut [T], pivoting: Piv
             for c in k..n {
                 m.swap(k * ld + c, p * ld + c);
             }
-            rhs.swap(k, p);
+            for r in rhs.iter_mut() {
+                r.swap(k, p);
+            }
         }
         let kk = k * ld + k;
         match tiny {
@@ -156,17 +174,21 @@ pub fn eliminate<T: Scalar>(m: &mut [T], ld: usize, rhs: &mut [T], pivoting: Piv
             for (v, pv) in row[k + 1..n].iter_mut().zip(&pivot_row[k + 1..n]) {
                 *v -= f * *pv;
             }
-            let rk = rhs[k];
-            rhs[k + 1 + r] -= f * rk;
+            for b in rhs.iter_mut() {
+                let bk = b[k];
+                b[k + 1 + r] -= f * bk;
+            }
         }
     }
-    for k in (0..n).rev() {
-        let row = &m[k * ld..k * ld + n];
-        let mut v = rhs[k];
-        for c in k + 1..n {
-            v -= row[c] * rhs[c];
+    for b in rhs.iter_mut() {
+        for k in (0..n).rev() {
+            let row = &m[k * ld..k * ld + n];
+            let mut v = b[k];
+            for c in k + 1..n {
+                v -= row[c] * b[c];
+            }
+            b[k] = v / row[k];
         }
-        rhs[k] = v / row[k];
     }
     true
 }
@@ -245,6 +267,47 @@ pub fn solve_array<const N: usize>(mut m: [[f64; N]; N], mut r: [f64; N]) -> [f6
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Several right-hand sides in one elimination get the bits each gets
+    /// alone (complex, pivot ties included): the band-limited route solves
+    /// every road process of a node this way.
+    #[test]
+    fn many_right_hand_sides_are_each_solved_as_alone() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut unit = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let n = 7;
+        for case in 0..200 {
+            let mut c = || {
+                let (re, im) = (unit(), unit());
+                if case % 10 == 0 {
+                    Complex64::new(re.signum(), 0.0)
+                } else {
+                    Complex64::new(re, im)
+                }
+            };
+            let m: Vec<Complex64> = (0..n * n).map(|_| c()).collect();
+            let rhs: Vec<Vec<Complex64>> = (0..3).map(|_| (0..n).map(|_| c()).collect()).collect();
+            let mut together = rhs.clone();
+            let mut views: Vec<&mut [Complex64]> =
+                together.iter_mut().map(|r| &mut r[..]).collect();
+            eliminate_many(&mut m.clone(), n, &mut views, Pivoting::COMPLEX);
+            for (k, alone) in rhs.iter().enumerate() {
+                let mut alone = alone.clone();
+                eliminate(&mut m.clone(), n, &mut alone, Pivoting::COMPLEX);
+                let bits = |x: &[Complex64]| {
+                    x.iter()
+                        .map(|v| (v.re.to_bits(), v.im.to_bits()))
+                        .collect::<Vec<_>>()
+                };
+                assert_eq!(bits(&together[k]), bits(&alone), "case {case}, rhs {k}");
+            }
+        }
+    }
 
     /// The array form is the slice form bit for bit (pivot ties included).
     #[test]

@@ -24,6 +24,11 @@ pub(crate) fn fill_resolvent_system<R: AsMut<[Complex64]>>(
             *v = if i == j { s } else { Complex64::new(0.0, 0.0) } - vehicle.a(i, j);
         }
     }
+    fill_input(vehicle, u, rhs);
+}
+
+/// `B U` into `rhs` (the right-hand side [`fill_resolvent_system`] writes).
+pub(crate) fn fill_input(vehicle: &VehicleSystem, u: &[Complex64], rhs: &mut [Complex64]) {
     for (i, r) in rhs.iter_mut().enumerate() {
         *r = Complex64::new(0.0, 0.0);
         for (k, uk) in u.iter().enumerate() {

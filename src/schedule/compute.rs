@@ -167,13 +167,17 @@ fn refine_group(
     // refined R, refined by its own QP (Also::Resistance).
     let others = match &spec.also {
         Some(Also::Resistance(_)) => {
-            let mut slices = Vec::with_capacity(feasible.len());
-            for (k, &(i, _)) in feasible.iter().enumerate() {
-                let problem = &bands[i].0;
-                let swapped = problem.swapped().expect("a per-axle schedule");
-                let r = spec.resistance(chain.x[k]);
-                slices.push(swapped.slice(r).map_err(|e| fail(problem, e))?);
-            }
+            // The bands' slices are independent: in parallel.
+            let slices = feasible
+                .par_iter()
+                .enumerate()
+                .map(|(k, &(i, _))| {
+                    let problem = &bands[i].0;
+                    let swapped = problem.swapped().expect("a per-axle schedule");
+                    let r = spec.resistance(chain.x[k]);
+                    swapped.slice(r).map_err(|e| fail(problem, e))
+                })
+                .collect::<Result<Vec<_>, ScheduleError>>()?;
             Some(slices)
         }
         _ => None,
