@@ -69,6 +69,61 @@ fn refined(s: &Schedule) -> Vec<Option<(f64, f64)>> {
         .collect()
 }
 
+/// What `binding` says is true of the pair as written: every constraint a
+/// band lists (for either axle) is active there (normalised slack within
+/// 1e-6), every constraint active to 1e-9 is listed, and none is violated
+/// beyond the shared-slack tolerance.
+fn assert_binding_is_true(s: &Schedule) {
+    let spec = &s.spec;
+    for (g, group) in s.groups.iter().enumerate() {
+        let (si, ri) = (g / spec.roads.len(), g % spec.roads.len());
+        for (b, row) in group.rows.iter().enumerate() {
+            let Some(r) = &row.refined else { continue };
+            let problem = spec.band_problem(si, ri, b).unwrap();
+            let base = problem.baseline_outputs();
+            let look = |name: &str| -> Option<f64> {
+                if name == spec.variable.path {
+                    return Some(r.load_resistance);
+                }
+                if name == spec.second_path() {
+                    return Some(r.other);
+                }
+                match name.strip_prefix("baseline.") {
+                    Some(c) => base?.get(c),
+                    None => r.outputs.get(name),
+                }
+            };
+            for c in &spec.constraints {
+                let (l, rhs) = (c.lhs.eval(&look), c.rhs.eval(&look));
+                let slack = c.relation.slack(l, rhs) / (l.abs() + rhs.abs());
+                let listed = r.binding.iter().any(|t| t.starts_with(&c.text));
+                // The other axle's slice tolerates 1e-9 of the largest
+                // |lhs| + |rhs| its scan saw (SHARED_SLACK_TOLERANCE), a few
+                // times that of the value here.
+                assert!(
+                    slack >= -1e-8,
+                    "band {b}: `{}` violated ({slack:e})",
+                    c.text
+                );
+                if listed {
+                    assert!(
+                        slack <= 1e-6,
+                        "band {b}: `{}` listed, slack {slack:e}",
+                        c.text
+                    );
+                }
+                if slack.abs() <= 1e-9 {
+                    assert!(
+                        listed,
+                        "band {b}: `{}` active but not listed: {:?}",
+                        c.text, r.binding
+                    );
+                }
+            }
+        }
+    }
+}
+
 fn close(what: &str, got: f64, want: f64, tol: f64) {
     assert!(
         (got - want).abs() <= tol * want.abs(),
@@ -97,6 +152,7 @@ fn per_axle_schedule_of_the_decoupled_car_is_two_quarter_car_schedules() {
             )
         );
         let full = schedule(&per_axle);
+        assert_binding_is_true(&full);
         let front = schedule(&corner_study(&car, false, tire_load));
         let rear = schedule(&corner_study(&car, true, tire_load));
         let (got, f, r) = (refined(&full), refined(&front), refined(&rear));
@@ -145,6 +201,35 @@ fn per_axle_schedule_of_the_decoupled_car_is_two_quarter_car_schedules() {
             "{tire_load}: {binding} binding optima"
         );
     }
+}
+
+/// With smoothing the refined pair moves away from each band's joint
+/// optimum, so what binds must be judged at the pair as written, not at
+/// the joint optimum's slice: the shipped full-car study with a strong λ and
+/// a tighter tire-load limit (where the front's joint-optimum slice ends on
+/// the comfort limit, which the written pair does not reach).
+#[test]
+fn binding_describes_the_refined_pair() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/studies/full-car-highway.toml");
+    let text = std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with("max_step"))
+        .map(|l| {
+            if l.starts_with("smoothing") {
+                "smoothing = 1.0"
+            } else {
+                l
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+        .replace(
+            "\"tire_load_ratio <= 0.333\",",
+            "\"tire_load_ratio <= 0.2\",",
+        );
+    assert!(text.contains("tire_load_ratio <= 0.2"));
+    assert_binding_is_true(&schedule(&text));
 }
 
 /// A per-axle schedule writes both axles' columns; a quarter car refuses a
@@ -201,6 +286,30 @@ fn per_axle_keys_are_checked_with_their_line() {
         &text("also = \"actuator.rear.load_resistance\"").replace("load_resistance = 60.0\n", ""),
         "schedule.also",
         "the only second decision variable",
+    );
+    // Every corner's c_sky cannot reach an axle that sets its own.
+    refused(
+        &text("variable = \"actuator.front.load_resistance\"\nalso = \"actuator.skyhook_gain\"\nalso_bounds = [0.0, 3000.0]"),
+        "actuator.rear.skyhook_gain",
+        "would not reach that axle",
+    );
+    // R_min = 0 searches from the axle's own coil resistance: the key named
+    // is the one that sets it to 0.
+    let mut shorted = car.clone();
+    shorted.rear[1] = 0.0;
+    let zero_min = format!(
+        "{}{}",
+        study_text(&shorted, &iso_c(30.0, ROAD_KEYS)),
+        schedule_section(
+            "variable = \"actuator.front.load_resistance\"\nalso = \"actuator.rear.load_resistance\"",
+            0.3
+        )
+    )
+    .replace("bounds = [1.0, 500.0]", "bounds = [0.0, 500.0]");
+    refused(
+        &zero_min,
+        "schedule.bounds",
+        "needs actuator.rear.coil_resistance > 0",
     );
     refused(
         &corner_study(&car, false, 0.3).replace(

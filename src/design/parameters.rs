@@ -91,7 +91,11 @@ impl Setters {
         // axes; more than `KEPT` fall back to a copy of the design).
         const KEPT: usize = 8;
         let mut kept = [0.0; KEPT];
-        let backup = (self.accessors.len() > KEPT).then_some(*design);
+        let backup = if self.accessors.len() > KEPT {
+            Some(*design)
+        } else {
+            None
+        };
         for (k, access) in self.accessors.iter().enumerate() {
             if let Some(p) = access.and_then(|f| f(design)) {
                 if k < KEPT {

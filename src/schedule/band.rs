@@ -205,6 +205,16 @@ impl<'a> BandProblem<'a> {
         })
     }
 
+    /// This problem with its slices tolerating [`SHARED_SLACK_TOLERANCE`]
+    /// (the scheduled axle's slice at the other axle's refined R, which may
+    /// sit on a constraint both share).
+    pub fn sharing(&self) -> BandProblem<'a> {
+        BandProblem {
+            tolerance: SHARED_SLACK_TOLERANCE,
+            ..self.clone()
+        }
+    }
+
     /// The R the slices vary.
     pub fn axis(&self) -> &Axis {
         &self.axis
@@ -594,10 +604,16 @@ impl<'a> BandProblem<'a> {
         }
         match best {
             Some(o) => Ok(BandOutcome::Feasible(o)),
-            None => Ok(BandOutcome::Infeasible(format!(
-                "no feasible R{} (the joint search's optimum)",
-                self.at_other(to_c(p[1]))
-            ))),
+            None => Ok(BandOutcome::Infeasible(match self.paths[1] {
+                SKYHOOK => format!(
+                    "no feasible R at the c_sky found ({} N s/m)",
+                    sig(to_c(p[1]))
+                ),
+                path => format!(
+                    "no feasible R at the {path} found ({} ohm)",
+                    sig(to_c(p[1]))
+                ),
+            })),
         }
     }
 }

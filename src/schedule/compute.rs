@@ -37,6 +37,10 @@ pub struct RefinedBand {
 pub struct OtherAxle {
     /// Its R's slice at the scheduled axle's refined R.
     pub slice: BandOptimum,
+    /// The scheduled axle's slice at this axle's refined R: the feasible
+    /// interval and the binding limits of the pair as written (None if it
+    /// found no feasible value, which tolerance aside cannot happen).
+    pub own_slice: Option<BandOptimum>,
     /// `c_e` at its refined R, N s/m.
     pub electrical_damping: f64,
 }
@@ -200,11 +204,28 @@ fn refine_group(
             }
         })?),
     };
+    // The scheduled axle's slices at the other axle's refined R (in
+    // parallel): what binds, and the interval, of the pair as written.
+    let own_slices: Vec<Option<BandOptimum>> = match (&other_chain, &spec.also) {
+        (Some(other_chain), Some(Also::Resistance(axis))) => other_feasible
+            .par_iter()
+            .enumerate()
+            .map(|(j, &(i, _))| {
+                let problem = bands[i].0.sharing();
+                match problem.slice(axis.value(other_chain.x[j])) {
+                    Ok(BandOutcome::Feasible(o)) => Ok(Some(o)),
+                    Ok(BandOutcome::Infeasible(_)) => Ok(None),
+                    Err(e) => Err(fail(&bands[i].0, e)),
+                }
+            })
+            .collect::<Result<Vec<_>, ScheduleError>>()?,
+        _ => Vec::new(),
+    };
     for (k, &(i, opt)) in feasible.iter().enumerate() {
         let problem = &bands[i].0;
         let x = chain.x[k];
         let r = spec.resistance(x);
-        let mut binding = chain.binding(spec, k, opt, "");
+        let mut binding = Vec::new();
         let (other, other_axle) = match (&others, &other_chain, &spec.also) {
             (Some(slices), Some(other_chain), Some(Also::Resistance(axis))) => {
                 let slice = match &slices[k] {
@@ -223,6 +244,8 @@ fn refine_group(
                     .position(|&(b, _)| b == i)
                     .expect("a feasible slice");
                 let axle = axis.axle().unwrap_or("other");
+                let own_slice = own_slices[j].clone();
+                binding.extend(chain.binding(spec, k, own_slice.as_ref().unwrap_or(opt), ""));
                 binding.extend(other_chain.binding(spec, j, slice, &format!(" ({axle})")));
                 let r_other = axis.value(other_chain.x[j]);
                 let damping = problem
@@ -230,11 +253,15 @@ fn refine_group(
                     .map_or(f64::NAN, |d| axis.actuator(&d).electrical_damping());
                 let other_axle = OtherAxle {
                     slice: slice.clone(),
+                    own_slice,
                     electrical_damping: damping,
                 };
                 (r_other, Some(other_axle))
             }
-            _ => (opt.other, None),
+            _ => {
+                binding.extend(chain.binding(spec, k, opt, ""));
+                (opt.other, None)
+            }
         };
         let outputs = problem
             .outputs(r, other)
@@ -251,6 +278,12 @@ fn refine_group(
             binding,
         });
     }
+    let qp_status = match &other_chain {
+        Some(c) if !other_feasible.is_empty() && c.status != qp_status => {
+            format!("{qp_status}; other axle: {}", c.status)
+        }
+        _ => qp_status,
+    };
     Ok(GroupSchedule {
         speed,
         road,

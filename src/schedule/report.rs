@@ -99,8 +99,14 @@ pub fn schedule_csv(s: &Schedule) -> Vec<u8> {
             rec.push(r.map_or(String::new(), |r| r.binding.join("; ")));
             rec.push(row.status());
             rec.push(opt.map_or(String::new(), |o| float(o.curvature)));
-            rec.push(opt.map_or(String::new(), |o| float(s.spec.resistance(o.interval[0]))));
-            rec.push(opt.map_or(String::new(), |o| float(s.spec.resistance(o.interval[1]))));
+            // A per-axle schedule's interval is its slice at the other
+            // axle's refined R (the pair as written).
+            let interval = other
+                .and_then(|o| o.own_slice.as_ref())
+                .or(opt)
+                .map(|o| o.interval);
+            rec.push(interval.map_or(String::new(), |i| float(s.spec.resistance(i[0]))));
+            rec.push(interval.map_or(String::new(), |i| float(s.spec.resistance(i[1]))));
             if let Some(Also::Resistance(a)) = &s.spec.also {
                 let slice = other.map(|o| &o.slice);
                 rec.push(slice.map_or(String::new(), |o| float(o.curvature)));
@@ -278,8 +284,14 @@ pub fn format_table(s: &Schedule) -> String {
             format!(" subject to {}", constraints.join(", "))
         }
     ));
+    let also_bounds = match &spec.also {
+        Some(Also::Resistance(a)) if a.bounds != spec.variable.bounds => {
+            format!(" ({} in [{}, {}] ohm)", a.path, a.bounds[0], a.bounds[1])
+        }
+        _ => String::new(),
+    };
     out.push_str(&format!(
-        "R in [{}, {}] ohm, x = ln R, smoothing λ = {}, max_step Δ = {}\n",
+        "R in [{}, {}] ohm{also_bounds}, x = ln R, smoothing λ = {}, max_step Δ = {}\n",
         spec.variable.bounds[0],
         spec.variable.bounds[1],
         spec.smoothing,

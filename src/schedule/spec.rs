@@ -282,6 +282,17 @@ impl ScheduleSpec {
 
         let variable = super::variables::axis(path, t.get("bounds"), "bounds", &study.base, &cx)?;
         let also = super::variables::also(t, &variable, &study.base, &cx)?;
+        let sky_override = study
+            .base
+            .vehicle()
+            .setup()
+            .and_then(|s| s.overriding_axle("skyhook_gain"));
+        if let (Some(Also::Skyhook(_)), Some(axle)) = (&also, sky_override) {
+            return Err(cx.error(
+                &format!("actuator.{axle}.skyhook_gain"),
+                format!("[actuator.{axle}] sets skyhook_gain, so `also = \"{SKYHOOK}\"` (every corner) would not reach that axle: remove it from [actuator.{axle}]"),
+            ));
+        }
         // The names a goal or constraint may use besides the outputs.
         let variables = [variable.path, also.as_ref().map_or(SKYHOOK, Also::path)];
 

@@ -184,6 +184,18 @@ pub(super) fn axis(
         search: [0.0; 2],
     };
     let r_c = axis.actuator(base).coil_resistance;
+    // The key that sets this R's coil resistance: its axle's override, or
+    // [actuator].
+    let overridden = |axle: &str| {
+        base.vehicle().setup().is_some_and(|s| {
+            let o = if axle == "front" { &s.front } else { &s.rear };
+            o.overrides("coil_resistance")
+        })
+    };
+    let coil_key = match axis.axle() {
+        Some(axle) if overridden(axle) => format!("actuator.{axle}.coil_resistance"),
+        _ => "actuator.coil_resistance".to_string(),
+    };
     let x_lo = if bounds[0] > 0.0 {
         bounds[0].ln()
     } else if r_c > 0.0 && ZERO_R_FRACTION * r_c < bounds[1] {
@@ -191,7 +203,7 @@ pub(super) fn axis(
     } else {
         return Err(cx.error(
             &key_path,
-            "R_min = 0 needs actuator.coil_resistance > 0 (and below 1000 R_max): with r_c = 0 a short circuit has infinite damping; give R_min > 0",
+            format!("R_min = 0 needs {coil_key} > 0 (and below 1000 R_max) for {path}: with r_c = 0 a short circuit has infinite damping; give R_min > 0"),
         ));
     };
     Ok(Axis {
