@@ -230,6 +230,11 @@ fn refine_group(
             (Some(slices), Some(other_chain), Some(Also::Resistance(axis))) => {
                 let slice = match &slices[k] {
                     BandOutcome::Feasible(o) => o,
+                    // Not expected: the refined R lies in its interval at
+                    // the joint optimum's other R, so that R is feasible on
+                    // this slice; only a feasible set too narrow for the
+                    // slice's scan and margin search ends here, reported
+                    // (conservatively) as infeasible.
                     BandOutcome::Infeasible(why) => {
                         rows[i].outcome = BandOutcome::Infeasible(format!(
                             "{why} (at {} = {} ohm, refined)",

@@ -161,9 +161,16 @@ pub fn schedule_svg(s: &Schedule) -> Result<String, String> {
                         other_steps.push([row.band[1], r.other]);
                         other_optima.push([centre, o.other]);
                     }
+                    // As in schedule.csv: a per-axle schedule's interval
+                    // is its slice at the other axle's refined R.
+                    let interval = r
+                        .other_axle
+                        .as_ref()
+                        .and_then(|a| a.own_slice.as_ref())
+                        .map_or(o.interval, |own| own.interval);
                     panel.shades.push(Shade {
                         x: row.band,
-                        y: [o.interval[0].exp(), o.interval[1].exp()],
+                        y: [interval[0].exp(), interval[1].exp()],
                         color: PALETTE[gi % PALETTE.len()].into(),
                     });
                 }
@@ -215,7 +222,19 @@ pub fn schedule_svg(s: &Schedule) -> Result<String, String> {
         }
     }
     let bounds = s.spec.variable.bounds;
-    for (v, what) in [(bounds[0], "R_min"), (bounds[1], "R_max")] {
+    let mut lines = vec![
+        (bounds[0], "R_min".to_string()),
+        (bounds[1], "R_max".to_string()),
+    ];
+    // A per-axle schedule's other axle, where its bounds differ.
+    if let Some(Also::Resistance(a)) = &s.spec.also {
+        if a.bounds != bounds {
+            let axle = a.axle().unwrap_or("other");
+            lines.push((a.bounds[0], format!("R_min ({axle})")));
+            lines.push((a.bounds[1], format!("R_max ({axle})")));
+        }
+    }
+    for (v, what) in lines {
         if v > 0.0 {
             panel.limits.push(Limit {
                 vertical: false,
@@ -230,7 +249,7 @@ pub fn schedule_svg(s: &Schedule) -> Result<String, String> {
         columns: 1,
         plot_size: [620.0, 380.0],
         notes: vec![match &s.spec.also {
-            Some(Also::Resistance(_)) => "solid lines and circles: the scheduled axle's refined R and per-band optimum; dashed lines and squares: the other axle's; shaded: the scheduled axle's feasible R interval; dashed red: the bounds",
+            Some(Also::Resistance(_)) => "solid, circles: refined R, band optimum; dashed, squares: the other axle's; shaded: feasible R; red: bounds",
             _ => "lines: refined R; circles: per-band optimum; shaded: each band's feasible R interval; dashed red: the bounds",
         }
         .into()],
