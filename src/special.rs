@@ -8,7 +8,11 @@
 /// For `1.25 ≤ x < 28` (every lift-off probability that matters) it is
 /// FreeBSD's rational approximation (`s_erf.c`, the one `libm::erfc` uses)
 /// with a single exponential, `e^{−x² − 0.5625 + R/S} / x`, evaluated with
-/// `1/x² = u²` and `1/x = u` (no divisions beyond `x = 1/u` and `R/S`).
+/// `1/x² = u²` and `1/x = u` (no divisions beyond `x = 1/u` and `R/S`),
+/// and `R`, `S` by Estrin's scheme (three levels deep instead of Horner's
+/// seven: the tail is a latency chain on the quarter car's hot path, and
+/// this took 4.5 % off a white-road point; the rounding differs from
+/// Horner's by a few ulps, inside the bounds below).
 /// FreeBSD spreads the exponent over two exponentials to reach one ulp;
 /// one exponential rounds the exponent once (absolute error ≤ ulp(x²)/2 ≈
 /// 6e-14 at x = 26, which is the result's relative error), and the
@@ -26,26 +30,24 @@ pub fn erfc_recip(u: f64) -> f64 {
 /// FreeBSD's `erfc` for `1.25 ≤ x < 28` with one exponential, given
 /// `s = 1/x²` and `inv_x = 1/x`.
 fn tail(x: f64, s: f64, inv_x: f64) -> f64 {
+    // Estrin's scheme: the powers and the pairs in parallel, three levels
+    // deep instead of Horner's seven (the tail is a latency chain on the
+    // hot path).
+    let s2 = s * s;
+    let s4 = s2 * s2;
+    let deg7 = |c: &[f64; 8]| {
+        let (p01, p23) = (c[0] + s * c[1], c[2] + s * c[3]);
+        let (p45, p67) = (c[4] + s * c[5], c[6] + s * c[7]);
+        (p01 + s2 * p23) + s4 * (p45 + s2 * p67)
+    };
+    let deg6 = |c: &[f64; 7]| {
+        let (p01, p23, p45) = (c[0] + s * c[1], c[2] + s * c[3], c[4] + s * c[5]);
+        (p01 + s2 * p23) + s4 * (p45 + s2 * c[6])
+    };
     let (r, q) = if x < 1.0 / 0.35 {
-        (
-            RA[0]
-                + s * (RA[1]
-                    + s * (RA[2]
-                        + s * (RA[3] + s * (RA[4] + s * (RA[5] + s * (RA[6] + s * RA[7])))))),
-            1.0 + s
-                * (SA[0]
-                    + s * (SA[1]
-                        + s * (SA[2]
-                            + s * (SA[3] + s * (SA[4] + s * (SA[5] + s * (SA[6] + s * SA[7]))))))),
-        )
+        (deg7(&RA), 1.0 + s * deg7(&SA))
     } else {
-        (
-            RB[0] + s * (RB[1] + s * (RB[2] + s * (RB[3] + s * (RB[4] + s * (RB[5] + s * RB[6]))))),
-            1.0 + s
-                * (SB[0]
-                    + s * (SB[1]
-                        + s * (SB[2] + s * (SB[3] + s * (SB[4] + s * (SB[5] + s * SB[6])))))),
-        )
+        (deg6(&RB), 1.0 + s * deg6(&SB))
     };
     // z is x with its low 32 bits cleared, so z² and −z² − 0.5625 are
     // exact and x² = z² + (x − z)(x + z) splits into an exact part and a
