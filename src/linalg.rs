@@ -268,18 +268,22 @@ pub fn solve_array<const N: usize>(mut m: [[f64; N]; N], mut r: [f64; N]) -> [f6
 mod tests {
     use super::*;
 
+    /// Seeded xorshift draws, uniform on [−½, ½).
+    fn centred_uniform(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        }
+    }
+
     /// Several right-hand sides in one elimination get the bits each gets
     /// alone (complex, pivot ties included): the band-limited route solves
     /// every road process of a node this way.
     #[test]
     fn many_right_hand_sides_are_each_solved_as_alone() {
-        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let mut unit = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut unit = centred_uniform(0x9e37_79b9_7f4a_7c15);
         let n = 7;
         for case in 0..200 {
             let mut c = || {
@@ -312,13 +316,7 @@ mod tests {
     /// The array form is the slice form bit for bit (pivot ties included).
     #[test]
     fn solve_array_is_eliminate_on_arrays() {
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut unit = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut unit = centred_uniform(0x2545_f491_4f6c_dd1d);
         for case in 0..500 {
             let mut m = [[0.0; 4]; 4];
             for row in m.iter_mut() {

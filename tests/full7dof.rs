@@ -7,7 +7,7 @@
 mod full_car;
 mod multiwheel_ref;
 
-use full_car::{iso_c, paper, study_text, Car};
+use full_car::{corner_quarter_text, iso_c, paper, study_text, Car};
 use multiwheel_ref::{random_moments, random_moments_in, RefCar, RefCorner, RefRoad};
 use num_complex::Complex64 as C;
 use regenopt::response::Evaluation;
@@ -437,18 +437,7 @@ fn the_decoupled_full_car_is_four_quarter_cars() {
     let o = evaluate(&car, &iso_c(30.0, keys));
     for (c, name) in CORNERS.iter().enumerate() {
         let rear = c >= 2;
-        let share = if rear { car.a } else { car.b } / (car.a + car.b);
-        let [ka, rc, r, sky] = if rear { car.rear } else { car.front };
-        let quarter = format!(
-            "name = \"q\"\n[vehicle]\nmodel = \"quarter\"\nsprung_mass = {:?}\nunsprung_mass = {:?}\nsuspension_stiffness = {:?}\ntire_stiffness = {:?}\ntire_damping = {:?}\npassive_damping = {:?}\n[actuator]\nmotor_constant = {ka:?}\ncoil_resistance = {rc:?}\nload_resistance = {r:?}\nskyhook_gain = {sky:?}\n[road]\n{}\n",
-            car.m * share / 2.0,
-            if rear { car.mwr } else { car.mwf },
-            if rear { car.ksr } else { car.ksf },
-            if rear { car.ktr } else { car.ktf },
-            car.ct,
-            if rear { car.cpr } else { car.cpf },
-            iso_c(30.0, ""),
-        );
+        let quarter = corner_quarter_text(&car, rear, &iso_c(30.0, ""));
         let q = Study::from_toml(&quarter, "q.toml")
             .unwrap()
             .base

@@ -8,7 +8,7 @@
 //! schedule's R of its corner, band by band.
 mod full_car;
 
-use full_car::{iso_c, paper, study_text, Car};
+use full_car::{corner_quarter_text, iso_c, paper, study_text, Car};
 use regenopt::schedule::{compute_schedule, BandOutcome, Schedule};
 use regenopt::study::Study;
 
@@ -39,19 +39,7 @@ fn schedule_section(variables: &str, tire_load: f64) -> String {
 
 /// The quarter car of one axle's corner: its share of the body mass.
 fn corner_study(car: &Car, rear: bool, tire_load: f64) -> String {
-    let share = if rear { car.a } else { car.b } / (car.a + car.b);
-    let [ka, rc, r, sky] = if rear { car.rear } else { car.front };
-    format!(
-        "name = \"q\"\n[vehicle]\nmodel = \"quarter\"\nsprung_mass = {:?}\nunsprung_mass = {:?}\nsuspension_stiffness = {:?}\ntire_stiffness = {:?}\ntire_damping = {:?}\npassive_damping = {:?}\n[actuator]\nmotor_constant = {ka:?}\ncoil_resistance = {rc:?}\nload_resistance = {r:?}\nskyhook_gain = {sky:?}\n[road]\n{}\n{}",
-        car.m * share / 2.0,
-        if rear { car.mwr } else { car.mwf },
-        if rear { car.ksr } else { car.ksf },
-        if rear { car.ktr } else { car.ktf },
-        car.ct,
-        if rear { car.cpr } else { car.cpf },
-        iso_c(30.0, ""),
-        schedule_section("", tire_load),
-    )
+    corner_quarter_text(car, rear, &iso_c(30.0, "")) + &schedule_section("", tire_load)
 }
 
 fn schedule(text: &str) -> Schedule {

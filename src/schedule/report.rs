@@ -122,7 +122,7 @@ pub fn schedule_csv(s: &Schedule) -> Vec<u8> {
 /// `schedule.svg`: the refined R against frequency (one step line per
 /// speed and road, log axes), the per-band optima as circles.
 pub fn schedule_svg(s: &Schedule) -> Result<String, String> {
-    use crate::figures::{Axis, Figure, Limit, Panel, Series, Shade, PALETTE};
+    use crate::figures::{Axis, Figure, Limit, Panel, Shade, PALETTE};
     let mut panel = Panel {
         title: format!(
             "{} {} per band",
@@ -184,41 +184,20 @@ pub fn schedule_svg(s: &Schedule) -> Result<String, String> {
             a.axle().map_or(String::new(), |axle| format!(" ({axle})"))
         };
         let own = axle(&s.spec.variable);
-        let mut line = Series::styled(
-            gi,
-            format!("{} m/s, {}: refined{own}", g.speed, g.road),
-            steps,
-            true,
-        );
-        line.marker = crate::figures::Marker::None;
-        panel.series.push(line);
-        let mut opt = Series::styled(
-            gi,
-            format!("{} m/s, {}: band optimum{own}", g.speed, g.road),
-            optima,
-            false,
-        );
-        opt.marker = crate::figures::Marker::Circle;
-        panel.series.push(opt);
+        let name = format!("{} m/s, {}", g.speed, g.road);
+        let (line, opt) = axle_series(gi, &format!("{name}: "), &own, steps, optima);
+        panel.series.extend([line, opt]);
         if let Some(Also::Resistance(a)) = &s.spec.also {
-            let other = axle(a);
-            let mut line = Series::styled(
+            let (mut line, mut opt) = axle_series(
                 gi,
-                format!("{} m/s, {}: refined{other}", g.speed, g.road),
+                &format!("{name}: "),
+                &axle(a),
                 other_steps,
-                true,
-            );
-            line.marker = crate::figures::Marker::None;
-            line.dash = "6 3".into();
-            panel.series.push(line);
-            let mut opt = Series::styled(
-                gi,
-                format!("{} m/s, {}: band optimum{other}", g.speed, g.road),
                 other_optima,
-                false,
             );
+            line.dash = "6 3".into();
             opt.marker = crate::figures::Marker::Square;
-            panel.series.push(opt);
+            panel.series.extend([line, opt]);
         }
     }
     let bounds = s.spec.variable.bounds;
@@ -255,6 +234,24 @@ pub fn schedule_svg(s: &Schedule) -> Result<String, String> {
         .into()],
     };
     Ok(fig.render())
+}
+
+/// One axle's refined schedule (a step line without markers) and its
+/// per-band optima (circles), in series style `i`, named `<prefix>refined<suffix>`
+/// and `<prefix>band optimum<suffix>`.
+fn axle_series(
+    i: usize,
+    prefix: &str,
+    suffix: &str,
+    steps: Vec<[f64; 2]>,
+    optima: Vec<[f64; 2]>,
+) -> (crate::figures::Series, crate::figures::Series) {
+    use crate::figures::{Marker, Series};
+    let mut line = Series::styled(i, format!("{prefix}refined{suffix}"), steps, true);
+    line.marker = Marker::None;
+    let mut opt = Series::styled(i, format!("{prefix}band optimum{suffix}"), optima, false);
+    opt.marker = Marker::Circle;
+    (line, opt)
 }
 
 /// Output columns the goal and constraints use, in order of appearance.

@@ -135,20 +135,7 @@ pub struct ScheduleSpec {
     pub baseline: Option<Design>,
 }
 
-fn number(v: &toml::Value) -> Option<f64> {
-    match v {
-        toml::Value::Float(f) => Some(*f),
-        toml::Value::Integer(i) => Some(*i as f64),
-        _ => None,
-    }
-}
-
-fn number_pair(v: &toml::Value) -> Option<[f64; 2]> {
-    match v.as_array().map(|a| a.as_slice()) {
-        Some([a, b]) => Some([number(a)?, number(b)?]),
-        _ => None,
-    }
-}
+use super::variables::{number, number_pair};
 
 /// Whether `name` is a variable of a schedule goal or constraint for a
 /// model with the output columns `outputs`.

@@ -88,7 +88,8 @@ impl Also {
     }
 }
 
-fn number(v: &toml::Value) -> Option<f64> {
+/// A TOML float or integer as f64.
+pub(super) fn number(v: &toml::Value) -> Option<f64> {
     match v {
         toml::Value::Float(f) => Some(*f),
         toml::Value::Integer(i) => Some(*i as f64),
@@ -96,7 +97,8 @@ fn number(v: &toml::Value) -> Option<f64> {
     }
 }
 
-fn number_pair(v: &toml::Value) -> Option<[f64; 2]> {
+/// A TOML list of exactly two numbers.
+pub(super) fn number_pair(v: &toml::Value) -> Option<[f64; 2]> {
     match v.as_array().map(|a| a.as_slice()) {
         Some([a, b]) => Some([number(a)?, number(b)?]),
         _ => None,

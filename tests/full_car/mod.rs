@@ -124,3 +124,20 @@ seat = [{:?}, {:?}]
 pub fn iso_c(speed: f64, extra: &str) -> String {
     format!("kind = \"iso8608\"\nclass = \"C\"\nspeed = {speed:?}\n{extra}")
 }
+
+/// The quarter-car study (no `[schedule]`) of one corner of `car` with its
+/// share of the body mass (front: `b/(a+b)` of `M/2`), on the `[road]` body
+/// `road`: what each corner of the decoupled car must equal.
+pub fn corner_quarter_text(car: &Car, rear: bool, road: &str) -> String {
+    let share = if rear { car.a } else { car.b } / (car.a + car.b);
+    let [ka, rc, r, sky] = if rear { car.rear } else { car.front };
+    format!(
+        "name = \"q\"\n[vehicle]\nmodel = \"quarter\"\nsprung_mass = {:?}\nunsprung_mass = {:?}\nsuspension_stiffness = {:?}\ntire_stiffness = {:?}\ntire_damping = {:?}\npassive_damping = {:?}\n[actuator]\nmotor_constant = {ka:?}\ncoil_resistance = {rc:?}\nload_resistance = {r:?}\nskyhook_gain = {sky:?}\n[road]\n{road}\n",
+        car.m * share / 2.0,
+        if rear { car.mwr } else { car.mwf },
+        if rear { car.ksr } else { car.ksf },
+        if rear { car.ktr } else { car.ktf },
+        car.ct,
+        if rear { car.cpr } else { car.cpf },
+    )
+}
