@@ -99,6 +99,7 @@ impl Actuator {
             dynamic_load_rating: self.dynamic_load_rating,
             lead: self.lead,
             preload: self.preload,
+            coil_loss: self.coil_resistance / self.motor_constant.powi(2),
         }
     }
 

@@ -1,13 +1,15 @@
 //! Throughput measurements behind `regenopt bench` and the criterion benches:
 //! the benchmark cases are defined once, here.
 
+mod wheels;
+
+pub use wheels::{export_system, wheel_cases, wheel_point_rates, wheel_sweep_rates};
+
 use crate::actuator::Actuator;
 use crate::covariance::lyapunov::{LyapunovMethod, LyapunovPath, LyapunovSolver};
 use crate::design::{Design, RoadLevel, RoadSpec, Setters};
 use crate::engine::sweep;
-use crate::model::half4dof::HalfCar4;
 use crate::model::quarter::QuarterCar;
-use crate::model::Vehicle;
 use crate::output::format_rows;
 use crate::response::{EvalOptions, Evaluation, Evaluator};
 use crate::road::FilterFit;
@@ -64,33 +66,6 @@ pub fn cases() -> [Case; 4] {
             name: "w = 2.1 road + Wk",
             design: paper_design(2.1),
             options: wk,
-        },
-    ]
-}
-
-/// The multi-wheel cases (dense route): the bundled full-car study's base
-/// design (`studies/full-car-highway.toml`: full-7dof, class C at 30 m/s,
-/// independent tracks, wheelbase delay by its order-6 Padé block, Wk) and
-/// the paper's half car (half-4dof) on the paper's w = 2 road with Wk.
-pub fn wheel_cases() -> [Case; 2] {
-    let study = Study::from_toml(
-        include_str!("../studies/full-car-highway.toml"),
-        "full-car-highway.toml",
-    )
-    .expect("the bundled full-car study loads");
-    let half = paper_design(2.0)
-        .with_vehicle(Vehicle::Half4Dof(HalfCar4::paper()))
-        .expect("the paper's half car is valid");
-    [
-        Case {
-            name: "full-7dof highway + Wk",
-            design: study.base,
-            options: study.options,
-        },
-        Case {
-            name: "half-4dof, white road + Wk",
-            design: half,
-            options: EvalOptions::default(),
         },
     ]
 }

@@ -204,12 +204,15 @@ pub fn complex_solve_in_place<const M: usize>(m: &mut [[Complex64; M]], rhs: &mu
 /// Gaussian elimination with partial pivoting on the leading n×n of `m`
 /// (row-major, stride n); `rhs` becomes the solution.
 pub fn solve_dense_in_place(m: &mut [f64], rhs: &mut [f64], n: usize) {
-    // The sizes of the quarter-car kernels get a copy with the dimension
+    // The sizes of the per-point kernels get a copy with the dimension
     // known at compile time (unrolled, no bounds checks).
     match n {
         4 => via_array::<4>(m, rhs),
         8 => via_array::<8>(m, rhs),
         10 => via_array::<10>(m, rhs),
+        // The multi-wheel blocks' shifted solves (`covariance::coupled`).
+        6 => via_array::<6>(m, rhs),
+        7 => via_array::<7>(m, rhs),
         _ => {
             eliminate(&mut m[..n * n], n, &mut rhs[..n], Pivoting::PLAIN);
         }

@@ -111,6 +111,13 @@ enum Command {
         /// Grid points of the large sweep measurements (the small ones have a fifth of them).
         #[arg(long, default_value_t = 1_000_000)]
         points: usize,
+        /// Only the multi-wheel models' rows (half-4dof, full-7dof).
+        #[arg(long)]
+        wheels: bool,
+        /// Also write each multi-wheel case's design point to DIR/<k>.txt
+        /// and its rates to DIR/rates.txt, for scripts/multiwheel_vs_scipy.py.
+        #[arg(long, value_name = "DIR")]
+        export: Option<PathBuf>,
     },
     /// Write (with --submit, submit) a Slurm job array of the study's shards and a merge job after it.
     Slurm(SlurmArgs),
@@ -257,7 +264,12 @@ fn main() -> ExitCode {
             })
         }
         Command::Schedule { study, out } => schedule(&study, &out),
-        Command::Bench { quick, points } => bench(quick, points),
+        Command::Bench {
+            quick,
+            points,
+            wheels,
+            export,
+        } => bench(quick, points, wheels, export.as_deref()),
         Command::Slurm(a) => {
             use regenopt::cluster::{command::slurm_command, slurm};
             let resources = slurm::Resources {
@@ -461,9 +473,56 @@ fn schedule(study_path: &Path, out: &Path) -> Result<(), String> {
     print_lines(regenopt::postrun::after_schedule(out, &report.schedule))
 }
 
+/// The multi-wheel rows of `regenopt bench`: the structured route against
+/// the dense route on one thread, and sweeps on one thread and the pool;
+/// with `export`, each case's design point and the rates for
+/// scripts/multiwheel_vs_scipy.py.
+fn bench_wheels(
+    say: &mut impl FnMut(String) -> Result<(), String>,
+    budget: std::time::Duration,
+    repeat: usize,
+    one: &rayon::ThreadPool,
+    export: Option<&Path>,
+) -> Result<(), String> {
+    use regenopt::bench::{export_system, wheel_cases, wheel_point_rates, wheel_sweep_rates};
+    let all = rayon::current_num_threads();
+    let sweep_points = (budget.as_secs_f64() * 40_000.0) as usize;
+    say(format!("| multi-wheel design point | structured route, 1 thread, points/s | dense route, 1 thread, points/s (baseline) | speed-up | sweep of {sweep_points} points, 1 thread | {all} threads | scaling |"))?;
+    say("|---|---:|---:|---:|---:|---:|---:|".into())?;
+    let mut rates = String::new();
+    if let Some(dir) = export {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    }
+    for (k, case) in wheel_cases().iter().enumerate() {
+        let (structured, dense) = wheel_point_rates(case, budget);
+        let (single, pool) = wheel_sweep_rates(case, sweep_points, repeat, one);
+        say(format!(
+            "| {} | {structured:.0} | {dense:.0} | {:.1}x | {single:.0} | {pool:.0} | {:.2}x |",
+            case.name,
+            structured / dense,
+            pool / single
+        ))?;
+        if let Some(dir) = export {
+            let file = dir.join(format!("{k}.txt"));
+            export_system(case, &file).map_err(|e| format!("{}: {e}", file.display()))?;
+            rates.push_str(&format!("{k}\t{}\t{all}\t{pool}\t{single}\n", case.name));
+        }
+    }
+    if let Some(dir) = export {
+        let file = dir.join("rates.txt");
+        std::fs::write(&file, rates).map_err(|e| format!("{}: {e}", file.display()))?;
+    }
+    say(String::new())
+}
+
 /// Prints the benchmark table (markdown, to paste into an issue).
-fn bench(quick: bool, points: usize) -> Result<(), String> {
-    use regenopt::bench::{cases, lyapunov_rate, single_point_rates, sweep_scaling, wheel_cases};
+fn bench(
+    quick: bool,
+    points: usize,
+    wheels_only: bool,
+    export: Option<&Path>,
+) -> Result<(), String> {
+    use regenopt::bench::{cases, lyapunov_rate, single_point_rates, sweep_scaling};
     use std::time::Duration;
     faer::set_global_parallelism(faer::Par::Seq);
     let budget = Duration::from_millis(if quick { 300 } else { 1500 });
@@ -473,6 +532,7 @@ fn bench(quick: bool, points: usize) -> Result<(), String> {
         .num_threads(1)
         .build()
         .map_err(|e| e.to_string())?;
+    let repeat = if quick { 1 } else { 3 };
     let mut out = std::io::stdout().lock();
     let mut say = |line: String| writeln!(out, "{line}").or_else(ignore_broken_pipe);
     say(format!(
@@ -480,6 +540,10 @@ fn bench(quick: bool, points: usize) -> Result<(), String> {
 ",
         env!("CARGO_PKG_VERSION")
     ))?;
+    bench_wheels(&mut say, budget, repeat, &one, export)?;
+    if wheels_only {
+        return Ok(());
+    }
     say("| one design point, 1 thread | kernel points/s | general dense route points/s (baseline) | speed-up |".into())?;
     say("|---|---:|---:|---:|".into())?;
     for case in cases() {
@@ -491,23 +555,9 @@ fn bench(quick: bool, points: usize) -> Result<(), String> {
         ))?;
     }
     say(String::new())?;
-    // The multi-wheel dense route with the evaluator's kept realisations,
-    // against a fresh evaluator per point (everything realised again).
-    say("| multi-wheel point, 1 thread | road realisation kept, points/s | realised per point (baseline), points/s | speed-up |".into())?;
-    say("|---|---:|---:|---:|".into())?;
-    for case in wheel_cases() {
-        let (kept, fresh) = single_point_rates(&case, budget);
-        say(format!(
-            "| {} | {kept:.0} | {fresh:.0} | {:.2}x |",
-            case.name,
-            kept / fresh
-        ))?;
-    }
-    say(String::new())?;
     // Best of `repeat`, every measurement interleaved with the others, at
     // two sizes: a fixed cost of the parallel path shows as scaling that
     // grows with the size.
-    let repeat = if quick { 1 } else { 3 };
     let mut header = None;
     for case in cases() {
         let s = sweep_scaling(&case, points, repeat, &one);

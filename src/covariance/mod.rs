@@ -78,6 +78,9 @@ macro_rules! multiversioned {
 }
 
 pub mod closed_form;
+pub mod coupled;
 pub mod kinematic;
 pub mod lyapunov;
+pub mod shifted;
+pub mod small;
 pub mod structured;

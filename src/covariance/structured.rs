@@ -30,25 +30,23 @@
 
 use super::kinematic::{KinematicQuarter, MAX_RESIDUAL};
 use super::lyapunov::{solve_lyapunov, LyapunovError};
+pub use super::small::{is_hurwitz, ROUTH_TOLERANCE};
+use super::small::{resize, routh_hurwitz_4, symmetric_lyapunov, Scratch, MAX_N};
 use crate::linalg::{solve_array, solve_dense_in_place};
 use crate::statespace::Siso;
 use faer::Mat;
 
-/// Relative margin of the Routh–Hurwitz test (first column of the Routh
-/// array of the frequency-normalised polynomial must exceed it).
-pub const ROUTH_TOLERANCE: f64 = 1e-12;
-
 /// The Wk filter with its precomputed Gramian product.
 #[derive(Debug, Clone)]
-struct WeightingBlock {
-    n: usize,
+pub(super) struct WeightingBlock {
+    pub(super) n: usize,
     /// A_w row-major.
-    a: Vec<f64>,
-    b: Vec<f64>,
+    pub(super) a: Vec<f64>,
+    pub(super) b: Vec<f64>,
     /// `L b_w`.
-    lb: Vec<f64>,
+    pub(super) lb: Vec<f64>,
     /// Start of each diagonal block and its size (1 or 2).
-    blocks: Vec<(usize, usize)>,
+    pub(super) blocks: Vec<(usize, usize)>,
     /// `G`, row-major nw×nf: `P_wf c_fᵀ = G (c_a P_vf)ᵀ` (see
     /// [`filter_coupling`]); empty until the road is known.
     coupling: Vec<f64>,
@@ -112,7 +110,7 @@ fn lower_triangular_lyapunov(a: &[f64], b: &[f64], n: usize) -> Vec<f64> {
 }
 
 /// Diagonal blocks of a block lower-triangular matrix (None if blocks > 2).
-fn diagonal_blocks(a: &Mat<f64>) -> Option<Vec<(usize, usize)>> {
+pub(super) fn diagonal_blocks(a: &Mat<f64>) -> Option<Vec<(usize, usize)>> {
     let n = a.nrows();
     let mut blocks = Vec::new();
     let mut i = 0;
@@ -190,7 +188,7 @@ impl Environment {
     }
 }
 
-fn weighting_block(w: &Siso) -> Result<WeightingBlock, EnvironmentError> {
+pub(super) fn weighting_block(w: &Siso) -> Result<WeightingBlock, EnvironmentError> {
     let n = w.order();
     let blocks = diagonal_blocks(&w.a).ok_or(EnvironmentError::WeightingNotBlockTriangular)?;
     let at = w.a.transpose().to_owned();
@@ -251,15 +249,10 @@ pub struct Workspace {
     r_f: Vec<f64>,
     /// P_wv, row-major nw×n.
     p_wv: Vec<f64>,
-    /// Dense elimination matrix and right-hand side.
-    m: Vec<f64>,
-    rhs: Vec<f64>,
-    /// Symmetric-unknown index map.
-    idx: Vec<usize>,
+    /// Dense elimination work.
+    dense: Scratch,
     poly: Vec<f64>,
     tmp: Vec<f64>,
-    /// Balanced vehicle matrix.
-    scaled: Vec<f64>,
 }
 
 impl Workspace {
@@ -270,20 +263,9 @@ impl Workspace {
         resize(&mut self.p_vf, n * env.nf);
         resize(&mut self.p_wv, nw * n);
         resize(&mut self.r_f, env.nf);
-        resize(&mut self.m, big * big);
-        resize(&mut self.rhs, big);
+        self.dense.reserve(n, big);
         resize(&mut self.poly, 2 * (n + 1) * (n + 1));
         resize(&mut self.tmp, n * n.max(nw));
-        resize(&mut self.scaled, n * n);
-        if self.idx.len() != n * n {
-            self.idx = vec![0; n * n];
-        }
-    }
-}
-
-fn resize(v: &mut Vec<f64>, len: usize) {
-    if v.len() < len {
-        v.resize(len, 0.0);
     }
 }
 
@@ -345,7 +327,7 @@ pub fn solve_blocks(
     if out.p_vv.len() != n * n {
         out.p_vv = vec![0.0; n * n];
     }
-    symmetric_lyapunov(a_v, n, ws, &mut out.p_vv);
+    symmetric_lyapunov(a_v, n, &ws.tmp, &mut ws.dense, &mut out.p_vv);
     out.residual = 0.0;
     out.a_w_var = match &env.wk {
         Some(w) => weighted_variance(env, w, None, a_v, b_v, c_a, &out.p_vv, ws),
@@ -425,13 +407,13 @@ fn solve_p_vf(env: &Environment, a_v: &[f64], b_v: &[f64], ws: &mut Workspace) {
             for j in 0..k {
                 r -= env.af[k * nf + j] * ws.p_vf[j * n + i];
             }
-            ws.rhs[i] = r;
+            ws.dense.rhs[i] = r;
             for c in 0..n {
-                ws.m[i * n + c] = a_v[i * n + c] + if i == c { akk } else { 0.0 };
+                ws.dense.m[i * n + c] = a_v[i * n + c] + if i == c { akk } else { 0.0 };
             }
         }
-        solve_dense_in_place(&mut ws.m, &mut ws.rhs, n);
-        ws.p_vf[k * n..(k + 1) * n].copy_from_slice(&ws.rhs[..n]);
+        solve_dense_in_place(&mut ws.dense.m, &mut ws.dense.rhs, n);
+        ws.p_vf[k * n..(k + 1) * n].copy_from_slice(&ws.dense.rhs[..n]);
     }
 }
 
@@ -477,99 +459,6 @@ fn solve_p_vf_4(
     }
 }
 
-/// Solves `A P + P Aᵀ + S = 0` for symmetric P, S given row-major in `ws.tmp`.
-///
-/// The n(n+1)/2 symmetric unknowns form one dense system. A is first
-/// balanced, `A_b = D⁻¹ A D` with D a diagonal of powers of two (exact), so
-/// that positions and velocities in physical units do not cost digits:
-/// `A_b P_b + P_b A_bᵀ + D⁻¹ S D⁻¹ = 0`, `P = D P_b D`.
-fn symmetric_lyapunov(a: &[f64], n: usize, ws: &mut Workspace, p: &mut [f64]) {
-    let mut d = [1.0; MAX_N];
-    balance(a, n, &mut d[..n]);
-    let mut count = 0;
-    for i in 0..n {
-        for j in i..n {
-            ws.idx[i * n + j] = count;
-            ws.idx[j * n + i] = count;
-            count += 1;
-        }
-    }
-    let m = &mut ws.m[..count * count];
-    m.fill(0.0);
-    let scaled = &mut ws.scaled[..n * n];
-    for i in 0..n {
-        for j in 0..n {
-            scaled[i * n + j] = a[i * n + j] * d[j] / d[i];
-        }
-    }
-    let ab = |i: usize, j: usize| scaled[i * n + j];
-    let mut row = 0;
-    for i in 0..n {
-        for j in i..n {
-            // Σ_k A_ik P_kj + Σ_k A_jk P_ik = -S_ij
-            for k in 0..n {
-                m[row * count + ws.idx[k * n + j]] += ab(i, k);
-                m[row * count + ws.idx[i * n + k]] += ab(j, k);
-            }
-            ws.rhs[row] = -ws.tmp[i * n + j] / (d[i] * d[j]);
-            row += 1;
-        }
-    }
-    solve_dense_in_place(m, &mut ws.rhs, count);
-    for i in 0..n {
-        for j in 0..n {
-            p[i * n + j] = ws.rhs[ws.idx[i * n + j]] * d[i] * d[j];
-        }
-    }
-}
-
-/// Largest vehicle block the kernel's stack arrays hold.
-pub const MAX_N: usize = 16;
-
-/// A power of two within a factor √2 of `sqrt(x)` (x > 0 finite), from the
-/// binary exponent: balancing needs no more precision than that.
-fn pow2_near_sqrt(x: f64) -> f64 {
-    let exponent = ((x.to_bits() >> 52) & 0x7ff) as i32 - 1023;
-    let half = exponent.div_euclid(2);
-    f64::from_bits(((half + 1023) as u64) << 52)
-}
-
-/// Diagonal balancing (LAPACK gebal-style, powers of two, no permutation):
-/// `d` such that rows and columns of `D⁻¹ A D` have comparable norms.
-fn balance(a: &[f64], n: usize, d: &mut [f64]) {
-    d.fill(1.0);
-    // Work on |A| off the diagonal, scaled in place: powers of two keep it exact.
-    let mut storage = [0.0; MAX_N * MAX_N];
-    let b = &mut storage[..n * n];
-    for i in 0..n {
-        for j in 0..n {
-            b[i * n + j] = if i == j { 0.0 } else { a[i * n + j].abs() };
-        }
-    }
-    for _sweep in 0..4 {
-        let mut changed = false;
-        for i in 0..n {
-            let c: f64 = (0..n).map(|j| b[j * n + i]).sum();
-            let r: f64 = b[i * n..(i + 1) * n].iter().sum();
-            if c == 0.0 || r == 0.0 {
-                continue;
-            }
-            let f = pow2_near_sqrt(r / c);
-            if f != 1.0 {
-                d[i] *= f;
-                for j in 0..n {
-                    b[j * n + i] *= f;
-                    b[i * n + j] /= f;
-                }
-                changed = true;
-            }
-        }
-        if !changed {
-            break;
-        }
-    }
-}
-
 // The blocks of the augmented system are passed separately on purpose.
 #[allow(clippy::too_many_arguments)]
 fn weighted_variance(
@@ -607,7 +496,7 @@ fn weighted_variance(
             continue;
         }
         let unknowns = size * n;
-        let m = &mut ws.m[..unknowns * unknowns];
+        let m = &mut ws.dense.m[..unknowns * unknowns];
         m.fill(0.0);
         for a in 0..size {
             let r = start + a;
@@ -617,7 +506,7 @@ fn weighted_variance(
                 for col in 0..start {
                     v -= w.a[r * nw + col] * ws.p_wv[col * n + c];
                 }
-                ws.rhs[eq] = v;
+                ws.dense.rhs[eq] = v;
                 for b in 0..size {
                     m[eq * unknowns + b * n + c] += w.a[r * nw + start + b];
                 }
@@ -626,10 +515,10 @@ fn weighted_variance(
                 }
             }
         }
-        solve_dense_in_place(m, &mut ws.rhs, unknowns);
+        solve_dense_in_place(m, &mut ws.dense.rhs, unknowns);
         for a in 0..size {
             for c in 0..n {
-                ws.p_wv[(start + a) * n + c] = ws.rhs[a * n + c];
+                ws.p_wv[(start + a) * n + c] = ws.dense.rhs[a * n + c];
             }
         }
     }
@@ -696,111 +585,4 @@ fn block_forward_solve(w: &WeightingBlock, lambda: f64, y: &mut [f64]) {
             y[s + 1] = (a11 * r2 - a21 * r1) / det;
         }
     }
-}
-
-/// Routh–Hurwitz test: every eigenvalue of the n×n row-major `a` has a
-/// negative real part (with margin [`ROUTH_TOLERANCE`] after normalising
-/// the polynomial's frequency scale).
-pub fn is_hurwitz(a: &[f64], n: usize, poly: &mut Vec<f64>, tmp: &mut Vec<f64>) -> bool {
-    if a.iter().take(n * n).any(|v| !v.is_finite()) {
-        return false;
-    }
-    if n == 4 {
-        return routh_hurwitz_4(&characteristic_polynomial_4(a));
-    }
-    resize(poly, 2 * (n + 1) * (n + 1));
-    resize(tmp, 2 * n * n);
-    // Faddeev–LeVerrier: coefficients c[0..=n] of det(sI - A), c[0] = 1.
-    let (coef, table) = poly.split_at_mut(n + 1);
-    let (mk, amk) = tmp.split_at_mut(n * n);
-    coef[0] = 1.0;
-    mk[..n * n].fill(0.0);
-    for k in 1..=n {
-        // M_k = A M_{k-1} + c_{k-1} I ; c_k = -tr(A M_k)/k
-        for i in 0..n {
-            for j in 0..n {
-                let s: f64 = (0..n).map(|l| a[i * n + l] * mk[l * n + j]).sum();
-                amk[i * n + j] = s + if i == j { coef[k - 1] } else { 0.0 };
-            }
-        }
-        mk[..n * n].copy_from_slice(&amk[..n * n]);
-        let tr: f64 = (0..n)
-            .map(|i| (0..n).map(|l| a[i * n + l] * mk[l * n + i]).sum::<f64>())
-            .sum();
-        coef[k] = -tr / k as f64;
-    }
-    if coef[n] <= 0.0 {
-        return false;
-    }
-    // Normalise s = ω t with ω = c_n^(1/n) so all coefficients are O(1).
-    let omega = coef[n].powf(1.0 / n as f64);
-    for (k, c) in coef.iter_mut().enumerate() {
-        *c /= omega.powi(k as i32);
-    }
-    routh_first_column_positive(coef, table, n)
-}
-
-/// `det(sI - A) = s⁴ + c1 s³ + c2 s² + c3 s + c4` from the sums of principal
-/// minors of the 4×4 row-major A.
-fn characteristic_polynomial_4(a: &[f64]) -> [f64; 5] {
-    let m = |i: usize, j: usize| a[i * 4 + j];
-    let minor2 = |i: usize, j: usize| m(i, i) * m(j, j) - m(i, j) * m(j, i);
-    let minor3 = |i: usize, j: usize, k: usize| {
-        m(i, i) * (m(j, j) * m(k, k) - m(j, k) * m(k, j))
-            - m(i, j) * (m(j, i) * m(k, k) - m(j, k) * m(k, i))
-            + m(i, k) * (m(j, i) * m(k, j) - m(j, j) * m(k, i))
-    };
-    let trace = m(0, 0) + m(1, 1) + m(2, 2) + m(3, 3);
-    let c2 =
-        minor2(0, 1) + minor2(0, 2) + minor2(0, 3) + minor2(1, 2) + minor2(1, 3) + minor2(2, 3);
-    let c3 = minor3(0, 1, 2) + minor3(0, 1, 3) + minor3(0, 2, 3) + minor3(1, 2, 3);
-    // det by cofactor expansion along row 0.
-    let det = m(0, 0) * minor3(1, 2, 3) - m(0, 1) * minor3_cols(a, [1, 2, 3], [0, 2, 3])
-        + m(0, 2) * minor3_cols(a, [1, 2, 3], [0, 1, 3])
-        - m(0, 3) * minor3_cols(a, [1, 2, 3], [0, 1, 2]);
-    [1.0, -trace, c2, -c3, det]
-}
-
-/// Determinant of the 3×3 submatrix of the 4×4 row-major `a` on `rows`×`cols`.
-fn minor3_cols(a: &[f64], rows: [usize; 3], cols: [usize; 3]) -> f64 {
-    let m = |r: usize, c: usize| a[rows[r] * 4 + cols[c]];
-    m(0, 0) * (m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1))
-        - m(0, 1) * (m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0))
-        + m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0))
-}
-
-/// Routh–Hurwitz for a quartic (c[0] = 1), after normalising the frequency
-/// scale so that the constant term is 1.
-fn routh_hurwitz_4(c: &[f64; 5]) -> bool {
-    if c[4].is_nan() || c[4] <= 0.0 {
-        return false;
-    }
-    let w = c[4].sqrt().sqrt();
-    let (a1, a2, a3, a4) = (c[1] / w, c[2] / (w * w), c[3] / (w * w * w), 1.0);
-    let tol = ROUTH_TOLERANCE * a1.abs().max(a2.abs()).max(a3.abs()).max(1.0);
-    let b1 = (a1 * a2 - a3) / a1;
-    a1 > tol && b1 > tol && (b1 * a3 - a1 * a4) / b1 > tol
-}
-
-fn routh_first_column_positive(coef: &[f64], table: &mut [f64], n: usize) -> bool {
-    // Rows of the Routh array, each of width w = n/2 + 1.
-    let w = n / 2 + 1;
-    let rows = n + 1;
-    let t = &mut table[..rows * w];
-    t.fill(0.0);
-    for (k, &c) in coef.iter().enumerate() {
-        t[(k % 2) * w + k / 2] = c;
-    }
-    let scale = coef.iter().fold(0.0f64, |m, c| m.max(c.abs()));
-    for r in 2..rows {
-        let pivot = t[(r - 1) * w];
-        if pivot <= ROUTH_TOLERANCE * scale {
-            return false;
-        }
-        for c in 0..w - 1 {
-            t[r * w + c] =
-                (pivot * t[(r - 2) * w + c + 1] - t[(r - 2) * w] * t[(r - 1) * w + c + 1]) / pivot;
-        }
-    }
-    (0..rows).all(|r| t[r * w] > ROUTH_TOLERANCE * scale)
 }

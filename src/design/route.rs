@@ -198,7 +198,8 @@ impl Design {
     /// The same outputs by the general route (one dense faer Lyapunov solve
     /// of the whole augmented system): the reference for the fast kernel.
     pub fn evaluate_reference(&self) -> Evaluation {
-        if let Some(e) = self.evaluate_wheels(&mut Evaluator::new()) {
+        let mut dense = Evaluator::dense_reference(EvalOptions::default());
+        if let Some(e) = self.evaluate_wheels(&mut dense) {
             return e;
         }
         let system = self.vehicle.state_space(&self.actuator);

@@ -82,7 +82,8 @@ pub const fn corner_signal(nb: usize, c: usize) -> usize {
 /// 2 roll acceleration (full car), then per corner `c` from
 /// [`corner_signal`]: body acceleration at the corner, tire deflection,
 /// suspension travel, relative velocity, actuator force. Power forms: 0 the
-/// total, then one per corner. Scales: per corner `k_t / static load` (1/m).
+/// total, then one per corner (the actuators' own forms,
+/// [`VehicleSystem::use_actuator_forms`]). Scales: per corner `k_t / static load` (1/m).
 pub fn build(
     body: &Body,
     corners: &[Corner],
@@ -191,18 +192,6 @@ pub fn build(
         sys.push_signal(&strokes[c][..e]);
         sys.push_signal(&forces[c][..e]);
     }
-    let mut each = [[0.0; MAX_EXTENDED * MAX_EXTENDED]; 4];
-    for (c, k) in corners.iter().enumerate() {
-        k.actuator
-            .power_form(&forces[c][..e], &strokes[c][..e], &mut each[c][..e * e]);
-    }
-    let total = sys.push_power();
-    for (i, t) in total.iter_mut().enumerate() {
-        *t = each[..nc].iter().map(|q| q[i]).sum();
-    }
-    for q in each.iter().take(nc) {
-        sys.push_power().copy_from_slice(&q[..e * e]);
-    }
     for k in corners {
         sys.scales.push(k.tire_stiffness / k.static_load);
     }
@@ -210,6 +199,8 @@ pub fn build(
         let s = corner_signal(nb, c);
         sys.actuators.push(k.actuator.signals(s + 4, s + 3));
     }
+    // Each corner's power over its force and stroke-velocity signals.
+    sys.use_actuator_forms();
 }
 
 /// Number of per-corner columns.

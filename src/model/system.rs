@@ -32,6 +32,11 @@ pub struct VehicleSystem {
     /// One entry per actuator: its force and relative-velocity signals and
     /// its travel-life rating.
     pub actuators: Vec<ActuatorSignals>,
+    /// Whether the power forms are the actuators' own
+    /// ([`VehicleSystem::use_actuator_forms`]), built only when read.
+    actuator_forms: bool,
+    /// Those forms, built on first read.
+    built_forms: std::cell::OnceCell<Vec<f64>>,
 }
 
 /// Where an actuator's force and stroke velocity are among the signals,
@@ -48,6 +53,9 @@ pub struct ActuatorSignals {
     pub lead: f64,
     /// Static preload F_0, N.
     pub preload: f64,
+    /// Coil loss per squared force `r_c / k_a²`, W/N²: the actuator's
+    /// harvested power is `p = −F ż − (r_c / k_a²) F²`.
+    pub coil_loss: f64,
 }
 
 impl VehicleSystem {
@@ -78,6 +86,9 @@ impl VehicleSystem {
 
     /// Number of power forms.
     pub fn power_count(&self) -> usize {
+        if self.actuator_forms {
+            return self.actuators.len() + 1;
+        }
         let e = self.extended();
         self.powers.len() / (e * e)
     }
@@ -96,7 +107,54 @@ impl VehicleSystem {
     /// Power form `k` over `ξ`, (n+m)² row-major.
     pub fn power(&self, k: usize) -> &[f64] {
         let e = self.extended();
-        &self.powers[k * e * e..(k + 1) * e * e]
+        &self.forms()[k * e * e..(k + 1) * e * e]
+    }
+
+    /// Every power form, built first if they are the actuators'.
+    fn forms(&self) -> &[f64] {
+        if self.actuator_forms {
+            self.built_forms
+                .get_or_init(|| self.actuator_form_matrices())
+        } else {
+            &self.powers
+        }
+    }
+
+    /// Declares the power forms to be the actuators' own: form 0 their
+    /// total, then form `1 + c` actuator c's
+    /// `p_c = −F_c ż_c − (r_c / k_a²) F_c²` (the arithmetic of
+    /// [`crate::actuator::Actuator::power_form`]) over its force and
+    /// stroke-velocity signals. They are built only if read: a kernel that
+    /// computes the power moments from the actuators' signal covariances
+    /// never needs them.
+    pub fn use_actuator_forms(&mut self) {
+        self.powers.clear();
+        self.actuator_forms = true;
+    }
+
+    /// Whether the power forms are the actuators' own.
+    pub fn has_actuator_forms(&self) -> bool {
+        self.actuator_forms
+    }
+
+    /// The actuators' forms (see [`VehicleSystem::use_actuator_forms`]).
+    fn actuator_form_matrices(&self) -> Vec<f64> {
+        let e = self.extended();
+        let size = e * e;
+        let mut each = vec![0.0; self.actuators.len() * size];
+        for (a, q) in self.actuators.iter().zip(each.chunks_exact_mut(size)) {
+            let (f, g) = (self.signal(a.force), self.signal(a.stroke_velocity));
+            for i in 0..e {
+                for j in 0..e {
+                    q[i * e + j] = -0.5 * (f[i] * g[j] + g[i] * f[j]) - a.coil_loss * f[i] * f[j];
+                }
+            }
+        }
+        let mut forms: Vec<f64> = (0..size)
+            .map(|i| each.chunks_exact(size).map(|q| q[i]).sum())
+            .collect();
+        forms.extend_from_slice(&each);
+        forms
     }
 
     /// Whether any signal or power form reads the road input directly: such
@@ -108,7 +166,7 @@ impl VehicleSystem {
             .chunks(e)
             .any(|r| r[n..].iter().any(|v| *v != 0.0));
         let power_d = self
-            .powers
+            .forms()
             .chunks(e * e)
             .any(|q| (0..e).any(|i| (0..e).any(|j| (i >= n || j >= n) && q[i * e + j] != 0.0)));
         signal_d || power_d
@@ -146,6 +204,8 @@ impl VehicleSystem {
         self.powers.clear();
         self.scales.clear();
         self.actuators.clear();
+        self.actuator_forms = false;
+        self.built_forms.take();
     }
 
     /// Appends a signal row over `ξ` (zero-padded to n + m).

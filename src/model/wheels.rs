@@ -23,8 +23,10 @@
 //! tire load have infinite variance and the study is refused.
 
 mod dense;
+mod modal;
 
 pub use self::dense::{augmented, Augmented, DenseRoute};
+pub use self::modal::ModalRoute;
 
 use self::dense::Reduction;
 use super::axles::{Tracks, WheelRoad};

@@ -185,6 +185,12 @@ pub trait Moments {
     fn rms(&self, row: &[f64]) -> f64;
     /// Mean and mean square of the power form `q` (over `ξ`).
     fn power(&self, q: &[f64]) -> (f64, f64);
+    /// Mean and mean square of power form `k` of `sys` (by default
+    /// [`Moments::power`] of the form; a kernel that knows the forms'
+    /// structure may compute it from fewer numbers).
+    fn form(&self, sys: &VehicleSystem, k: usize) -> (f64, f64) {
+        self.power(sys.power(k))
+    }
     /// Wk-weighted RMS of signal 0 (NaN when not computed).
     fn weighted_rms(&self) -> f64;
     /// How the response is distributed.
@@ -204,7 +210,7 @@ pub fn evaluate_columns(sys: &VehicleSystem, columns: OutputSet, m: &impl Moment
     }
     let mut form = [(0.0, 0.0); FORMS];
     for (k, v) in form.iter_mut().enumerate().take(sys.power_count()) {
-        *v = m.power(sys.power(k));
+        *v = m.form(sys, k);
     }
     let rms = |s: usize| match signal_rms.get(s) {
         Some(v) => *v,
@@ -212,7 +218,7 @@ pub fn evaluate_columns(sys: &VehicleSystem, columns: OutputSet, m: &impl Moment
     };
     let power = |k: usize| match form.get(k) {
         Some(v) => *v,
-        None => m.power(sys.power(k)),
+        None => m.form(sys, k),
     };
     let distribution = m.distribution();
     let weighted = m.weighted_rms();

@@ -11,7 +11,7 @@ use crate::covariance::structured::{
     is_hurwitz, solve_blocks, BlockCovariance, Environment, Workspace,
 };
 use crate::linalg::solve_dense_in_place;
-use crate::model::wheels::{DenseRoute, Wheels};
+use crate::model::wheels::{DenseRoute, ModalRoute, Wheels};
 use crate::model::{quarter, OutputSet, Vehicle, VehicleSystem};
 use crate::road::{HarmonicRoad, RandomRoad};
 use crate::statespace::Siso;
@@ -29,6 +29,33 @@ fn quad(row: &[f64], p: &[f64]) -> f64 {
     if n == 4 {
         return quad_fixed::<4>(row, p);
     }
+    // Over the row's nonzero entries only (the multi-wheel models' tire
+    // deflection and travel rows are unit rows): the zeros add exact
+    // zeros, so the sum is the same.
+    let mut nonzero = [0usize; MAX_VEHICLE_STATES];
+    if n > MAX_VEHICLE_STATES {
+        return quad_dense(row, p);
+    }
+    let mut count = 0;
+    for (i, r) in row.iter().enumerate() {
+        if *r != 0.0 {
+            nonzero[count] = i;
+            count += 1;
+        }
+    }
+    let nonzero = &nonzero[..count];
+    let mut acc = 0.0;
+    for &i in nonzero {
+        let pi = &p[i * n..(i + 1) * n];
+        let s: f64 = nonzero.iter().map(|&j| row[j] * pi[j]).sum();
+        acc += row[i] * s;
+    }
+    acc
+}
+
+/// [`quad`] over every entry.
+fn quad_dense(row: &[f64], p: &[f64]) -> f64 {
+    let n = row.len();
     let mut acc = 0.0;
     for i in 0..n {
         let pi = &p[i * n..(i + 1) * n];
@@ -369,6 +396,11 @@ pub struct Evaluator {
     /// The multi-wheel models' dense route: road realisations by (road,
     /// wheels) and its work arrays.
     wheels: DenseRoute,
+    /// Their structured route (tried first unless `dense_only`).
+    modal: ModalRoute,
+    /// Whether the multi-wheel models take the dense route only (the
+    /// reference).
+    dense_only: bool,
 }
 
 impl Evaluator {
@@ -381,6 +413,16 @@ impl Evaluator {
     pub fn with_options(options: EvalOptions) -> Self {
         Evaluator {
             options,
+            ..Self::default()
+        }
+    }
+
+    /// An evaluator whose multi-wheel models take the general dense route
+    /// only (the reference for their structured route).
+    pub fn dense_reference(options: EvalOptions) -> Self {
+        Evaluator {
+            options,
+            dense_only: true,
             ..Self::default()
         }
     }
@@ -495,6 +537,14 @@ impl Evaluator {
         columns: OutputSet,
     ) -> Evaluation {
         let weighted = self.options.weighted_acceleration;
+        if !self.dense_only {
+            let modal = self
+                .modal
+                .random_response(wheels, &self.system, columns, road, weighted);
+            if let Some(e) = modal {
+                return e;
+            }
+        }
         self.wheels
             .random_response(wheels, &self.system, columns, road, weighted)
     }

@@ -1,0 +1,458 @@
+//! The structured route of the multi-wheel models on a random road.
+//!
+//! **Left/right symmetry.** The full car's parameters are per axle, so
+//! its dynamics are mirror-symmetric about the centre line (the seat
+//! point only reads the response). In the coordinates
+//! `x_l = x_s + x_a`, `x_r = x_s − x_a` of every left/right pair of
+//! states, with heave and pitch symmetric and roll antisymmetric, A
+//! splits into a symmetric block (heave, pitch and the axles' in-phase
+//! motion, 8 states) and an antisymmetric one (roll and the axles'
+//! out-of-phase motion, 7 states); the anti-roll bars act in the second
+//! only. The road splits alike: `(y_l + y_r)/2` and `(y_l − y_r)/2` of
+//! two independent tracks are independent tracks with half the spectrum
+//! (amplitude `1/√2`), and identical tracks have no antisymmetric part.
+//! Each block is therefore a half car on its own road, with its own
+//! wheelbase delay, and the two are uncorrelated: the full car's
+//! covariance is the sum of the blocks' mapped back, and the Wk variance
+//! of the seat the sum of theirs. The warp invariant lives in the
+//! antisymmetric block only (it is eliminated there). The half car is one
+//! block of its own.
+//!
+//! **Per block** the road (its filters and Padé blocks) is fixed; the
+//! kernel of [`crate::covariance::coupled`] solves the coupled blocks per
+//! design point with everything design-independent precomputed per road
+//! ([`ModalRoute`] keeps it per thread). The general dense route
+//! ([`super::DenseRoute`]) stays the reference and takes over where this
+//! one does not apply: roads whose fit leaves a low-frequency deficit
+//! (its quasi-static term), a road realisation that is not block lower
+//! triangular, or a block whose stability test or residual check fails.
+
+use super::{realise_track, track, Wheels};
+use crate::covariance::coupled::{solve_block, BlockSolution, BlockSystem, CoupledWork, FixedRoad};
+use crate::model::{OutputSet, VehicleSystem};
+use crate::response::{evaluate_columns, Covariance, Distribution, Evaluation, Moments};
+use crate::road::RandomRoad;
+use crate::weighting::wk_filter;
+use std::f64::consts::FRAC_1_SQRT_2;
+
+/// Prepared (wheels, road, Wk) keys a [`ModalRoute`] keeps.
+const PREPARED: usize = 16;
+
+/// One coordinate of a block: full state `first` and, for a left/right
+/// pair, `second` with the block's sign.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Coord {
+    first: usize,
+    second: Option<usize>,
+}
+
+impl Coord {
+    fn single(i: usize) -> Coord {
+        Coord {
+            first: i,
+            second: None,
+        }
+    }
+
+    fn pair(l: usize, r: usize) -> Coord {
+        Coord {
+            first: l,
+            second: Some(r),
+        }
+    }
+
+    /// `(state, sign)` of each full state in the coordinate.
+    fn states(self, sign: f64) -> impl Iterator<Item = (usize, f64)> {
+        std::iter::once((self.first, 1.0)).chain(self.second.map(|r| (r, sign)))
+    }
+
+    /// Number of full states in it.
+    fn size(self) -> f64 {
+        if self.second.is_some() {
+            2.0
+        } else {
+            1.0
+        }
+    }
+}
+
+/// One block: its coordinates over the full states, its sign, its
+/// wheel inputs, the warp invariant and its fixed road.
+#[derive(Debug, Clone)]
+struct Block {
+    coords: Vec<Coord>,
+    sign: f64,
+    inputs: [Coord; 2],
+    /// The warp invariant over the block's coordinates and the coordinate
+    /// it eliminates.
+    warp: Option<(Vec<f64>, usize)>,
+    road: FixedRoad,
+}
+
+/// The symmetric and antisymmetric coordinates of a model with wheels
+/// `wheels` (states as in [`super::super::corners`]).
+fn coordinates(wheels: &Wheels) -> (Vec<Coord>, Option<Vec<Coord>>, [Coord; 2]) {
+    if !wheels.full {
+        // zs (2), zt (2), heave, pitch, vw (2): one block, as it is.
+        return (
+            (0..8).map(Coord::single).collect(),
+            None,
+            [Coord::single(0), Coord::single(1)],
+        );
+    }
+    // zs (0..4), zt (4..8), heave 8, pitch 9, roll 10, vw (11..15).
+    let pairs = |start: usize| {
+        [
+            Coord::pair(start, start + 1),
+            Coord::pair(start + 2, start + 3),
+        ]
+    };
+    let mut sym = Vec::new();
+    let mut anti = Vec::new();
+    for start in [0, 4] {
+        sym.extend(pairs(start));
+        anti.extend(pairs(start));
+    }
+    sym.extend([Coord::single(8), Coord::single(9)]);
+    anti.push(Coord::single(10));
+    sym.extend(pairs(11));
+    anti.extend(pairs(11));
+    (sym, Some(anti), [Coord::pair(0, 1), Coord::pair(2, 3)])
+}
+
+/// The blocks of `wheels` on `road`, or None where this route does not
+/// apply (see the module docs).
+fn blocks(wheels: &Wheels, road: &RandomRoad, weighted: bool) -> Option<Vec<Block>> {
+    if road.cutoff == 0.0 && !road.is_rational() && road.low_frequency_deficit() != 0.0 {
+        return None;
+    }
+    let wk = weighted.then(wk_filter);
+    let t = track(road);
+    let (sym, anti, inputs) = coordinates(wheels);
+    let half = Wheels {
+        full: false,
+        warp: None,
+        ..*wheels
+    };
+    let identical = wheels.road.tracks == super::super::axles::Tracks::Identical;
+    let scale = if wheels.full && !identical {
+        FRAC_1_SQRT_2
+    } else {
+        1.0
+    };
+    let block = |coords: Vec<Coord>, sign: f64, half: Wheels, warp: Option<(Vec<f64>, usize)>| {
+        let mut r = realise_track(&half, &t, road.speed, true);
+        r.g *= faer::Scale(scale);
+        r.du *= faer::Scale(scale);
+        let fixed = FixedRoad::new(
+            r.a.as_ref(),
+            r.g.as_ref(),
+            r.cu.as_ref(),
+            r.du.as_ref(),
+            r.warp.as_deref(),
+            wk.as_ref(),
+        )
+        .ok()?;
+        Some(Block {
+            coords,
+            sign,
+            inputs,
+            warp,
+            road: fixed,
+        })
+    };
+    let mut out = vec![block(sym, 1.0, half, None)?];
+    if let (Some(anti), false) = (anti, identical) {
+        let w = wheels.warp.expect("a full car has a warp vector");
+        // The warp over the pairs' out-of-phase parts, on both deflections.
+        let g: Vec<f64> = anti
+            .iter()
+            .map(|c| match c.second {
+                Some(r) if c.first < 8 => {
+                    let (l, r) = (c.first % 4, r % 4);
+                    w[l] - w[r]
+                }
+                _ => 0.0,
+            })
+            .collect();
+        // Eliminate the front tire deflection (full state 4), as the dense
+        // route does.
+        let k = anti.iter().position(|c| c.first == 4).expect("zt_f");
+        let half_warp = Wheels {
+            warp: Some([w[0] - w[1], w[2] - w[3], 0.0, 0.0]),
+            ..half
+        };
+        out.push(block(anti, -1.0, half_warp, Some((g, k)))?);
+    }
+    Some(out)
+}
+
+/// The design-independent part of one (wheels, road, Wk) key.
+#[derive(Debug)]
+struct Prepared {
+    wheels: Wheels,
+    road: RandomRoad,
+    weighted: bool,
+    shape: (usize, usize),
+    /// None where the route does not apply.
+    blocks: Option<Vec<Block>>,
+}
+
+/// Per-point arrays of one block.
+#[derive(Debug, Default)]
+struct BlockArrays {
+    a: Vec<f64>,
+    b: Vec<f64>,
+    accel: Vec<f64>,
+}
+
+impl BlockArrays {
+    /// Projects `sys` onto `block`'s coordinates (see the module docs).
+    fn project(&mut self, block: &Block, sys: &VehicleSystem) {
+        let n = block.coords.len();
+        let s = block.sign;
+        self.a.clear();
+        self.b.clear();
+        self.accel.clear();
+        let accel = sys.state_signal(0);
+        for &k in &block.coords {
+            let w = 1.0 / k.size();
+            for &j in &block.coords {
+                let v: f64 = k
+                    .states(s)
+                    .map(|(i, si)| si * j.states(s).map(|(l, sl)| sl * sys.a(i, l)).sum::<f64>())
+                    .sum();
+                self.a.push(w * v);
+            }
+            for &u in &block.inputs {
+                let v: f64 = k
+                    .states(s)
+                    .map(|(i, si)| si * u.states(s).map(|(c, sc)| sc * sys.b(i, c)).sum::<f64>())
+                    .sum();
+                self.b.push(w * v);
+            }
+            self.accel
+                .push(k.states(s).map(|(i, si)| si * accel[i]).sum());
+        }
+        debug_assert_eq!(self.a.len(), n * n);
+    }
+}
+
+/// The structured route's per-thread state (see the module docs).
+#[derive(Debug, Default)]
+pub struct ModalRoute {
+    prepared: Vec<Prepared>,
+    ws: CoupledWork,
+    arrays: BlockArrays,
+    solution: BlockSolution,
+    /// The full state covariance, row-major.
+    p: Vec<f64>,
+}
+
+impl ModalRoute {
+    /// Stationary random-road outputs of a multi-wheel model by the
+    /// structured route, or None where it does not apply (the caller takes
+    /// the dense route). The caller has refused the roads neither route
+    /// can evaluate (warp and delay refusals).
+    pub fn random_response(
+        &mut self,
+        wheels: &Wheels,
+        sys: &VehicleSystem,
+        columns: OutputSet,
+        road: &RandomRoad,
+        weighted: bool,
+    ) -> Option<Evaluation> {
+        let slot = self.slot(wheels, sys, road, weighted);
+        let blocks = self.prepared[slot].blocks.as_ref()?;
+        let n = sys.order();
+        self.p.clear();
+        self.p.resize(n * n, 0.0);
+        let mut a_w_var = 0.0;
+        for block in blocks {
+            self.arrays.project(block, sys);
+            let system = BlockSystem {
+                a: &self.arrays.a,
+                b: &self.arrays.b,
+                accel: &self.arrays.accel,
+                warp: block.warp.as_ref().map(|(g, k)| (g.as_slice(), *k)),
+            };
+            solve_block(&block.road, &system, &mut self.ws, &mut self.solution).ok()?;
+            a_w_var += self.solution.a_w_var;
+            add_mapped(block, &self.solution.p, &mut self.p, n);
+        }
+        let cov = Covariance {
+            p: &self.p,
+            dim: n,
+            stride: sys.extended(),
+            a_w_rms: if a_w_var.is_nan() {
+                f64::NAN
+            } else {
+                a_w_var.max(0.0).sqrt()
+            },
+        };
+        let forms = sys
+            .has_actuator_forms()
+            .then(|| actuator_forms(sys, &self.p));
+        Some(evaluate_columns(sys, columns, &WheelMoments { cov, forms }))
+    }
+
+    /// The index of the key's prepared part, made if it is not kept.
+    fn slot(&mut self, wheels: &Wheels, sys: &VehicleSystem, road: &RandomRoad, w: bool) -> usize {
+        let shape = (sys.order(), sys.inputs);
+        let kept = self.prepared.iter().position(|p| {
+            p.wheels == *wheels && p.road == *road && p.weighted == w && p.shape == shape
+        });
+        kept.unwrap_or_else(|| {
+            if self.prepared.len() == PREPARED {
+                self.prepared.remove(0);
+            }
+            self.prepared.push(Prepared {
+                wheels: *wheels,
+                road: *road,
+                weighted: w,
+                shape,
+                blocks: blocks(wheels, road, w),
+            });
+            self.prepared.len() - 1
+        })
+    }
+}
+
+/// `P += E P_b Eᵀ` for the block's coordinates `E` (n full states).
+fn add_mapped(block: &Block, pb: &[f64], p: &mut [f64], n: usize) {
+    let nb = block.coords.len();
+    let s = block.sign;
+    for (k, ck) in block.coords.iter().enumerate() {
+        for (i, si) in ck.states(s) {
+            for (j, cj) in block.coords.iter().enumerate() {
+                let v = si * pb[k * nb + j];
+                for (l, sl) in cj.states(s) {
+                    p[i * n + l] += v * sl;
+                }
+            }
+        }
+    }
+}
+
+/// Most actuators of a multi-wheel model.
+const MAX_ACTUATORS: usize = 4;
+
+/// The moments of a multi-wheel model: signals from the state covariance,
+/// power forms from the covariance of the actuators' force and stroke
+/// signals ([`actuator_forms`]).
+struct WheelMoments<'a> {
+    cov: Covariance<'a>,
+    /// None where the model's forms are not the actuators' own.
+    forms: Option<[(f64, f64); MAX_ACTUATORS + 1]>,
+}
+
+impl Moments for WheelMoments<'_> {
+    fn rms(&self, row: &[f64]) -> f64 {
+        self.cov.rms(row)
+    }
+
+    fn power(&self, q: &[f64]) -> (f64, f64) {
+        self.cov.power(q)
+    }
+
+    fn form(&self, sys: &VehicleSystem, k: usize) -> (f64, f64) {
+        match &self.forms {
+            Some(forms) => forms[k],
+            None => self.power(sys.power(k)),
+        }
+    }
+
+    fn weighted_rms(&self) -> f64 {
+        self.cov.weighted_rms()
+    }
+
+    fn distribution(&self) -> Distribution {
+        Distribution::Gaussian
+    }
+}
+
+/// Mean and mean square of the power forms of `sys` (state covariance
+/// `p`): form `1 + c` is actuator c's `p_c = −F_c ż_c − ℓ_c F_c²`
+/// (`ℓ_c` its coil loss), form 0 their total, as `corners::build` writes
+/// them. For Gaussian states `E[p_c] = −S_Fż − ℓ S_FF` and
+/// `E[p_c p_d] = E[p_c] E[p_d] + 2 tr(M_c S_cd M_d S_dc)`, with `S` the
+/// covariance of the forces and stroke velocities and
+/// `M_c = [[−ℓ_c, −½], [−½, 0]]` the form over `(F_c, ż_c)`: the same
+/// moments as the forms' `tr(QP)` and `(tr QP)² + 2 tr(QPQP)` from 2na
+/// signals instead of n³ products per form.
+fn actuator_forms(sys: &VehicleSystem, p: &[f64]) -> [(f64, f64); MAX_ACTUATORS + 1] {
+    const MAX_STATES: usize = 16;
+    let n = sys.order();
+    let na = sys.actuators.len();
+    debug_assert!(na <= MAX_ACTUATORS && n <= MAX_STATES && sys.power_count() == na + 1);
+    // Rows 2c, 2c+1: actuator c's force and stroke velocity; W P and S = W P Wᵀ.
+    let row = |r: usize| {
+        let a = &sys.actuators[r / 2];
+        sys.state_signal(if r.is_multiple_of(2) {
+            a.force
+        } else {
+            a.stroke_velocity
+        })
+    };
+    let mut wp = [[0.0; MAX_STATES]; 2 * MAX_ACTUATORS];
+    for (r, out) in wp.iter_mut().enumerate().take(2 * na) {
+        let w = row(r);
+        for (i, wi) in w.iter().enumerate() {
+            if *wi != 0.0 {
+                for (o, pij) in out[..n].iter_mut().zip(&p[i * n..(i + 1) * n]) {
+                    *o += wi * pij;
+                }
+            }
+        }
+    }
+    let mut s = [[0.0; 2 * MAX_ACTUATORS]; 2 * MAX_ACTUATORS];
+    #[allow(clippy::needless_range_loop)] // s[r][c] and s[c][r] at once
+    for r in 0..2 * na {
+        for c in r..2 * na {
+            let v: f64 = wp[r][..n].iter().zip(row(c)).map(|(a, b)| a * b).sum();
+            s[r][c] = v;
+            s[c][r] = v;
+        }
+    }
+    let m = |c: usize| {
+        let l = sys.actuators[c].coil_loss;
+        [[-l, -0.5], [-0.5, 0.0]]
+    };
+    let block = |c: usize, d: usize| {
+        [
+            [s[2 * c][2 * d], s[2 * c][2 * d + 1]],
+            [s[2 * c + 1][2 * d], s[2 * c + 1][2 * d + 1]],
+        ]
+    };
+    // tr(M_c S_cd M_d S_cdᵀ).
+    let coupling = |c: usize, d: usize| {
+        let (mc, md, b) = (m(c), m(d), block(c, d));
+        let mut t = 0.0;
+        for i in 0..2 {
+            for j in 0..2 {
+                for k in 0..2 {
+                    for l in 0..2 {
+                        t += mc[i][j] * b[j][k] * md[k][l] * b[i][l];
+                    }
+                }
+            }
+        }
+        t
+    };
+    let mut forms = [(0.0, 0.0); MAX_ACTUATORS + 1];
+    let mut mean = [0.0; MAX_ACTUATORS];
+    for c in 0..na {
+        let b = block(c, c);
+        mean[c] = -b[0][1] - sys.actuators[c].coil_loss * b[0][0];
+        forms[1 + c] = (mean[c], mean[c] * mean[c] + 2.0 * coupling(c, c));
+    }
+    let total: f64 = mean[..na].iter().sum();
+    let mut cross = 0.0;
+    for c in 0..na {
+        for d in 0..na {
+            cross += coupling(c, d);
+        }
+    }
+    forms[0] = (total, total * total + 2.0 * cross);
+    forms
+}
