@@ -191,8 +191,14 @@ def main():
                 s_force[c] = nb + 5 * c + 4
                 s_stroke[c] = nb + 5 * c + 3
             got = design_point(mats, columns)
+            scale = {col: abs(want) for col, want, _ in columns}
             for (col, want, _), v in zip(columns, got):
-                if not (np.isnan(want) and np.isnan(v)) and abs(v - want) > 1e-6 * max(abs(want), 1e-300):
+                if np.isnan(want) and np.isnan(v):
+                    continue
+                # On identical tracks roll is not excited: regenopt's is
+                # exactly 0, scipy's its round-off.
+                floor = 1e-4 * scale.get("pitch_acc_rms", 0.0) if col == "roll_acc_rms" else 0.0
+                if abs(v - want) > max(1e-6 * max(abs(want), 1e-300), floor):
                     sys.exit(f"{name}: scipy's {col} = {v!r}, regenopt's {want!r}")
             rate = scipy_rate(mats, columns, 1.0 if args.quick else 3.0)
             states = mats["A"].shape[0] + mats["Ar"].shape[0] + (mats["Aw"].shape[0] if "Aw" in mats else 0)

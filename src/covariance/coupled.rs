@@ -47,10 +47,11 @@ use crate::statespace::Siso;
 use faer::{MatMut, MatRef};
 
 /// Componentwise relative residual of the block's Lyapunov solve above
-/// which the result is withheld (the caller takes the general route).
-/// The solver's own certificate bounds a normwise residual; this bound
-/// is per entry.
-pub const MAX_BLOCK_RESIDUAL: f64 = 1e-11;
+/// which the result is withheld (the caller takes the general route): a
+/// guard against a failed solve. The solver's certificate bounds the
+/// normwise residual (1e-13); per entry, entries that nearly cancel reach
+/// a few 1e-11 on healthy solves (measured on the benchmark cases).
+pub const MAX_BLOCK_RESIDUAL: f64 = 1e-8;
 
 /// The road's warp row and its fixed products.
 #[derive(Debug, Clone)]

@@ -85,6 +85,7 @@ impl VehicleSystem {
     }
 
     /// Number of power forms.
+    #[inline]
     pub fn power_count(&self) -> usize {
         if self.actuator_forms {
             return self.actuators.len() + 1;
@@ -105,12 +106,14 @@ impl VehicleSystem {
     }
 
     /// Power form `k` over `ξ`, (n+m)² row-major.
+    #[inline]
     pub fn power(&self, k: usize) -> &[f64] {
         let e = self.extended();
         &self.forms()[k * e * e..(k + 1) * e * e]
     }
 
     /// Every power form, built first if they are the actuators'.
+    #[inline]
     fn forms(&self) -> &[f64] {
         if self.actuator_forms {
             self.built_forms
@@ -189,6 +192,7 @@ impl VehicleSystem {
 
     /// Sets A and B from rows (allocation-free once warm), with no signals,
     /// forms or actuators yet.
+    #[inline]
     pub fn set_dynamics(&mut self, a: &[f64], b: &[f64], inputs: usize) {
         self.a.clear();
         self.a.extend_from_slice(a);
@@ -197,6 +201,7 @@ impl VehicleSystem {
         self.start(b.len() / inputs, inputs);
     }
 
+    #[inline]
     fn start(&mut self, states: usize, inputs: usize) {
         self.states = states;
         self.inputs = inputs;
@@ -204,8 +209,10 @@ impl VehicleSystem {
         self.powers.clear();
         self.scales.clear();
         self.actuators.clear();
-        self.actuator_forms = false;
-        self.built_forms.take();
+        if self.actuator_forms {
+            self.actuator_forms = false;
+            self.built_forms.take();
+        }
     }
 
     /// Appends a signal row over `ξ` (zero-padded to n + m).

@@ -204,37 +204,49 @@ struct BlockArrays {
     a: Vec<f64>,
     b: Vec<f64>,
     accel: Vec<f64>,
+    /// `A E` and `B E_u` of the projection.
+    ae: Vec<f64>,
+    bu: Vec<f64>,
 }
 
 impl BlockArrays {
-    /// Projects `sys` onto `block`'s coordinates (see the module docs).
+    /// Projects `sys` onto `block`'s coordinates (see the module docs):
+    /// `A_b = W Eᵀ A E` with `E` the coordinates' columns (±1 entries) and
+    /// `W` the averaging weights, by columns first (`A E`), then rows.
     fn project(&mut self, block: &Block, sys: &VehicleSystem) {
-        let n = block.coords.len();
+        let (nb, nf, m) = (block.coords.len(), sys.order(), sys.inputs);
         let s = block.sign;
+        let combine = |c: Coord, at: &dyn Fn(usize) -> f64| match c.second {
+            Some(r) => at(c.first) + s * at(r),
+            None => at(c.first),
+        };
+        // A E (nf × nb) and B E_u (nf × 2), row-major.
+        self.ae.clear();
+        self.bu.clear();
+        for i in 0..nf {
+            let row = &sys.a[i * nf..(i + 1) * nf];
+            for &j in &block.coords {
+                self.ae.push(combine(j, &|l| row[l]));
+            }
+            let brow = &sys.b[i * m..(i + 1) * m];
+            for &u in &block.inputs {
+                self.bu.push(combine(u, &|c| brow[c]));
+            }
+        }
         self.a.clear();
         self.b.clear();
         self.accel.clear();
         let accel = sys.state_signal(0);
         for &k in &block.coords {
             let w = 1.0 / k.size();
-            for &j in &block.coords {
-                let v: f64 = k
-                    .states(s)
-                    .map(|(i, si)| si * j.states(s).map(|(l, sl)| sl * sys.a(i, l)).sum::<f64>())
-                    .sum();
-                self.a.push(w * v);
+            for j in 0..nb {
+                self.a.push(w * combine(k, &|i| self.ae[i * nb + j]));
             }
-            for &u in &block.inputs {
-                let v: f64 = k
-                    .states(s)
-                    .map(|(i, si)| si * u.states(s).map(|(c, sc)| sc * sys.b(i, c)).sum::<f64>())
-                    .sum();
-                self.b.push(w * v);
+            for u in 0..2 {
+                self.b.push(w * combine(k, &|i| self.bu[i * 2 + u]));
             }
-            self.accel
-                .push(k.states(s).map(|(i, si)| si * accel[i]).sum());
+            self.accel.push(combine(k, &|i| accel[i]));
         }
-        debug_assert_eq!(self.a.len(), n * n);
     }
 }
 
@@ -245,7 +257,9 @@ pub struct ModalRoute {
     ws: CoupledWork,
     arrays: BlockArrays,
     solution: BlockSolution,
-    /// The full state covariance, row-major.
+    /// Each block's state covariance, row-major.
+    block_p: Vec<Vec<f64>>,
+    /// The full state covariance, row-major (only where needed).
     p: Vec<f64>,
 }
 
@@ -265,10 +279,9 @@ impl ModalRoute {
         let slot = self.slot(wheels, sys, road, weighted);
         let blocks = self.prepared[slot].blocks.as_ref()?;
         let n = sys.order();
-        self.p.clear();
-        self.p.resize(n * n, 0.0);
         let mut a_w_var = 0.0;
-        for block in blocks {
+        self.block_p.resize_with(blocks.len(), Vec::new);
+        for (block, pb) in blocks.iter().zip(&mut self.block_p) {
             self.arrays.project(block, sys);
             let system = BlockSystem {
                 a: &self.arrays.a,
@@ -278,22 +291,37 @@ impl ModalRoute {
             };
             solve_block(&block.road, &system, &mut self.ws, &mut self.solution).ok()?;
             a_w_var += self.solution.a_w_var;
-            add_mapped(block, &self.solution.p, &mut self.p, n);
+            pb.clear();
+            pb.extend_from_slice(&self.solution.p);
         }
-        let cov = Covariance {
-            p: &self.p,
-            dim: n,
-            stride: sys.extended(),
-            a_w_rms: if a_w_var.is_nan() {
-                f64::NAN
-            } else {
-                a_w_var.max(0.0).sqrt()
-            },
+        let a_w_rms = if a_w_var.is_nan() {
+            f64::NAN
+        } else {
+            a_w_var.max(0.0).sqrt()
         };
         let forms = sys
             .has_actuator_forms()
-            .then(|| actuator_forms(sys, &self.p));
-        Some(evaluate_columns(sys, columns, &WheelMoments { cov, forms }))
+            .then(|| actuator_forms(sys, blocks, &self.block_p));
+        // The full state covariance only where a form must be read whole.
+        self.p.clear();
+        self.p.resize(n * n, 0.0);
+        if forms.is_none() {
+            for (block, pb) in blocks.iter().zip(&self.block_p) {
+                add_mapped(block, pb, &mut self.p, n);
+            }
+        }
+        let moments = WheelMoments {
+            blocks,
+            block_p: &self.block_p,
+            full: Covariance {
+                p: &self.p,
+                dim: n,
+                stride: sys.extended(),
+                a_w_rms,
+            },
+            forms,
+        };
+        Some(evaluate_columns(sys, columns, &moments))
     }
 
     /// The index of the key's prepared part, made if it is not kept.
@@ -318,17 +346,27 @@ impl ModalRoute {
     }
 }
 
-/// `P += E P_b Eᵀ` for the block's coordinates `E` (n full states).
+/// `P += E P_b Eᵀ` for the block's coordinates `E` (n full states):
+/// entry (i, l) gains `σ_i σ_l P_b[k(i)][k(l)]` where full state i is in
+/// coordinate k(i) with sign σ_i.
 fn add_mapped(block: &Block, pb: &[f64], p: &mut [f64], n: usize) {
+    const MAX_STATES: usize = 16;
     let nb = block.coords.len();
-    let s = block.sign;
-    for (k, ck) in block.coords.iter().enumerate() {
-        for (i, si) in ck.states(s) {
-            for (j, cj) in block.coords.iter().enumerate() {
-                let v = si * pb[k * nb + j];
-                for (l, sl) in cj.states(s) {
-                    p[i * n + l] += v * sl;
-                }
+    let mut slot = [(usize::MAX, 0.0); MAX_STATES];
+    for (k, c) in block.coords.iter().enumerate() {
+        for (i, si) in c.states(block.sign) {
+            slot[i] = (k, si);
+        }
+    }
+    for (i, &(ki, si)) in slot.iter().enumerate().take(n) {
+        if ki == usize::MAX {
+            continue;
+        }
+        let row = &pb[ki * nb..(ki + 1) * nb];
+        let out = &mut p[i * n..(i + 1) * n];
+        for (o, &(kl, sl)) in out.iter_mut().zip(&slot[..n]) {
+            if kl != usize::MAX {
+                *o += si * sl * row[kl];
             }
         }
     }
@@ -337,22 +375,69 @@ fn add_mapped(block: &Block, pb: &[f64], p: &mut [f64], n: usize) {
 /// Most actuators of a multi-wheel model.
 const MAX_ACTUATORS: usize = 4;
 
-/// The moments of a multi-wheel model: signals from the state covariance,
-/// power forms from the covariance of the actuators' force and stroke
-/// signals ([`actuator_forms`]).
+/// Most coordinates of a block.
+const MAX_BLOCK: usize = 16;
+
+/// The moments of a multi-wheel model from its blocks' covariances: a
+/// signal's variance is the sum of its projections' quadratic forms (the
+/// blocks are uncorrelated), the power forms come from the covariance of
+/// the actuators' force and stroke signals ([`actuator_forms`]).
 struct WheelMoments<'a> {
-    cov: Covariance<'a>,
+    blocks: &'a [Block],
+    block_p: &'a [Vec<f64>],
+    /// The full covariance (filled only when `forms` is None) and Wk.
+    full: Covariance<'a>,
     /// None where the model's forms are not the actuators' own.
     forms: Option<[(f64, f64); MAX_ACTUATORS + 1]>,
 }
 
+/// The row `row` (over the full states) on `block`'s coordinates: entry
+/// k is `row·E_k`.
+fn project_row(block: &Block, row: &[f64]) -> [f64; MAX_BLOCK] {
+    let mut out = [0.0; MAX_BLOCK];
+    for (o, c) in out.iter_mut().zip(&block.coords) {
+        *o = match c.second {
+            Some(r) => row[c.first] + block.sign * row[r],
+            None => row[c.first],
+        };
+    }
+    out
+}
+
+/// `x P yᵀ` for the nb×nb row-major `p`.
+fn bilinear(x: &[f64], p: &[f64], y: &[f64]) -> f64 {
+    let nb = x.len();
+    let mut acc = 0.0;
+    for (i, xi) in x.iter().enumerate() {
+        if *xi != 0.0 {
+            let s: f64 = p[i * nb..(i + 1) * nb]
+                .iter()
+                .zip(y)
+                .map(|(a, b)| a * b)
+                .sum();
+            acc += xi * s;
+        }
+    }
+    acc
+}
+
 impl Moments for WheelMoments<'_> {
     fn rms(&self, row: &[f64]) -> f64 {
-        self.cov.rms(row)
+        let var: f64 = self
+            .blocks
+            .iter()
+            .zip(self.block_p)
+            .map(|(b, p)| {
+                let x = project_row(b, row);
+                let x = &x[..b.coords.len()];
+                bilinear(x, p, x)
+            })
+            .sum();
+        var.max(0.0).sqrt()
     }
 
     fn power(&self, q: &[f64]) -> (f64, f64) {
-        self.cov.power(q)
+        self.full.power(q)
     }
 
     fn form(&self, sys: &VehicleSystem, k: usize) -> (f64, f64) {
@@ -363,7 +448,7 @@ impl Moments for WheelMoments<'_> {
     }
 
     fn weighted_rms(&self) -> f64 {
-        self.cov.weighted_rms()
+        self.full.weighted_rms()
     }
 
     fn distribution(&self) -> Distribution {
@@ -380,12 +465,14 @@ impl Moments for WheelMoments<'_> {
 /// `M_c = [[−ℓ_c, −½], [−½, 0]]` the form over `(F_c, ż_c)`: the same
 /// moments as the forms' `tr(QP)` and `(tr QP)² + 2 tr(QPQP)` from 2na
 /// signals instead of n³ products per form.
-fn actuator_forms(sys: &VehicleSystem, p: &[f64]) -> [(f64, f64); MAX_ACTUATORS + 1] {
-    const MAX_STATES: usize = 16;
-    let n = sys.order();
+fn actuator_forms(
+    sys: &VehicleSystem,
+    blocks: &[Block],
+    block_p: &[Vec<f64>],
+) -> [(f64, f64); MAX_ACTUATORS + 1] {
     let na = sys.actuators.len();
-    debug_assert!(na <= MAX_ACTUATORS && n <= MAX_STATES && sys.power_count() == na + 1);
-    // Rows 2c, 2c+1: actuator c's force and stroke velocity; W P and S = W P Wᵀ.
+    debug_assert!(na <= MAX_ACTUATORS && sys.power_count() == na + 1);
+    // Rows 2c, 2c+1: actuator c's force and stroke velocity; S = Σ_b W_b P_b W_bᵀ.
     let row = |r: usize| {
         let a = &sys.actuators[r / 2];
         sys.state_signal(if r.is_multiple_of(2) {
@@ -394,24 +481,22 @@ fn actuator_forms(sys: &VehicleSystem, p: &[f64]) -> [(f64, f64); MAX_ACTUATORS 
             a.stroke_velocity
         })
     };
-    let mut wp = [[0.0; MAX_STATES]; 2 * MAX_ACTUATORS];
-    for (r, out) in wp.iter_mut().enumerate().take(2 * na) {
-        let w = row(r);
-        for (i, wi) in w.iter().enumerate() {
-            if *wi != 0.0 {
-                for (o, pij) in out[..n].iter_mut().zip(&p[i * n..(i + 1) * n]) {
-                    *o += wi * pij;
+    let mut s = [[0.0; 2 * MAX_ACTUATORS]; 2 * MAX_ACTUATORS];
+    for (b, p) in blocks.iter().zip(block_p) {
+        let nb = b.coords.len();
+        let mut w = [[0.0; MAX_BLOCK]; 2 * MAX_ACTUATORS];
+        for (r, wr) in w.iter_mut().enumerate().take(2 * na) {
+            *wr = project_row(b, row(r));
+        }
+        #[allow(clippy::needless_range_loop)] // s[r][c] and s[c][r] at once
+        for r in 0..2 * na {
+            for c in r..2 * na {
+                let v = bilinear(&w[r][..nb], p, &w[c][..nb]);
+                s[r][c] += v;
+                if c != r {
+                    s[c][r] += v;
                 }
             }
-        }
-    }
-    let mut s = [[0.0; 2 * MAX_ACTUATORS]; 2 * MAX_ACTUATORS];
-    #[allow(clippy::needless_range_loop)] // s[r][c] and s[c][r] at once
-    for r in 0..2 * na {
-        for c in r..2 * na {
-            let v: f64 = wp[r][..n].iter().zip(row(c)).map(|(a, b)| a * b).sum();
-            s[r][c] = v;
-            s[c][r] = v;
         }
     }
     let m = |c: usize| {
