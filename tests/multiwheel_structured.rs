@@ -26,17 +26,29 @@ fn outputs(e: Evaluation) -> regenopt::response::Outputs {
 /// and its name.
 fn worst_difference(d: &Design) -> (f64, String) {
     let mut worst = (0.0f64, String::new());
+    let mut differs = false;
     for weighted in [true, false] {
         let options = EvalOptions {
             weighted_acceleration: weighted,
         };
         let fast = outputs(d.evaluate_with(&mut Evaluator::with_options(options)));
         let dense = outputs(d.evaluate_with(&mut Evaluator::dense_reference(options)));
+        differs |= fast
+            .values()
+            .iter()
+            .zip(dense.values())
+            .any(|(x, y)| x.to_bits() != y.to_bits());
         let w = worst_between(&fast, &dense);
         if w.0 > worst.0 || w.0.is_nan() {
             worst = w;
         }
     }
+    // With Wk the routes' arithmetic differs (the dense route solves Wk's
+    // states with the vehicle's): equal bits in every column, with and
+    // without it, would mean the structured route was not taken. (Without
+    // Wk and road states, on the half car, both solve the same equation
+    // with the same solver.)
+    assert!(differs, "the structured route was not taken");
     worst
 }
 

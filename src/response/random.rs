@@ -24,14 +24,20 @@ use std::f64::consts::PI;
 pub const MAX_VEHICLE_STATES: usize = 16;
 
 /// `r P rᵀ` for a row-major n×n `p`.
+#[inline]
 fn quad(row: &[f64], p: &[f64]) -> f64 {
-    let n = row.len();
-    if n == 4 {
+    if row.len() == 4 {
         return quad_fixed::<4>(row, p);
     }
-    // Over the row's nonzero entries only (the multi-wheel models' tire
-    // deflection and travel rows are unit rows): the zeros add exact
-    // zeros, so the sum is the same.
+    quad_sparse(row, p)
+}
+
+/// [`quad`] over the row's nonzero entries only (the multi-wheel models'
+/// tire deflection and travel rows are unit rows): the zeros add exact
+/// zeros, so the sum is the same.
+#[inline(never)]
+fn quad_sparse(row: &[f64], p: &[f64]) -> f64 {
+    let n = row.len();
     let mut nonzero = [0usize; MAX_VEHICLE_STATES];
     if n > MAX_VEHICLE_STATES {
         return quad_dense(row, p);
