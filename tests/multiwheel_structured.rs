@@ -161,7 +161,9 @@ fn design(car: &Car, road: &str) -> Design {
 /// independent tracks, with and without the wheelbase delay (Padé orders
 /// 2 to 8), white road velocity or first-order tracks with a cut-off; the
 /// equal-track requirement of the delayed independent tracks without a
-/// cut-off is met by making them equal (the bool).
+/// cut-off is met by making them equal (the bool). And fitted (w ≠ 2)
+/// tracks without a cut-off, whose fit's low-frequency deficit enters as
+/// its quasi-static term (both routes add it).
 fn roads() -> Vec<(String, bool)> {
     vec![
         (
@@ -174,10 +176,19 @@ fn roads() -> Vec<(String, bool)> {
         (iso_c(22.0, "pade_order = 2"), true),
         (iso_c(30.0, "wheelbase_delay = false\ncutoff = 0.01"), false),
         (iso_c(18.0, "cutoff = 0.05\npade_order = 5"), false),
+        (iso_c(30.0, "tracks = \"identical\"\nwaviness = 2.1"), false),
+        (
+            iso_c(
+                30.0,
+                "tracks = \"identical\"\nwaviness = 2.5\nwheelbase_delay = false",
+            ),
+            false,
+        ),
+        (iso_c(24.0, "waviness = 2.3"), true),
     ]
 }
 
-/// Fitted (w ≠ 2) tracks with a cut-off and the delay: here the dense
+/// Fitted (w ≠ 2) tracks with a cut-off: with the delay the dense
 /// route itself is accurate only to a few 1e-6 (against a brute-force
 /// Kronecker solve of the same augmented system, the structured route was
 /// within 1e-8 where the dense one was 2.8e-6 off), so the two are held

@@ -90,6 +90,20 @@ pub struct FixedRoad {
     dd: Vec<f64>,
     warp: Option<Warp>,
     wk: Option<Weighting>,
+    quasi: Option<QuasiStatic>,
+}
+
+/// The quasi-static term of a road fit's low-frequency deficit: the
+/// road-velocity variance `deficit` the fit misses, per unit process, at
+/// zero frequency: the block's response to a constant unit velocity of
+/// each process (the Padé block holding the lag `τ u` a delay leaves).
+#[derive(Debug, Clone)]
+struct QuasiStatic {
+    deficit: f64,
+    /// Per process: the wheel velocities `C r₀ + D` (m) and the warp
+    /// `W r₀` at zero frequency, `r₀ = −F⁻¹ G` of the unit realisation.
+    wheels: Vec<f64>,
+    warp: Vec<f64>,
 }
 
 /// A row-major copy of `a`.
@@ -205,6 +219,7 @@ impl FixedRoad {
             dd,
             warp,
             wk: None,
+            quasi: None,
         };
         if let Some(w) = weighting {
             road.wk = Some(road.weighting(weighting_block(w)?));
@@ -245,6 +260,43 @@ impl FixedRoad {
             gu,
             gw,
         }
+    }
+
+    /// Adds the quasi-static term of a low-frequency deficit `deficit`
+    /// ((m/s)² per process) with the unit-velocity realisation
+    /// `f, g, cu, du` and its warp row (see [`QuasiStatic`]).
+    pub fn with_quasi_static(
+        mut self,
+        deficit: f64,
+        f: MatRef<'_, f64>,
+        g: MatRef<'_, f64>,
+        cu: MatRef<'_, f64>,
+        du: MatRef<'_, f64>,
+        warp: Option<&[f64]>,
+    ) -> FixedRoad {
+        let (nr, p, m) = (f.nrows(), g.ncols(), cu.nrows());
+        // r₀ = −F⁻¹ G, column by column.
+        let mut wheels = vec![0.0; p * m];
+        let mut held = vec![0.0; p];
+        for q in 0..p {
+            let mut fm = row_major(f);
+            let mut r: Vec<f64> = (0..nr).map(|i| -g[(i, q)]).collect();
+            if nr > 0 {
+                solve_dense_in_place(&mut fm, &mut r, nr);
+            }
+            for c in 0..m {
+                wheels[q * m + c] = (0..nr).map(|j| cu[(c, j)] * r[j]).sum::<f64>() + du[(c, q)];
+            }
+            if let Some(w) = warp {
+                held[q] = (0..nr).map(|j| w[j] * r[j]).sum();
+            }
+        }
+        self.quasi = Some(QuasiStatic {
+            deficit,
+            wheels,
+            warp: held,
+        });
+        self
     }
 
     /// Number of wheel inputs of the block.
@@ -424,7 +476,49 @@ pub fn solve_block(
         None => f64::NAN,
     };
     expand(road, sys, n, ws, out);
+    if let Some(q) = &road.quasi {
+        add_quasi_static(q, sys, road.m, n, ws, out);
+    }
     Ok(())
+}
+
+/// Adds `deficit · x xᵀ` per process to `out.p`, `x` the block's
+/// zero-frequency response to the process's unit velocity:
+/// `A x = −(B u₀ + e W r₀)` in the reduced states, the eliminated state
+/// restored from the invariant.
+fn add_quasi_static(
+    q: &QuasiStatic,
+    sys: &BlockSystem<'_>,
+    m: usize,
+    n: usize,
+    ws: &mut CoupledWork,
+    out: &mut BlockSolution,
+) {
+    let full = sys.accel.len();
+    for (p, u) in q.wheels.chunks_exact(m).enumerate() {
+        for i in 0..n {
+            ws.v[i] = -((0..m).map(|c| ws.b[i * m + c] * u[c]).sum::<f64>() + ws.e[i] * q.warp[p]);
+        }
+        ws.hess.solve_shifted(0.0, &mut ws.v[..n], &mut ws.dense);
+        let mut x = [0.0; MAX_N];
+        match sys.warp {
+            Some((g, k)) => {
+                let kept = |i: usize| if i < k { i } else { i + 1 };
+                let mut xk = -q.warp[p] / g[k];
+                for j in 0..n {
+                    x[kept(j)] = ws.v[j];
+                    xk += ws.t[j] * ws.v[j];
+                }
+                x[k] = xk;
+            }
+            None => x[..n].copy_from_slice(&ws.v[..n]),
+        }
+        for i in 0..full {
+            for j in 0..full {
+                out.p[i * full + j] += x[i] * x[j] * q.deficit;
+            }
+        }
+    }
 }
 
 /// The reduced `A`, `B`, `c`, `e` into `ws` (the warp state eliminated, if

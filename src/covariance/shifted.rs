@@ -203,6 +203,17 @@ impl Hessenberg {
         }
     }
 
+    /// Solves `(A + μ I) x = r` in place (`r` and `x` in the original
+    /// basis; `scratch` for the elimination).
+    pub fn solve_shifted(&self, mu: f64, r: &mut [f64], scratch: &mut Scratch) {
+        let n = self.n;
+        resize(&mut scratch.m, n * n);
+        resize(&mut scratch.rhs, n);
+        self.to_basis(r, &mut scratch.rhs);
+        self.shifted_solve_real(mu, &mut scratch.rhs[..n], &mut scratch.m);
+        self.from_basis(&scratch.rhs, r);
+    }
+
     /// `Qᵀ x` into `out` (x of length n).
     pub fn to_basis(&self, x: &[f64], out: &mut [f64]) {
         let n = self.n;

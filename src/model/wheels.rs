@@ -1,9 +1,11 @@
 //! Random and harmonic roads on the multi-wheel models (`half-4dof`,
 //! `full-7dof`): the multi-wheel road realisation (per-track shaping
 //! filters, identical or independent tracks, the wheelbase delay by its
-//! Padé approximant), the warp refusal, and the general dense route
-//! (one Lyapunov solve of the whole augmented system; [`DenseRoute`]
-//! keeps the realisation per thread across design points).
+//! Padé approximant), the warp refusal, the structured route
+//! ([`ModalRoute`]: left/right blocks, each with its road precomputed)
+//! and the general dense route, its reference (one Lyapunov solve of the
+//! whole augmented system; [`DenseRoute`] keeps the realisation per
+//! thread across design points).
 //!
 //! Road realisation: `r' = A_R r + G_R w`, wheel velocities
 //! `u = C_u r + D_u w`, `w` unit white noise, one per independent track

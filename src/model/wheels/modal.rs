@@ -23,11 +23,12 @@
 //! design point with everything design-independent precomputed per road
 //! ([`ModalRoute`] keeps it per thread). The general dense route
 //! ([`super::DenseRoute`]) stays the reference and takes over where this
-//! one does not apply: roads whose fit leaves a low-frequency deficit
-//! (its quasi-static term), a road realisation that is not block lower
-//! triangular, or a block whose stability test or residual check fails.
+//! one does not apply: a road realisation that is not block lower
+//! triangular, or a block whose solve fails its checks. A road fit's
+//! low-frequency deficit enters as the dense route adds it: the
+//! quasi-static response to a constant velocity per process.
 
-use super::{realise_track, track, Wheels};
+use super::{realise_track, track, unit_track, Wheels};
 use crate::covariance::coupled::{solve_block, BlockSolution, BlockSystem, CoupledWork, FixedRoad};
 use crate::model::{OutputSet, VehicleSystem};
 use crate::response::{evaluate_columns, Covariance, Distribution, Evaluation, Moments};
@@ -123,9 +124,11 @@ fn coordinates(wheels: &Wheels) -> (Vec<Coord>, Option<Vec<Coord>>, [Coord; 2]) 
 /// The blocks of `wheels` on `road`, or None where this route does not
 /// apply (see the module docs).
 fn blocks(wheels: &Wheels, road: &RandomRoad, weighted: bool) -> Option<Vec<Block>> {
-    if road.cutoff == 0.0 && !road.is_rational() && road.low_frequency_deficit() != 0.0 {
-        return None;
-    }
+    let deficit = if road.cutoff == 0.0 && !road.is_rational() {
+        road.low_frequency_deficit()
+    } else {
+        0.0
+    };
     let wk = weighted.then(wk_filter);
     let t = track(road);
     let (sym, anti, inputs) = coordinates(wheels);
@@ -141,10 +144,14 @@ fn blocks(wheels: &Wheels, road: &RandomRoad, weighted: bool) -> Option<Vec<Bloc
         1.0
     };
     let block = |coords: Vec<Coord>, sign: f64, half: Wheels, warp: Option<(Vec<f64>, usize)>| {
-        let mut r = realise_track(&half, &t, road.speed, true);
-        r.g *= faer::Scale(scale);
-        r.du *= faer::Scale(scale);
-        let fixed = FixedRoad::new(
+        let scaled = |track: &super::Track| {
+            let mut r = realise_track(&half, track, road.speed, true);
+            r.g *= faer::Scale(scale);
+            r.du *= faer::Scale(scale);
+            r
+        };
+        let r = scaled(&t);
+        let mut fixed = FixedRoad::new(
             r.a.as_ref(),
             r.g.as_ref(),
             r.cu.as_ref(),
@@ -153,6 +160,18 @@ fn blocks(wheels: &Wheels, road: &RandomRoad, weighted: bool) -> Option<Vec<Bloc
             wk.as_ref(),
         )
         .ok()?;
+        if deficit != 0.0 {
+            // The quasi-static term, as the dense route adds it.
+            let q = scaled(&unit_track());
+            fixed = fixed.with_quasi_static(
+                deficit,
+                q.a.as_ref(),
+                q.g.as_ref(),
+                q.cu.as_ref(),
+                q.du.as_ref(),
+                q.warp.as_deref(),
+            );
+        }
         Some(Block {
             coords,
             sign,
