@@ -298,16 +298,6 @@ impl FixedRoad {
         });
         self
     }
-
-    /// Number of wheel inputs of the block.
-    pub fn inputs(&self) -> usize {
-        self.m
-    }
-
-    /// Whether the Wk variance is computed.
-    pub fn has_weighting(&self) -> bool {
-        self.wk.is_some()
-    }
 }
 
 /// Whether every diagonal block of the block lower-triangular `f` has its

@@ -120,11 +120,6 @@ impl FixedFilter {
         }
     }
 
-    /// Order of the filter.
-    pub fn order(&self) -> usize {
-        self.n
-    }
-
     /// `F` row-major.
     pub fn matrix(&self) -> &[f64] {
         &self.f
