@@ -95,6 +95,15 @@ impl Lcg {
     fn log(&mut self, lo: f64, hi: f64) -> f64 {
         (lo.ln() + self.next() * (hi / lo).ln()).exp()
     }
+
+    /// Zero with probability `none`, else log-uniform in [lo, hi].
+    fn maybe(&mut self, none: f64, lo: f64, hi: f64) -> f64 {
+        if self.next() < none {
+            0.0
+        } else {
+            self.log(lo, hi)
+        }
+    }
 }
 
 /// A random full car: masses, inertias, geometry, springs, dampers,
@@ -114,27 +123,11 @@ fn random_car(rng: &mut Lcg) -> Car {
         ksr: rng.log(8e3, 6e4),
         ktf: rng.log(8e4, 4e5),
         ktr: rng.log(8e4, 4e5),
-        ct: if rng.next() < 0.5 {
-            0.0
-        } else {
-            rng.log(10.0, 500.0)
-        },
-        cpf: if rng.next() < 0.3 {
-            0.0
-        } else {
-            rng.log(50.0, 3000.0)
-        },
+        ct: rng.maybe(0.5, 10.0, 500.0),
+        cpf: rng.maybe(0.3, 50.0, 3000.0),
         cpr: rng.log(50.0, 3000.0),
-        arbf: if rng.next() < 0.3 {
-            0.0
-        } else {
-            rng.log(1e3, 3e4)
-        },
-        arbr: if rng.next() < 0.5 {
-            0.0
-        } else {
-            rng.log(1e3, 3e4)
-        },
+        arbf: rng.maybe(0.3, 1e3, 3e4),
+        arbr: rng.maybe(0.5, 1e3, 3e4),
         front: [
             rng.log(50.0, 400.0),
             rng.log(0.1, 5.0),

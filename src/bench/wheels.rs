@@ -138,15 +138,10 @@ pub fn export_system(case: &Case, path: &Path) -> std::io::Result<()> {
     matrix(&mut out, "Gr", nr, r.g.ncols(), |i, j| r.g[(i, j)]);
     matrix(&mut out, "Cu", m, nr, |i, j| r.cu[(i, j)]);
     matrix(&mut out, "Du", m, r.du.ncols(), |i, j| r.du[(i, j)]);
-    if let (Some(w), Some(row)) = (wheels.warp, &r.warp) {
-        // g·x + W·r = 0: the warp on both deflections of every corner.
-        matrix(
-            &mut out,
-            "warp_g",
-            1,
-            n,
-            |_, j| if j < 8 { w[j % 4] } else { 0.0 },
-        );
+    let warp = crate::model::wheels::vehicle_warp(&wheels, n);
+    if let (Some(g), Some(row)) = (warp, &r.warp) {
+        // The warp invariant g·x + W·r = 0.
+        matrix(&mut out, "warp_g", 1, n, |_, j| g[j]);
         matrix(&mut out, "warp_W", 1, nr, |_, j| row[j]);
     }
     if case.options.weighted_acceleration {

@@ -205,7 +205,7 @@ impl Hessenberg {
         resize(&mut scratch.m, n * n);
         resize(&mut scratch.rhs, n);
         self.to_basis(r, &mut scratch.rhs);
-        self.shifted_solve_real(mu, &mut scratch.rhs[..n], &mut scratch.m);
+        self.shifted_solve(mu, &mut scratch.rhs[..n], &mut scratch.m);
         self.from_basis(&scratch.rhs, r);
     }
 
@@ -228,44 +228,40 @@ impl Hessenberg {
     /// Solves `(H + μ I) z = r` in place (complex μ and r), by elimination
     /// with partial pivoting between adjacent rows; `m` holds n² entries
     /// (only those on and above the subdiagonal are written and read).
-    fn shifted_solve(&self, mu: Complex64, r: &mut [Complex64], m: &mut [Complex64]) {
+    /// Real or complex (`T` is f64 or Complex64).
+    fn shifted_solve<T: Entry>(&self, mu: T, r: &mut [T], m: &mut [T]) {
         let n = self.n;
         for i in 0..n {
             for j in i.saturating_sub(1)..n {
-                m[i * n + j] = Complex64::new(self.h[i * n + j], 0.0);
+                m[i * n + j] = T::from(self.h[i * n + j]);
             }
-            m[i * n + i] += mu;
-        }
-        hessenberg_elimination(m, r, n);
-    }
-
-    /// [`Self::shifted_solve`] for a real shift and right-hand side.
-    fn shifted_solve_real(&self, mu: f64, r: &mut [f64], m: &mut [f64]) {
-        let n = self.n;
-        for i in 0..n {
-            for j in i.saturating_sub(1)..n {
-                m[i * n + j] = self.h[i * n + j];
-            }
-            m[i * n + i] += mu;
+            m[i * n + i] = m[i * n + i] + mu;
         }
         hessenberg_elimination(m, r, n);
     }
 }
 
+/// The entries of the shifted solves: f64 and Complex64.
+trait Entry:
+    Copy
+    + From<f64>
+    + std::ops::Add<Output = Self>
+    + std::ops::Sub<Output = Self>
+    + std::ops::Mul<Output = Self>
+    + std::ops::Div<Output = Self>
+    + std::ops::SubAssign
+    + Magnitude
+{
+}
+
+impl Entry for f64 {}
+impl Entry for Complex64 {}
+
 /// Solves the upper Hessenberg `m` (row-major n×n, entries below the
 /// subdiagonal never read) `m z = r` in place: partial pivoting between
 /// rows k and k + 1 (only columns from k on are swapped: the left ones
 /// are eliminated), then back substitution.
-fn hessenberg_elimination<T>(m: &mut [T], r: &mut [T], n: usize)
-where
-    T: Copy
-        + PartialEq
-        + std::ops::Sub<Output = T>
-        + std::ops::Mul<Output = T>
-        + std::ops::Div<Output = T>
-        + std::ops::SubAssign
-        + Magnitude,
-{
+fn hessenberg_elimination<T: Entry>(m: &mut [T], r: &mut [T], n: usize) {
     for k in 0..n.saturating_sub(1) {
         let (top, below) = m.split_at_mut((k + 1) * n);
         let (row_k, row_k1) = (&mut top[k * n..], &mut below[..n]);
@@ -339,7 +335,7 @@ pub fn solve_sylvester(
         let out = &mut y[start * n..(start + size) * n];
         match *shift {
             Shift::Real(v) => {
-                hess.shifted_solve_real(v, &mut r[0][..n], &mut scratch.m);
+                hess.shifted_solve(v, &mut r[0][..n], &mut scratch.m);
                 out.copy_from_slice(&r[0][..n]);
             }
             Shift::Pair { mu, vinv, v } => {
@@ -359,7 +355,7 @@ pub fn solve_sylvester(
                     for i in 0..n {
                         zk[i] = vinv[k][0] * r[0][i] + vinv[k][1] * r[1][i];
                     }
-                    hess.shifted_solve_real(mu[k], &mut zk[..n], &mut scratch.m);
+                    hess.shifted_solve(mu[k], &mut zk[..n], &mut scratch.m);
                 }
                 for i in 0..n {
                     out[i] = v[0][0] * z[0][i] + v[0][1] * z[1][i];

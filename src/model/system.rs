@@ -144,7 +144,8 @@ impl VehicleSystem {
     fn actuator_form_matrices(&self) -> Vec<f64> {
         let e = self.extended();
         let size = e * e;
-        let mut each = vec![0.0; self.actuators.len() * size];
+        let mut forms = vec![0.0; (self.actuators.len() + 1) * size];
+        let (total, each) = forms.split_at_mut(size);
         for (a, q) in self.actuators.iter().zip(each.chunks_exact_mut(size)) {
             let (f, g) = (self.signal(a.force), self.signal(a.stroke_velocity));
             for i in 0..e {
@@ -153,10 +154,9 @@ impl VehicleSystem {
                 }
             }
         }
-        let mut forms: Vec<f64> = (0..size)
-            .map(|i| each.chunks_exact(size).map(|q| q[i]).sum())
-            .collect();
-        forms.extend_from_slice(&each);
+        for (i, t) in total.iter_mut().enumerate() {
+            *t = each.chunks_exact(size).map(|q| q[i]).sum();
+        }
         forms
     }
 

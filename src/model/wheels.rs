@@ -43,6 +43,71 @@ use faer::Mat;
 use num_complex::Complex64;
 use std::f64::consts::PI;
 
+/// Prepared parts a route keeps per key (a grid that sweeps the road or
+/// the wheel geometry cycles through a few).
+const KEPT: usize = 16;
+
+/// A route's design-independent parts, kept per (wheels, road, Wk, model
+/// shape) key: the [`KEPT`] most recently made.
+#[derive(Debug)]
+pub(crate) struct Kept<T> {
+    entries: Vec<(KeptKey, T)>,
+}
+
+/// The key of a [`Kept`] part: wheels, road, Wk, and the model's states
+/// and road inputs.
+type KeptKey = (Wheels, RandomRoad, bool, (usize, usize));
+
+impl<T> Default for Kept<T> {
+    fn default() -> Self {
+        Kept {
+            entries: Vec::new(),
+        }
+    }
+}
+
+impl<T> Kept<T> {
+    /// The part for the key of `wheels`, `sys`'s shape, `road` and Wk, made
+    /// by `make` if it is not kept (the oldest is dropped beyond [`KEPT`]).
+    pub(crate) fn get_or_make(
+        &mut self,
+        wheels: &Wheels,
+        sys: &VehicleSystem,
+        road: &RandomRoad,
+        weighted: bool,
+        make: impl FnOnce() -> T,
+    ) -> &mut T {
+        let key = (*wheels, *road, weighted, (sys.order(), sys.inputs));
+        let slot = match self.entries.iter().position(|(k, _)| *k == key) {
+            Some(i) => i,
+            None => {
+                // A Design refuses these roads when it is built
+                // (DesignError::Warp, ::Delay): checked once per
+                // realisation, not per point (the check allocates).
+                debug_assert!(
+                    warp_refusal(wheels, road).is_none() && delay_refusal(wheels, road).is_none()
+                );
+                if self.entries.len() == KEPT {
+                    self.entries.remove(0);
+                }
+                self.entries.push((key, make()));
+                self.entries.len() - 1
+            }
+        };
+        &mut self.entries[slot].1
+    }
+}
+
+/// The road-velocity variance a fitted track's rational fit misses at low
+/// frequencies ((m/s)²): nonzero only for a fitted road without a cut-off.
+fn fit_deficit(road: &RandomRoad) -> f64 {
+    if road.cutoff == 0.0 && !road.is_rational() {
+        road.low_frequency_deficit()
+    } else {
+        0.0
+    }
+}
+
 /// What the road realisation needs to know of a multi-wheel model.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Wheels {
@@ -331,7 +396,7 @@ fn realise_track(wheels: &Wheels, t: &Track, speed: f64, stationary: bool) -> Re
 
 /// The warp invariant over the vehicle states of a full car: `g·x = −W`
 /// (`w` on both the suspension and the tire deflection of each corner).
-fn vehicle_warp(wheels: &Wheels, n: usize) -> Option<Vec<f64>> {
+pub(crate) fn vehicle_warp(wheels: &Wheels, n: usize) -> Option<Vec<f64>> {
     let w = wheels.warp?;
     let mut g = vec![0.0; n];
     g[..4].copy_from_slice(&w);

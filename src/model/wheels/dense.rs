@@ -11,7 +11,9 @@
 //! so that a design point writes its vehicle rows and solves. The
 //! arithmetic is the one-shot route's, operation for operation.
 
-use super::{realise, realise_track, unit_track, vehicle_warp, Realisation, Wheels};
+use super::{
+    fit_deficit, realise, realise_track, unit_track, vehicle_warp, Kept, Realisation, Wheels,
+};
 use crate::covariance::lyapunov::{LyapunovError, LyapunovSolver};
 use crate::model::{OutputSet, VehicleSystem};
 use crate::response::{evaluate_columns, Covariance, Evaluation};
@@ -20,10 +22,6 @@ use crate::statespace::Siso;
 use crate::weighting::wk_filter;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatRef, Par};
-
-/// Prepared (wheels, road, Wk) keys a [`DenseRoute`] keeps (a grid that
-/// sweeps the road or the wheel geometry cycles through a few).
-const PREPARED: usize = 16;
 
 /// The augmented system of a multi-wheel model on its road, with the warp
 /// invariant eliminated: states `[x_v, r, x_wk]` (less one), `A`, the
@@ -250,11 +248,6 @@ fn resize(m: &mut Mat<f64>, rows: usize, cols: usize) {
 /// The design-independent part of one (wheels, road, Wk) key.
 #[derive(Debug)]
 struct Prepared {
-    wheels: Wheels,
-    road: RandomRoad,
-    weighted: bool,
-    /// Vehicle states and road inputs of the model it was made for.
-    shape: (usize, usize),
     main: Skeleton,
     /// The road-velocity variance the fit misses and the skeleton of its
     /// quasi-static response (unit track processes, no Wk), where it is
@@ -265,30 +258,12 @@ struct Prepared {
 impl Prepared {
     fn new(wheels: &Wheels, sys: &VehicleSystem, road: &RandomRoad, weighted: bool) -> Prepared {
         let main = Skeleton::new(wheels, sys, realise(wheels, road), weighted);
-        let deficit = if road.cutoff == 0.0 && !road.is_rational() {
-            road.low_frequency_deficit()
-        } else {
-            0.0
-        };
+        let deficit = fit_deficit(road);
         let quasi = (deficit != 0.0).then(|| {
             let r = realise_track(wheels, &unit_track(), road.speed, true);
             (deficit, Skeleton::new(wheels, sys, r, false))
         });
-        Prepared {
-            wheels: *wheels,
-            road: *road,
-            weighted,
-            shape: (sys.order(), sys.inputs),
-            main,
-            quasi,
-        }
-    }
-
-    fn is_for(&self, wheels: &Wheels, sys: &VehicleSystem, road: &RandomRoad, w: bool) -> bool {
-        self.wheels == *wheels
-            && self.road == *road
-            && self.weighted == w
-            && self.shape == (sys.order(), sys.inputs)
+        Prepared { main, quasi }
     }
 }
 
@@ -396,7 +371,7 @@ fn wk_variance(s: &Skeleton, p: &Mat<f64>) -> f64 {
 /// recently and the work arrays (see the module docs).
 #[derive(Debug, Default)]
 pub struct DenseRoute {
-    prepared: Vec<Prepared>,
+    prepared: Kept<Prepared>,
     ws: Workspace,
 }
 
@@ -413,8 +388,10 @@ impl DenseRoute {
         road: &RandomRoad,
         weighted: bool,
     ) -> Evaluation {
-        let slot = self.slot(wheels, sys, road, weighted);
-        let Prepared { main, quasi, .. } = &mut self.prepared[slot];
+        let Prepared { main, quasi } =
+            self.prepared.get_or_make(wheels, sys, road, weighted, || {
+                Prepared::new(wheels, sys, road, weighted)
+            });
         let ws = &mut self.ws;
         main.load(sys);
         if let Err(e) = ws.covariance(main) {
@@ -437,34 +414,5 @@ impl DenseRoute {
             },
         };
         evaluate_columns(sys, columns, &moments)
-    }
-
-    /// The index of the key's prepared part, made if it is not kept.
-    fn slot(
-        &mut self,
-        wheels: &Wheels,
-        sys: &VehicleSystem,
-        road: &RandomRoad,
-        weighted: bool,
-    ) -> usize {
-        let kept = self
-            .prepared
-            .iter()
-            .position(|p| p.is_for(wheels, sys, road, weighted));
-        kept.unwrap_or_else(|| {
-            // A Design refuses these roads when it is built
-            // (DesignError::Warp, ::Delay): checked once per realisation,
-            // not per point (the check allocates).
-            debug_assert!(
-                super::warp_refusal(wheels, road).is_none()
-                    && super::delay_refusal(wheels, road).is_none()
-            );
-            if self.prepared.len() == PREPARED {
-                self.prepared.remove(0);
-            }
-            self.prepared
-                .push(Prepared::new(wheels, sys, road, weighted));
-            self.prepared.len() - 1
-        })
     }
 }

@@ -28,16 +28,13 @@
 //! low-frequency deficit enters as the dense route adds it: the
 //! quasi-static response to a constant velocity per process.
 
-use super::{realise_track, track, unit_track, Wheels};
+use super::{fit_deficit, realise_track, track, unit_track, Kept, Wheels};
 use crate::covariance::coupled::{solve_block, BlockSolution, BlockSystem, CoupledWork, FixedRoad};
 use crate::model::{OutputSet, VehicleSystem};
 use crate::response::{evaluate_columns, Covariance, Distribution, Evaluation, Moments};
 use crate::road::RandomRoad;
 use crate::weighting::wk_filter;
 use std::f64::consts::FRAC_1_SQRT_2;
-
-/// Prepared (wheels, road, Wk) keys a [`ModalRoute`] keeps.
-const PREPARED: usize = 16;
 
 /// One coordinate of a block: full state `first` and, for a left/right
 /// pair, `second` with the block's sign.
@@ -124,11 +121,7 @@ fn coordinates(wheels: &Wheels) -> (Vec<Coord>, Option<Vec<Coord>>, [Coord; 2]) 
 /// The blocks of `wheels` on `road`, or None where this route does not
 /// apply (see the module docs).
 fn blocks(wheels: &Wheels, road: &RandomRoad, weighted: bool) -> Option<Vec<Block>> {
-    let deficit = if road.cutoff == 0.0 && !road.is_rational() {
-        road.low_frequency_deficit()
-    } else {
-        0.0
-    };
+    let deficit = fit_deficit(road);
     let wk = weighted.then(wk_filter);
     let t = track(road);
     let (sym, anti, inputs) = coordinates(wheels);
@@ -206,17 +199,6 @@ fn blocks(wheels: &Wheels, road: &RandomRoad, weighted: bool) -> Option<Vec<Bloc
     Some(out)
 }
 
-/// The design-independent part of one (wheels, road, Wk) key.
-#[derive(Debug)]
-struct Prepared {
-    wheels: Wheels,
-    road: RandomRoad,
-    weighted: bool,
-    shape: (usize, usize),
-    /// None where the route does not apply.
-    blocks: Option<Vec<Block>>,
-}
-
 /// Per-point arrays of one block.
 #[derive(Debug, Default)]
 struct BlockArrays {
@@ -272,14 +254,13 @@ impl BlockArrays {
 /// The structured route's per-thread state (see the module docs).
 #[derive(Debug, Default)]
 pub struct ModalRoute {
-    prepared: Vec<Prepared>,
+    /// The blocks per key; None where the route does not apply.
+    prepared: Kept<Option<Vec<Block>>>,
     ws: CoupledWork,
     arrays: BlockArrays,
     solution: BlockSolution,
     /// Each block's state covariance, row-major.
     block_p: Vec<Vec<f64>>,
-    /// The full state covariance, row-major (only where needed).
-    p: Vec<f64>,
 }
 
 impl ModalRoute {
@@ -295,9 +276,17 @@ impl ModalRoute {
         road: &RandomRoad,
         weighted: bool,
     ) -> Option<Evaluation> {
-        let slot = self.slot(wheels, sys, road, weighted);
-        let blocks = self.prepared[slot].blocks.as_ref()?;
-        let n = sys.order();
+        // The power moments come from the actuators' signals: a model
+        // whose forms are not theirs takes the dense route.
+        if !sys.has_actuator_forms() {
+            return None;
+        }
+        let blocks = self
+            .prepared
+            .get_or_make(wheels, sys, road, weighted, || {
+                blocks(wheels, road, weighted)
+            })
+            .as_ref()?;
         let mut a_w_var = 0.0;
         self.block_p.resize_with(blocks.len(), Vec::new);
         for (block, pb) in blocks.iter().zip(&mut self.block_p) {
@@ -318,50 +307,15 @@ impl ModalRoute {
         } else {
             a_w_var.max(0.0).sqrt()
         };
-        let forms = sys
-            .has_actuator_forms()
-            .then(|| actuator_forms(sys, blocks, &self.block_p));
-        // The full state covariance only where a form must be read whole.
-        self.p.clear();
-        self.p.resize(n * n, 0.0);
-        if forms.is_none() {
-            for (block, pb) in blocks.iter().zip(&self.block_p) {
-                add_mapped(block, pb, &mut self.p, n);
-            }
-        }
         let moments = WheelMoments {
             blocks,
             block_p: &self.block_p,
-            full: Covariance {
-                p: &self.p,
-                dim: n,
-                stride: sys.extended(),
-                a_w_rms,
-            },
-            forms,
+            dim: sys.order(),
+            stride: sys.extended(),
+            a_w_rms,
+            forms: actuator_forms(sys, blocks, &self.block_p),
         };
         Some(evaluate_columns(sys, columns, &moments))
-    }
-
-    /// The index of the key's prepared part, made if it is not kept.
-    fn slot(&mut self, wheels: &Wheels, sys: &VehicleSystem, road: &RandomRoad, w: bool) -> usize {
-        let shape = (sys.order(), sys.inputs);
-        let kept = self.prepared.iter().position(|p| {
-            p.wheels == *wheels && p.road == *road && p.weighted == w && p.shape == shape
-        });
-        kept.unwrap_or_else(|| {
-            if self.prepared.len() == PREPARED {
-                self.prepared.remove(0);
-            }
-            self.prepared.push(Prepared {
-                wheels: *wheels,
-                road: *road,
-                weighted: w,
-                shape,
-                blocks: blocks(wheels, road, w),
-            });
-            self.prepared.len() - 1
-        })
     }
 }
 
@@ -404,10 +358,12 @@ const MAX_BLOCK: usize = 16;
 struct WheelMoments<'a> {
     blocks: &'a [Block],
     block_p: &'a [Vec<f64>],
-    /// The full covariance (filled only when `forms` is None) and Wk.
-    full: Covariance<'a>,
-    /// None where the model's forms are not the actuators' own.
-    forms: Option<[(f64, f64); MAX_ACTUATORS + 1]>,
+    /// The model's states and the length of `ξ` its forms are laid out over.
+    dim: usize,
+    stride: usize,
+    a_w_rms: f64,
+    /// Every power form's mean and mean square.
+    forms: [(f64, f64); MAX_ACTUATORS + 1],
 }
 
 /// The row `row` (over the full states) on `block`'s coordinates: entry
@@ -455,19 +411,29 @@ impl Moments for WheelMoments<'_> {
         var.max(0.0).sqrt()
     }
 
+    /// A form read whole (the outputs read the model's forms through
+    /// [`Moments::form`]): from the full covariance, mapped back.
     fn power(&self, q: &[f64]) -> (f64, f64) {
-        self.full.power(q)
+        let n = self.dim;
+        let mut p = [0.0; MAX_BLOCK * MAX_BLOCK];
+        for (b, pb) in self.blocks.iter().zip(self.block_p) {
+            add_mapped(b, pb, &mut p[..n * n], n);
+        }
+        let full = Covariance {
+            p: &p[..n * n],
+            dim: n,
+            stride: self.stride,
+            a_w_rms: self.a_w_rms,
+        };
+        full.power(q)
     }
 
-    fn form(&self, sys: &VehicleSystem, k: usize) -> (f64, f64) {
-        match &self.forms {
-            Some(forms) => forms[k],
-            None => self.power(sys.power(k)),
-        }
+    fn form(&self, _sys: &VehicleSystem, k: usize) -> (f64, f64) {
+        self.forms[k]
     }
 
     fn weighted_rms(&self) -> f64 {
-        self.full.weighted_rms()
+        self.a_w_rms
     }
 
     fn distribution(&self) -> Distribution {
