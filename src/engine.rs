@@ -1,7 +1,7 @@
 //! The sweep engine: evaluates the grid points of a study in parallel and
 //! hands completed chunks, in grid order, to a sink. It knows no file format.
 
-use crate::response::{EvalOptions, Evaluation, Evaluator};
+use crate::response::{finish_all, EvalOptions, Evaluation, Evaluator};
 use crate::study::{GridPoints, Study};
 use rayon::prelude::*;
 use std::ops::Range;
@@ -173,7 +173,7 @@ impl<'a> Workers<'a> {
             Some(slot) => slot,
             None => &mut spare,
         }
-        .get_or_insert_with(|| Evaluator::with_options(self.options));
+        .get_or_insert_with(|| Evaluator::with_options(self.options).deferring_liftoff());
         let mut summary = SweepSummary::default();
         // One design for the block, its axes set per point.
         let mut design = *self.points.base();
@@ -186,6 +186,9 @@ impl<'a> Workers<'a> {
             summary.count(&evaluation);
             *slot = PointResult { index, evaluation };
         }
+        // The lift-off columns the evaluator deferred, over the block's
+        // independent points (at throughput, not at a point's latency).
+        finish_all(block.iter_mut().map(|slot| &mut slot.evaluation));
         summary
     }
 }

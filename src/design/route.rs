@@ -58,10 +58,12 @@ fn complete(e: &Evaluation, options: EvalOptions) -> bool {
         // it); what remains is that a requested Wk RMS was computed.
         Evaluation::Stable(o) => {
             !options.weighted_acceleration
+                // The value first: the rule is read only where a value is
+                // not finite (this runs on every weighted point).
                 || o.columns()
                     .iter()
-                    .zip(o.values())
-                    .all(|(c, v)| c.rule != Rule::WeightedRms || v.is_finite())
+                    .zip(o.provisional_values())
+                    .all(|(c, v)| v.is_finite() || !matches!(c.rule, Rule::WeightedRms))
         }
         _ => true,
     }
@@ -150,7 +152,9 @@ impl Design {
     /// is trusted and the point is ill-conditioned (stable when any damping
     /// acts, as a passive quarter car with damping always is).
     /// `ratio` is the fast system's [`stiffness_ratio`], for the message.
-    fn cross_checked(&self, fast: Evaluation, options: EvalOptions, ratio: f64) -> Evaluation {
+    fn cross_checked(&self, mut fast: Evaluation, options: EvalOptions, ratio: f64) -> Evaluation {
+        // Compared column by column below: complete it first.
+        fast.finish();
         if let Some(limit) = self.closed_form(options) {
             return limit;
         }

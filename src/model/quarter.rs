@@ -171,6 +171,11 @@ fn extend(row: [f64; 4]) -> [f64; 5] {
     [row[0], row[1], row[2], row[3], 0.0]
 }
 
+/// Index of `tire_load_ratio` in [`COLUMNS`].
+pub const LOAD_RATIO_COLUMN: usize = 3;
+/// Index of `liftoff_probability` in [`COLUMNS`].
+pub const LIFTOFF_COLUMN: usize = 10;
+
 /// The quarter car's output columns (DESIGN.md §2), in CSV order.
 pub static COLUMNS: OutputSet = &[
     column("a_rms", "m/s^2", "RMS body acceleration", Rule::Rms(0)),

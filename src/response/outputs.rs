@@ -5,7 +5,8 @@ use crate::life::{
     gaussian_cubic_mean, gaussian_mean_speed, life_hours, sinusoid_cubic_mean, sinusoid_mean_speed,
 };
 use crate::model::columns::admissible;
-use crate::model::{ActuatorSignals, OutputSet, Rule, VehicleSystem};
+use crate::model::{quarter, ActuatorSignals, OutputSet, Rule, VehicleSystem};
+use crate::special::LANES;
 use smallvec::SmallVec;
 use std::f64::consts::SQRT_2;
 
@@ -31,6 +32,18 @@ pub struct Outputs {
     columns: OutputSet,
     values: SmallVec<[f64; INLINE_COLUMNS]>,
 }
+
+/// The placeholder of a deferred lift-off column ([`Evaluation::finish`]):
+/// no probability is negative. A mark in the value rather than a field,
+/// so that deferring costs the result no space (every point's
+/// [`Evaluation`] is moved into the sweep's buffers).
+///
+/// Why defer: the lift-off probability (a division, two rational
+/// polynomials and an exponential) is the last link of a point's
+/// dependency chain, and its latency is more than the reorder buffer hides
+/// behind the next point; computed for a block of finished points, four
+/// at a time ([`finish_all`]), the chains overlap.
+const DEFERRED: f64 = -1.0;
 
 impl Outputs {
     /// The outputs `values` of `columns` (one each), or
@@ -62,8 +75,42 @@ impl Outputs {
         }
     }
 
+    /// The quarter car's outputs ([`quarter::COLUMNS`]) with the lift-off
+    /// column left to [`Evaluation::finish`], which computes it from the
+    /// tire-load ratio (`values[quarter::LIFTOFF_COLUMN]` is ignored).
+    pub(crate) fn quarter_deferring_liftoff(mut values: [f64; INLINE_COLUMNS]) -> Evaluation {
+        values[quarter::LIFTOFF_COLUMN] = DEFERRED;
+        Self::from_inline(quarter::COLUMNS, values)
+    }
+
+    /// The tire-load ratio a deferred lift-off column follows from (None
+    /// when there is none).
+    fn deferred_ratio(&self) -> Option<f64> {
+        let deferred = std::ptr::eq(self.columns, quarter::COLUMNS)
+            && self.values[quarter::LIFTOFF_COLUMN] == DEFERRED;
+        deferred.then(|| self.values[quarter::LOAD_RATIO_COLUMN])
+    }
+
+    /// Computes a deferred lift-off column (nothing if there is none).
+    fn finish(&mut self) {
+        if let Some(ratio) = self.deferred_ratio() {
+            self.values[quarter::LIFTOFF_COLUMN] = liftoff(ratio, Distribution::Gaussian);
+        }
+    }
+
     /// Values in the order of [`Outputs::columns`].
     pub fn values(&self) -> &[f64] {
+        debug_assert!(
+            self.deferred_ratio().is_none(),
+            "read before Evaluation::finish"
+        );
+        &self.values
+    }
+
+    /// The values as they stand: a deferred lift-off column holds its
+    /// placeholder (for checks of the other columns before
+    /// [`Evaluation::finish`]).
+    pub(crate) fn provisional_values(&self) -> &[f64] {
         &self.values
     }
 
@@ -75,7 +122,7 @@ impl Outputs {
     /// The value of the output column `name`, if the model has it.
     pub fn get(&self, name: &str) -> Option<f64> {
         let i = self.columns.iter().position(|c| c.name == name)?;
-        Some(self.values[i])
+        Some(self.values()[i])
     }
 
     /// The value of column `name`, NaN if the model has none.
@@ -144,7 +191,46 @@ pub enum Evaluation {
 /// accurate route's, otherwise the point is [`Evaluation::IllConditioned`].
 pub const ACCURACY: f64 = 1e-6;
 
+/// [`Evaluation::finish`] of every evaluation, the deferred lift-off
+/// columns [`LANES`] at a time ([`gaussian_liftoff_lanes`]): bit for bit
+/// the same values, at throughput rather than at each one's latency.
+pub fn finish_all<'a>(evaluations: impl IntoIterator<Item = &'a mut Evaluation>) {
+    let mut group: [Option<(&mut Outputs, f64)>; LANES] = std::array::from_fn(|_| None);
+    let mut filled = 0;
+    for e in evaluations {
+        let Evaluation::Stable(o) = e else { continue };
+        let Some(ratio) = o.deferred_ratio() else {
+            continue;
+        };
+        group[filled] = Some((o, ratio));
+        filled += 1;
+        if filled == LANES {
+            let ratios = group.each_ref().map(|g| g.as_ref().map_or(0.0, |g| g.1));
+            for (g, p) in group.iter_mut().zip(gaussian_liftoff_lanes(ratios)) {
+                if let Some((o, _)) = g.take() {
+                    o.values[quarter::LIFTOFF_COLUMN] = p;
+                }
+            }
+            filled = 0;
+        }
+    }
+    for g in group.iter_mut().take(filled) {
+        if let Some((o, _)) = g.take() {
+            o.finish();
+        }
+    }
+}
+
 impl Evaluation {
+    /// Completes outputs an evaluator deferred
+    /// ([`crate::response::Evaluator::deferring_liftoff`]); nothing for
+    /// any other evaluation. Idempotent.
+    pub fn finish(&mut self) {
+        if let Evaluation::Stable(o) = self {
+            o.finish();
+        }
+    }
+
     /// The CSV `status`: `ok`, `unstable`, `invalid` or `ill_conditioned`.
     pub fn status(&self) -> &'static str {
         match self {
@@ -265,6 +351,15 @@ pub fn life(a: &ActuatorSignals, force: f64, stroke: f64, distribution: Distribu
         ),
     };
     life_hours(a.dynamic_load_rating, a.lead, cubic, speed)
+}
+
+/// [`liftoff`] of a Gaussian load for [`LANES`] ratios at once, bit for
+/// bit ([`crate::special::erfc_recip_lanes`]).
+pub fn gaussian_liftoff_lanes(ratios: [f64; LANES]) -> [f64; LANES] {
+    if !ratios.iter().all(|&r| r > 0.0) {
+        return ratios.map(|r| liftoff(r, Distribution::Gaussian));
+    }
+    crate::special::erfc_recip_lanes(ratios.map(|r| r * SQRT_2)).map(|e| 0.5 * e)
 }
 
 /// Probability that a dynamic load with RMS `ratio` (relative to the static

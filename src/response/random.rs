@@ -131,6 +131,32 @@ fn quadratic_moments_strided<const N: usize>(q: &[f64], stride: usize, p: &[f64]
     (trace, 2.0 * trace_sq + trace * trace)
 }
 
+/// Whether the 4×4 state block of the form `q` (row length `stride`)
+/// vanishes outside rows and columns 2 and 3: the quarter car's power,
+/// which reads the forces and velocities only, the states 2 and 3 in both
+/// of its state choices (the deflections are 0 and 1).
+fn vanishes_on_deflections(q: &[f64], stride: usize) -> bool {
+    let row = |i: usize| &q[i * stride..i * stride + 4];
+    row(0).iter().chain(row(1)).all(|&v| v == 0.0)
+        && row(2)[..2].iter().chain(&row(3)[..2]).all(|&v| v == 0.0)
+}
+
+/// [`quadratic_moments_strided`]`::<4>` of a form that
+/// [`vanishes_on_deflections`], bit for bit: the terms it leaves out are
+/// exact zeros (a zero entry of `q` times a finite `p`), and adding a zero
+/// to a sum does not change it, so what remains is the same sums in the
+/// same order: `(QP)_ij = q_i2 p_2j + q_i3 p_3j` for i, j ∈ {2, 3}, its
+/// trace `m22 + m33` and `tr((QP)²) = ((m22² + m23 m32) + m32 m23) + m33²`.
+/// A quarter of the multiplications, on the quarter car's hot path.
+fn velocity_block_moments(q: &[f64], stride: usize, p: &[f64]) -> (f64, f64) {
+    let q = |i: usize, j: usize| q[i * stride + j];
+    let m = |i: usize, j: usize| q(i, 2) * p[8 + j] + q(i, 3) * p[12 + j];
+    let (m22, m23, m32, m33) = (m(2, 2), m(2, 3), m(3, 2), m(3, 3));
+    let trace = m22 + m33;
+    let trace_sq = ((m22 * m22 + m23 * m32) + m32 * m23) + m33 * m33;
+    (trace, 2.0 * trace_sq + trace * trace)
+}
+
 /// The vehicle driven by a road shaping filter (unit white noise in), with
 /// the weighting filter on the body acceleration: `x = [x_v, x_road, x_w]`.
 /// Returns A and the noise input column.
@@ -238,14 +264,42 @@ pub fn outputs_from_covariance(
     a_w_var: f64,
     low_frequency_deficit: f64,
 ) -> Evaluation {
+    let moments = (p_vv, a_w_var, low_frequency_deficit);
+    outputs_deferring(vehicle, columns, moments, Liftoff::Now)
+}
+
+/// When the quarter car's straight-line path computes its lift-off column.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+enum Liftoff {
+    #[default]
+    Now,
+    /// Left to [`Evaluation::finish`].
+    Deferred,
+}
+
+/// [`outputs_from_covariance`] (its `p_vv`, `a_w_var` and deficit as
+/// `moments`) with the quarter car's lift-off column computed `liftoff`.
+fn outputs_deferring(
+    vehicle: &VehicleSystem,
+    columns: OutputSet,
+    (p_vv, a_w_var, low_frequency_deficit): (&[f64], f64, f64),
+    liftoff: Liftoff,
+) -> Evaluation {
     let n = vehicle.order();
-    // Written (and so zeroed) only when the deficit needs a copy.
-    let mut storage;
+    // Written (and so zeroed) only when the deficit needs a copy; the
+    // quarter car's on a small array (zeroing the large one, 2 KiB, was a
+    // tenth of a fitted-road point's time).
+    let mut small = [0.0; 16];
+    let mut large;
     let p = if low_frequency_deficit == 0.0 {
         &p_vv[..n * n]
     } else {
-        storage = [0.0; MAX_VEHICLE_STATES * MAX_VEHICLE_STATES];
-        let p = &mut storage[..n * n];
+        let p = if n <= 4 {
+            &mut small[..n * n]
+        } else {
+            large = [0.0; MAX_VEHICLE_STATES * MAX_VEHICLE_STATES];
+            &mut large[..n * n]
+        };
         p.copy_from_slice(&p_vv[..n * n]);
         let mut x_dc = [0.0; MAX_VEHICLE_STATES];
         for (x, b) in x_dc.iter_mut().zip(&vehicle.b[..n]) {
@@ -281,7 +335,11 @@ pub fn outputs_from_covariance(
         a_w_rms,
     };
     if std::ptr::eq(columns, quarter::COLUMNS) && n == 4 {
-        return quarter_columns(vehicle, &moments);
+        let values = quarter_values(vehicle, &moments);
+        return match liftoff {
+            Liftoff::Now => quarter_outputs(values),
+            Liftoff::Deferred => Outputs::quarter_deferring_liftoff(values),
+        };
     }
     evaluate_columns(vehicle, columns, &moments)
 }
@@ -291,6 +349,18 @@ pub fn outputs_from_covariance(
 /// (bit for bit, a test checks it), without the rule dispatch, which costs
 /// the hot loop about a fifth of its time.
 pub fn quarter_columns(sys: &VehicleSystem, m: &Covariance) -> Evaluation {
+    quarter_outputs(quarter_values(sys, m))
+}
+
+/// The quarter car's outputs from [`quarter_values`], lift-off computed.
+fn quarter_outputs(mut values: [f64; INLINE_COLUMNS]) -> Evaluation {
+    let ratio = values[quarter::LOAD_RATIO_COLUMN];
+    values[quarter::LIFTOFF_COLUMN] = liftoff(ratio, Distribution::Gaussian);
+    Outputs::from_inline(quarter::COLUMNS, values)
+}
+
+/// The values of [`quarter_columns`] but the lift-off column (zero).
+fn quarter_values(sys: &VehicleSystem, m: &Covariance) -> [f64; INLINE_COLUMNS] {
     let signal = |s: usize| m.rms(sys.signal(s));
     // Tire deflection and travel are the states z2 and z1 in both of the
     // quarter car's state choices: their rows are unit vectors, and the
@@ -303,7 +373,7 @@ pub fn quarter_columns(sys: &VehicleSystem, m: &Covariance) -> Evaluation {
     let (mean, mean_sq) = m.power(sys.power(0));
     let ratio = rms[1] * sys.scales[0];
     let a = &sys.actuators[0];
-    let values: [f64; INLINE_COLUMNS] = [
+    [
         rms[0],
         m.a_w_rms,
         rms[1],
@@ -319,9 +389,8 @@ pub fn quarter_columns(sys: &VehicleSystem, m: &Covariance) -> Evaluation {
             rms[a.stroke_velocity],
             Distribution::Gaussian,
         ),
-        liftoff(ratio, Distribution::Gaussian),
-    ];
-    Outputs::from_inline(quarter::COLUMNS, values)
+        0.0,
+    ]
 }
 
 /// A Gaussian response's covariance as [`Moments`]: `p` (row-major
@@ -348,6 +417,9 @@ impl Moments for Covariance<'_> {
         }
         if d == 4 {
             // The quarter car's state block, read in place.
+            if vanishes_on_deflections(q, e) {
+                return velocity_block_moments(q, e, self.p);
+            }
             return quadratic_moments_strided::<4>(q, e, self.p);
         }
         let mut block = [0.0; MAX_VEHICLE_STATES * MAX_VEHICLE_STATES];
@@ -407,6 +479,8 @@ pub struct Evaluator {
     /// Whether the multi-wheel models take the dense route only (the
     /// reference).
     dense_only: bool,
+    /// When the quarter car's kernel computes its lift-off column.
+    liftoff: Liftoff,
 }
 
 impl Evaluator {
@@ -431,6 +505,17 @@ impl Evaluator {
             dense_only: true,
             ..Self::default()
         }
+    }
+
+    /// This evaluator, with the quarter car kernel's lift-off column left
+    /// to [`Evaluation::finish`]: the caller must finish every result
+    /// before reading it. For sweeps: finished over a block of points,
+    /// the lift-off's latency chain (divisions and an exponential at the
+    /// end of each point) runs at throughput. The finished values are
+    /// the same bits as an evaluator that does not defer.
+    pub fn deferring_liftoff(mut self) -> Self {
+        self.liftoff = Liftoff::Deferred;
+        self
     }
 
     /// The options this evaluator applies.
@@ -488,7 +573,8 @@ impl Evaluator {
                 self.cov.residual
             ));
         }
-        outputs_from_covariance(sys, columns, &self.cov.p_vv, self.cov.a_w_var, *deficit)
+        let moments = (&self.cov.p_vv[..], self.cov.a_w_var, *deficit);
+        outputs_deferring(sys, columns, moments, self.liftoff)
     }
 
     /// `[1, c1, c2, c3, c4]` of `det(sI − A)` for the quarter car the last
@@ -569,6 +655,104 @@ impl Evaluator {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A deferring evaluator's results, finished four lanes at a time (and
+    /// the remainder one by one), are an ordinary evaluator's bit for bit,
+    /// on fitted and white roads, lift-off probabilities from ~1e-60 to
+    /// ~0.3, with failed evaluations in between.
+    #[test]
+    fn deferred_liftoff_finishes_to_the_same_bits() {
+        assert_eq!(
+            quarter::COLUMNS[quarter::LOAD_RATIO_COLUMN].name,
+            "tire_load_ratio"
+        );
+        assert_eq!(
+            quarter::COLUMNS[quarter::LIFTOFF_COLUMN].name,
+            "liftoff_probability"
+        );
+        let (mut now, mut later) = (Evaluator::new(), Evaluator::new().deferring_liftoff());
+        let mut deferred = Vec::new();
+        let mut direct = Vec::new();
+        for (k, w) in [2.0, 2.1].into_iter().enumerate() {
+            for i in 0..23 {
+                let d = crate::bench::paper_design(w)
+                    .with("actuator.load_resistance", 0.2 + 9.0 * i as f64)
+                    .unwrap()
+                    .with("vehicle.tire_stiffness", 2e4 + 4e5 * (i % 5) as f64)
+                    .unwrap();
+                let d = d.with("road.speed", 10.0 + 30.0 * k as f64).unwrap();
+                deferred.push(d.evaluate_with(&mut later));
+                direct.push(d.evaluate_with(&mut now));
+                if i % 7 == 3 {
+                    deferred.push(Evaluation::Unstable);
+                    direct.push(Evaluation::Unstable);
+                }
+            }
+        }
+        crate::response::finish_all(&mut deferred);
+        let bits = |e: &Evaluation| match e {
+            Evaluation::Stable(o) => o.values().iter().map(|v| v.to_bits()).collect(),
+            _ => Vec::new(),
+        };
+        let liftoffs: Vec<f64> = direct
+            .iter()
+            .filter_map(|e| match e {
+                Evaluation::Stable(o) => o.get("liftoff_probability"),
+                _ => None,
+            })
+            .collect();
+        assert!(liftoffs.iter().any(|&p| p < 1e-30) && liftoffs.iter().any(|&p| p > 1e-3));
+        for (a, b) in deferred.iter().zip(&direct) {
+            assert_eq!(bits(a), bits(b));
+        }
+    }
+
+    /// The velocity-block power moments are the full 4×4 ones bit for bit,
+    /// on power forms of random forces and velocities (the arithmetic of
+    /// `Actuator::power_form`) and random covariances; a form that reads a
+    /// deflection is not taken for one.
+    #[test]
+    fn velocity_block_moments_are_the_full_ones_bit_for_bit() {
+        let mut state = 3u64;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for case in 0..20_000 {
+            let (f, g) = (
+                [0.0, 0.0, next(), next(), next()],
+                [0.0, 0.0, 1.0, -1.0, 0.0],
+            );
+            let loss = if case % 2 == 0 { 0.0 } else { next().abs() };
+            let mut q = [0.0; 25];
+            for i in 0..5 {
+                for j in 0..5 {
+                    q[i * 5 + j] = -0.5 * (f[i] * g[j] + g[i] * f[j]) - loss * f[i] * f[j];
+                }
+            }
+            // P = L Lᵀ, symmetric positive semi-definite.
+            let l: [f64; 16] = std::array::from_fn(|_| next());
+            let p: [f64; 16] = std::array::from_fn(|k| {
+                (0..4)
+                    .map(|m| l[(k / 4) * 4 + m] * l[(k % 4) * 4 + m])
+                    .sum()
+            });
+            assert!(vanishes_on_deflections(&q, 5));
+            let (a, b) = (
+                velocity_block_moments(&q, 5, &p),
+                quadratic_moments_strided::<4>(&q, 5, &p),
+            );
+            assert_eq!(
+                (a.0.to_bits(), a.1.to_bits()),
+                (b.0.to_bits(), b.1.to_bits())
+            );
+            let mut reads_deflection = q;
+            reads_deflection[(case % 2) * 5 + 2 + case % 2] = 1.0;
+            assert!(!vanishes_on_deflections(&reads_deflection, 5));
+        }
+    }
 
     /// The quarter car's straight-line outputs equal the rule-driven ones
     /// bit for bit, across damping, skyhook, preload and roads.
