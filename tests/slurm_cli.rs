@@ -104,9 +104,19 @@ fn scripts_run_by_task_id_merge_to_the_single_run() {
     for f in ["points.csv", "pareto.csv"] {
         assert_same_bytes(&read(&out.join(f)), &read(&single.join(f)), f);
     }
-    let o = slurm(&bundled_study(), 4, &out, &["--submit"], &system_path());
+    // With sbatch on PATH (a stand-in, so that the test does not depend on
+    // the machine having Slurm), a merged run submits nothing.
+    let fake = tmp.path().join("fake");
+    let o = slurm(
+        &bundled_study(),
+        4,
+        &out,
+        &["--submit"],
+        &fake_slurm(&fake, ""),
+    );
     assert_success(&o, "merged");
     assert!(stderr_of(&o).contains("nothing to do"), "{}", stderr_of(&o));
+    assert!(!fake.join("sbatch.log").exists(), "sbatch was called");
 }
 
 #[test]
