@@ -195,28 +195,20 @@ pub const ACCURACY: f64 = 1e-6;
 /// columns [`LANES`] at a time ([`gaussian_liftoff_lanes`]): bit for bit
 /// the same values, at throughput rather than at each one's latency.
 pub fn finish_all<'a>(evaluations: impl IntoIterator<Item = &'a mut Evaluation>) {
-    let mut group: [Option<(&mut Outputs, f64)>; LANES] = std::array::from_fn(|_| None);
-    let mut filled = 0;
-    for e in evaluations {
-        let Evaluation::Stable(o) = e else { continue };
-        let Some(ratio) = o.deferred_ratio() else {
-            continue;
-        };
-        group[filled] = Some((o, ratio));
-        filled += 1;
-        if filled == LANES {
-            let ratios = group.each_ref().map(|g| g.as_ref().map_or(0.0, |g| g.1));
-            for (g, p) in group.iter_mut().zip(gaussian_liftoff_lanes(ratios)) {
-                if let Some((o, _)) = g.take() {
-                    o.values[quarter::LIFTOFF_COLUMN] = p;
-                }
+    let mut pending = evaluations.into_iter().filter_map(|e| match e {
+        Evaluation::Stable(o) => o.deferred_ratio().map(|ratio| (o, ratio)),
+        _ => None,
+    });
+    loop {
+        let group: [Option<(&mut Outputs, f64)>; LANES] = std::array::from_fn(|_| pending.next());
+        let Some((_, first)) = group[0] else { return };
+        // A short last group fills its lanes with its first ratio (the
+        // lanes are independent, so that changes no other lane's bits).
+        let ratios = group.each_ref().map(|g| g.as_ref().map_or(first, |g| g.1));
+        for (g, p) in group.into_iter().zip(gaussian_liftoff_lanes(ratios)) {
+            if let Some((o, _)) = g {
+                o.values[quarter::LIFTOFF_COLUMN] = p;
             }
-            filled = 0;
-        }
-    }
-    for g in group.iter_mut().take(filled) {
-        if let Some((o, _)) = g.take() {
-            o.finish();
         }
     }
 }

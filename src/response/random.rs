@@ -264,8 +264,8 @@ pub fn outputs_from_covariance(
     a_w_var: f64,
     low_frequency_deficit: f64,
 ) -> Evaluation {
-    let moments = (p_vv, a_w_var, low_frequency_deficit);
-    outputs_deferring(vehicle, columns, moments, Liftoff::Now)
+    let deficit = low_frequency_deficit;
+    outputs_deferring(vehicle, columns, p_vv, a_w_var, deficit, Liftoff::Now)
 }
 
 /// When the quarter car's straight-line path computes its lift-off column.
@@ -277,18 +277,20 @@ enum Liftoff {
     Deferred,
 }
 
-/// [`outputs_from_covariance`] (its `p_vv`, `a_w_var` and deficit as
-/// `moments`) with the quarter car's lift-off column computed `liftoff`.
+/// [`outputs_from_covariance`] with the quarter car's lift-off column
+/// computed `liftoff`.
 fn outputs_deferring(
     vehicle: &VehicleSystem,
     columns: OutputSet,
-    (p_vv, a_w_var, low_frequency_deficit): (&[f64], f64, f64),
+    p_vv: &[f64],
+    a_w_var: f64,
+    low_frequency_deficit: f64,
     liftoff: Liftoff,
 ) -> Evaluation {
     let n = vehicle.order();
     // Written (and so zeroed) only when the deficit needs a copy; the
-    // quarter car's on a small array (zeroing the large one, 2 KiB, was a
-    // tenth of a fitted-road point's time).
+    // quarter car's on a small array (zeroing the large one, 2 KiB, cost a
+    // fitted-road point ~130 instructions and ~3 % of its time).
     let mut small = [0.0; 16];
     let mut large;
     let p = if low_frequency_deficit == 0.0 {
@@ -573,8 +575,8 @@ impl Evaluator {
                 self.cov.residual
             ));
         }
-        let moments = (&self.cov.p_vv[..], self.cov.a_w_var, *deficit);
-        outputs_deferring(sys, columns, moments, self.liftoff)
+        let (p_vv, a_w_var) = (&self.cov.p_vv, self.cov.a_w_var);
+        outputs_deferring(sys, columns, p_vv, a_w_var, *deficit, self.liftoff)
     }
 
     /// `[1, c1, c2, c3, c4]` of `det(sI − A)` for the quarter car the last
