@@ -6,11 +6,13 @@ mod wheels;
 pub use wheels::{export_system, wheel_cases, wheel_point_rates, wheel_sweep_rates};
 
 use crate::actuator::Actuator;
+use crate::columnar::{block_of, GroupEncoder};
 use crate::covariance::lyapunov::{LyapunovMethod, LyapunovPath, LyapunovSolver};
 use crate::design::{Design, RoadLevel, RoadSpec, Setters};
 use crate::engine::sweep;
 use crate::model::quarter::QuarterCar;
-use crate::output::format_rows;
+use crate::output::{format_rows, points_header};
+use crate::points_file::PointsFormat;
 use crate::response::{EvalOptions, Evaluation, Evaluator};
 use crate::road::FilterFit;
 use crate::study::{linspace, GridAxis, Study};
@@ -147,22 +149,33 @@ pub fn grid_study(case: &Case, points: usize) -> Study {
 }
 
 /// Points per second of a sweep over `study` on the current rayon pool;
-/// with `format`, rows are also formatted as CSV (what `run` writes).
-pub fn sweep_rate(study: &Study, format: bool) -> f64 {
+/// with `rows`, rows are also formatted in that format in memory (what
+/// `run` writes, without the file).
+pub fn sweep_rate(study: &Study, rows: Option<PointsFormat>) -> f64 {
     let start = Instant::now();
     let mut bytes = 0usize;
+    let mut parquet = GroupEncoder::new(&points_header(study));
     let summary = sweep(
         study,
         0..study.point_count(),
         crate::run::CHUNK_POINTS,
         |chunk| {
-            if format {
-                bytes += format_rows(study, chunk).len();
+            match rows {
+                None => {}
+                Some(PointsFormat::Csv) => bytes += format_rows(study, chunk).len(),
+                Some(PointsFormat::Parquet) => {
+                    for (group, _) in parquet.push(block_of(study, chunk)).map_err(|_| ())? {
+                        bytes += group.data().len();
+                    }
+                }
             }
             Ok::<(), ()>(())
         },
     )
-    .expect("sweep sink never fails");
+    .expect("in-memory formatting does not fail");
+    if let Ok(Some((group, _))) = parquet.rest(false) {
+        bytes += group.data().len();
+    }
     black_box(bytes);
     summary.points as f64 / start.elapsed().as_secs_f64()
 }
@@ -179,6 +192,8 @@ pub struct SweepScaling {
     pub large: (f64, f64),
     /// Points/s of the large sweep on the current pool with CSV rows.
     pub large_csv: f64,
+    /// The same with Parquet row groups.
+    pub large_parquet: f64,
 }
 
 impl SweepScaling {
@@ -205,14 +220,20 @@ pub fn sweep_scaling(
         small: (0.0, 0.0),
         large: (0.0, 0.0),
         large_csv: 0.0,
+        large_parquet: 0.0,
     };
     let max = |a: &mut f64, b: f64| *a = a.max(b);
     for _ in 0..repeat.max(1) {
-        max(&mut best.small.0, one.install(|| sweep_rate(&small, false)));
-        max(&mut best.small.1, sweep_rate(&small, false));
-        max(&mut best.large.0, one.install(|| sweep_rate(&large, false)));
-        max(&mut best.large.1, sweep_rate(&large, false));
-        max(&mut best.large_csv, sweep_rate(&large, true));
+        max(&mut best.small.0, one.install(|| sweep_rate(&small, None)));
+        max(&mut best.small.1, sweep_rate(&small, None));
+        max(&mut best.large.0, one.install(|| sweep_rate(&large, None)));
+        max(&mut best.large.1, sweep_rate(&large, None));
+        max(
+            &mut best.large_csv,
+            sweep_rate(&large, Some(PointsFormat::Csv)),
+        );
+        let parquet = sweep_rate(&large, Some(PointsFormat::Parquet));
+        max(&mut best.large_parquet, parquet);
     }
     best
 }

@@ -4,6 +4,7 @@
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use regenopt::pareto::{pareto_command, Sense};
+use regenopt::points_file::{points_file, PointsFormat};
 use regenopt::run::{merge_with_front, parse_shard, run_study_with, RunSettings};
 use regenopt::Study;
 use std::io::{IsTerminal, Write};
@@ -46,6 +47,9 @@ enum Command {
         /// Refine K well-spread Pareto-front points beyond the grid (needs [objectives]; not with --shard).
         #[arg(long, value_name = "K", default_value_t = 0)]
         refine: usize,
+        /// Data file format: csv (points.csv, the default) or parquet (points.parquet). --resume keeps the run's own.
+        #[arg(long, value_name = "csv|parquet")]
+        format: Option<String>,
     },
     /// Write the non-dominated rows of any results CSV (and a picture beside them).
     Pareto {
@@ -181,15 +185,17 @@ fn main() -> ExitCode {
             resume,
             quiet,
             refine,
-        } => run(
-            &study,
-            &out,
+            format,
+        } => run(RunCommand {
+            study: &study,
+            out: &out,
             threads,
-            shard.as_deref(),
+            shard: shard.as_deref(),
             resume,
             quiet,
             refine,
-        ),
+            format: format.as_deref(),
+        }),
         Command::Pareto {
             points,
             min,
@@ -301,7 +307,7 @@ fn main() -> ExitCode {
                     "merged {} shard(s): {} rows -> {}",
                     dirs.len(),
                     report.rows,
-                    out.join("points.csv").display()
+                    points_file(&out).display()
                 );
                 if let Some(front) = report.pareto {
                     eprintln!("{front}");
@@ -387,15 +393,30 @@ fn refuse_overwriting_input(points: &Path, out: &Path) -> Result<(), String> {
     Ok(())
 }
 
-fn run(
-    study_path: &Path,
-    out: &Path,
+/// `regenopt run`'s arguments.
+struct RunCommand<'a> {
+    study: &'a Path,
+    out: &'a Path,
     threads: Option<usize>,
-    shard: Option<&str>,
+    shard: Option<&'a str>,
     resume: bool,
     quiet: bool,
     refine: usize,
-) -> Result<(), String> {
+    format: Option<&'a str>,
+}
+
+fn run(c: RunCommand) -> Result<(), String> {
+    let RunCommand {
+        study: study_path,
+        out,
+        threads,
+        shard,
+        resume,
+        quiet,
+        refine,
+        format,
+    } = c;
+    let format = format.map(PointsFormat::parse).transpose()?;
     let study = Study::from_file(study_path).map_err(|e| e.to_string())?;
     let shard = shard.map(parse_shard).transpose()?.unwrap_or((1, 1));
     let pool = rayon::ThreadPoolBuilder::new()
@@ -408,7 +429,11 @@ fn run(
     let total = regenopt::engine::shard_range(study.point_count(), shard.0, shard.1).len();
     let bar = progress_bar(total as u64, quiet);
     let started = Instant::now();
-    let settings = RunSettings { shard, resume };
+    let settings = RunSettings {
+        shard,
+        resume,
+        format,
+    };
     let report = pool
         .install(|| run_study_with(&study, out, settings, refine, |rows| bar.inc(rows as u64)))
         .map_err(|e| e.to_string())?;
@@ -438,7 +463,7 @@ fn run(
         s.invalid,
         secs,
         s.points as f64 / secs.max(1e-9),
-        out.join("points.csv").display()
+        points_file(out).display()
     );
     if let Some(front) = &report.pareto {
         eprintln!("{front}");
@@ -564,15 +589,15 @@ fn bench(
         let (small, large) = s.points;
         if header.is_none() {
             say(format!(
-                "| sweep of {large} points (best of {repeat}) | 1 thread points/s | {all} threads points/s | scaling | scaling at {small} points | {all} threads + CSV rows points/s |"
+                "| sweep of {large} points (best of {repeat}) | 1 thread points/s | {all} threads points/s | scaling | scaling at {small} points | {all} threads + CSV rows points/s | {all} threads + Parquet rows points/s |"
             ))?;
-            say("|---|---:|---:|---:|---:|---:|".into())?;
+            say("|---|---:|---:|---:|---:|---:|---:|".into())?;
             header = Some(());
         }
         let (at_small, at_large) = s.scaling();
         say(format!(
-            "| {} | {:.0} | {:.0} | {at_large:.2}x | {at_small:.2}x | {:.0} |",
-            case.name, s.large.0, s.large.1, s.large_csv
+            "| {} | {:.0} | {:.0} | {at_large:.2}x | {at_small:.2}x | {:.0} | {:.0} |",
+            case.name, s.large.0, s.large.1, s.large_csv, s.large_parquet
         ))?;
     }
     say(String::new())?;

@@ -87,10 +87,17 @@ impl RunDir {
     /// `designs.csv` if there is one, else `points.csv`.
     pub fn main_input(&self) -> PathBuf {
         match &self.selection {
-            Some(s) => self.path(&s.input),
+            Some(s) => self.front_input(s),
             None if self.has(DESIGNS_FILE) => self.path(DESIGNS_FILE),
-            None => self.path("points.csv"),
+            None => crate::points_file::points_file(&self.dir),
         }
+    }
+
+    /// The file of this directory that `sel`'s front is over: its
+    /// [`Selection::input`], the grid points being `points.csv` or
+    /// `points.parquet`, whichever the run wrote.
+    pub fn front_input(&self, sel: &Selection) -> PathBuf {
+        crate::points_file::resolve(&self.dir, &sel.input)
     }
 
     /// Objective values of front row `i` (as written).

@@ -1,5 +1,8 @@
 //! Results CSV files read generically, by their header: `points.csv`,
 //! `designs.csv`, `pareto.csv`, `schedule.csv`, or any CSV with a header.
+//! A `.parquet` file is read as the CSV text of its rows
+//! ([`crate::columnar::decode::CsvText`]), so `points.parquet` reads as
+//! the `points.csv` of the same run.
 //!
 //! Nothing here knows a model's output list. In `points.csv` the columns
 //! before `stable` are the grid axes and every column after `status` is an
@@ -7,6 +10,25 @@
 //! `stable` is an output column.
 
 use std::path::Path;
+
+/// The text of the results file at `path` (errors name it): the file's
+/// bytes, or for a `.parquet` file the CSV text of its rows.
+pub fn open_text(path: &Path) -> Result<Box<dyn std::io::Read + Send>, String> {
+    let name = path.display().to_string();
+    if crate::columnar::is_parquet(path) {
+        let table = crate::columnar::ParquetTable::open(path)?;
+        return Ok(Box::new(crate::columnar::decode::CsvText::new(table)));
+    }
+    let file = std::fs::File::open(path).map_err(|e| format!("{name}: {e}"))?;
+    Ok(Box::new(std::io::BufReader::with_capacity(1 << 16, file)))
+}
+
+/// A CSV reader (header expected) over [`open_text`].
+pub fn csv_reader(path: &Path) -> Result<csv::Reader<Box<dyn std::io::Read + Send>>, String> {
+    Ok(csv::ReaderBuilder::new()
+        .has_headers(true)
+        .from_reader(open_text(path)?))
+}
 
 /// Roles of a results file's columns, from its header.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -59,9 +81,7 @@ pub struct Table {
 impl Table {
     /// Reads `path` (errors name the file).
     pub fn read(path: &Path) -> Result<Table, String> {
-        let name = path.display().to_string();
-        let file = std::fs::File::open(path).map_err(|e| format!("{name}: {e}"))?;
-        Table::from_reader(std::io::BufReader::new(file), &name)
+        Table::from_reader(open_text(path)?, &path.display().to_string())
     }
 
     /// Reads CSV text from `reader` (`name` names it in errors).
@@ -151,10 +171,7 @@ impl Table {
 
 /// The header of the CSV at `path`.
 pub fn read_header_of(path: &Path) -> Result<Vec<String>, String> {
-    let mut r = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .from_path(path)
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut r = csv_reader(path)?;
     Ok(r.headers()
         .map_err(|e| format!("{}: {e}", path.display()))?
         .iter()
@@ -170,10 +187,7 @@ pub fn stream(
     mut f: impl FnMut(&[f64], &csv::ByteRecord),
 ) -> Result<Vec<String>, String> {
     let name = path.display().to_string();
-    let mut r = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .from_path(path)
-        .map_err(|e| format!("{name}: {e}"))?;
+    let mut r = csv_reader(path)?;
     let header: Vec<String> = r
         .headers()
         .map_err(|e| format!("{name}: {e}"))?

@@ -87,8 +87,8 @@ pub fn wheel_sweep_rates(
     let study = grid_study(case, points);
     let (mut single, mut pool) = (0.0f64, 0.0f64);
     for _ in 0..repeat.max(1) {
-        single = single.max(one.install(|| sweep_rate(&study, false)));
-        pool = pool.max(sweep_rate(&study, false));
+        single = single.max(one.install(|| sweep_rate(&study, None)));
+        pool = pool.max(sweep_rate(&study, None));
     }
     (single, pool)
 }

@@ -72,7 +72,7 @@ fn shard_state(dir: &Path, fingerprint: &str, k: usize, n: usize) -> Result<Shar
             m.fingerprint
         ));
     }
-    if m.complete && dir.join("points.csv").exists() {
+    if m.complete && dir.join(m.format.file_name()).exists() {
         return Ok(ShardState::Complete);
     }
     Ok(ShardState::Unfinished {
@@ -94,10 +94,11 @@ fn merged(out: &Path, fingerprint: &str) -> Result<bool, String> {
             m.fingerprint
         ));
     }
-    if !(m.complete && out.join("points.csv").exists()) {
+    if !(m.complete && out.join(m.format.file_name()).exists()) {
         return Err(format!(
-            "{} has a run.toml but no complete points.csv (an interrupted merge): remove {} and run again",
+            "{} has a run.toml but no complete {} (an interrupted merge): remove {} and run again",
             out.display(),
+            m.format.file_name(),
             out.join("run.toml").display()
         ));
     }

@@ -86,12 +86,9 @@ impl Radix {
 /// Reads `DIR/points.csv` (complete) and writes `DIR/designs.csv`
 /// atomically. Errors if `points.csv` does not match the conditions' grid.
 pub fn write_designs(dir: &Path, c: &Conditions) -> Result<DesignsSummary, String> {
-    let points = dir.join("points.csv");
+    let points = crate::points_file::points_file(dir);
     let name = points.display().to_string();
-    let mut r = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .from_path(&points)
-        .map_err(|e| format!("{name}: {e}"))?;
+    let mut r = crate::table::csv_reader(&points)?;
     let header: Vec<String> = r
         .headers()
         .map_err(|e| format!("{name}: {e}"))?

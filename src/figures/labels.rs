@@ -32,7 +32,8 @@ pub fn limits_of(run: &RunDir, input: &Path) -> Vec<(String, f64, String)> {
     let Some(sel) = &run.selection else {
         return Vec::new();
     };
-    if !input.ends_with(&sel.input) {
+    let over = run.front_input(sel);
+    if !over.file_name().is_some_and(|name| input.ends_with(name)) {
         return Vec::new();
     }
     sel.constraints

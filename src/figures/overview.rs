@@ -55,7 +55,7 @@ pub fn overview(run: &RunDir, title: &str) -> Result<Option<Figure>, String> {
     let input = if designs.exists() {
         designs
     } else {
-        run.path("points.csv")
+        crate::points_file::points_file(&run.dir)
     };
     if !input.exists() {
         return Ok(None);
@@ -83,7 +83,7 @@ pub fn overview(run: &RunDir, title: &str) -> Result<Option<Figure>, String> {
     let same_input = run
         .selection
         .as_ref()
-        .is_some_and(|s| input.ends_with(&s.input));
+        .is_some_and(|s| input == run.front_input(s));
     let knee = if same_input { run.knee() } else { None };
     let mut reference: Vec<f64> = distinct.iter().map(|d| d[d.len() / 2]).collect();
     let note = match (knee, run.front.as_ref()) {

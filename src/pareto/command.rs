@@ -72,7 +72,7 @@ pub fn run_front(
     title: &str,
     refine: Option<(&Study, usize)>,
 ) -> Result<FrontSummary, String> {
-    let points = dir.join(&selection.input);
+    let points = crate::points_file::resolve(dir, &selection.input);
     let mut result = front_of_file(&points, selection, &FrontOptions::default())?;
     let mut stats = None;
     if let Some((study, k)) = refine {

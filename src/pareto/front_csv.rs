@@ -84,10 +84,7 @@ pub(super) fn parse_number(field: &[u8]) -> Option<f64> {
 
 /// Reads the header of a CSV file.
 pub fn read_header(path: &Path) -> Result<Vec<String>, String> {
-    let mut r = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .from_path(path)
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut r = crate::table::csv_reader(path)?;
     let h = r
         .headers()
         .map_err(|e| format!("{}: {e}", path.display()))?;

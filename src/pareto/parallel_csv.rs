@@ -49,6 +49,12 @@ pub fn front_of_file(
     options: &FrontOptions,
 ) -> Result<FrontResult, String> {
     let name = path.display().to_string();
+    if crate::columnar::is_parquet(path) {
+        // Rendered as the CSV text of its rows (in parallel), then parsed
+        // in place like a points.csv.
+        let text = crate::columnar::ParquetTable::open(path)?.to_csv()?;
+        return front_of_bytes(&text, &name, selection, options);
+    }
     let io_error = |e: io::Error| format!("{name}: {e}");
     let file = std::fs::File::open(path).map_err(io_error)?;
     if let Some(map) = Mapping::of(&file) {

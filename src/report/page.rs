@@ -91,12 +91,13 @@ pub fn report_html(dir: &Path) -> Result<(String, Vec<Warning>), String> {
             }
         }
     }
-    let points = run.path("points.csv");
+    let points = crate::points_file::points_file(&run.dir);
     if points.exists() {
         let counts = status_counts(&points)?;
         let total: usize = counts.iter().map(|c| c.1).sum();
         let by: Vec<String> = counts.iter().map(|(s, n)| format!("{n} {s}")).collect();
-        item("points.csv", format!("{total} rows: {}", by.join(", ")));
+        let name = points.file_name().unwrap_or_default().to_string_lossy();
+        item(&name, format!("{total} rows: {}", by.join(", ")));
     }
     if let Some(c) = &run.conditions {
         item(

@@ -75,7 +75,7 @@ pub fn constraint_counts(run: &RunDir) -> Result<Option<ConstraintCounts>, Strin
     if sel.constraints.is_empty() {
         return Ok(None);
     }
-    let input = run.path(&sel.input);
+    let input = run.front_input(sel);
     if !input.exists() {
         return Ok(None);
     }
@@ -140,7 +140,7 @@ pub fn boundary_warnings(run: &RunDir) -> Result<Vec<Warning>, String> {
         .filter(|a| !conditions.contains(a) && front.column(a).is_some())
         .collect();
     // The grid range of each axis, from the file the front is over.
-    let input = run.path(&sel.input);
+    let input = run.front_input(sel);
     let header = read_header_of(&input)?;
     let cols: Vec<Option<usize>> = axes
         .iter()

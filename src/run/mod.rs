@@ -1,6 +1,10 @@
-//! A run directory: `points.csv` for a study (or one shard of it), written
-//! in committed chunks so that an interrupted run can be resumed, and the
-//! manifest `run.toml` that records what the directory holds.
+//! A run directory: `points.csv` (or `points.parquet`, see
+//! [`crate::points_file`]) for a study or one shard of it, written in
+//! committed chunks so that an interrupted run can be resumed, and the
+//! manifest `run.toml` that records what the directory holds. The same
+//! protocol holds for both formats (a Parquet commit also writes the
+//! committed row groups' footer, `points.parquet.footer`, before
+//! `run.toml`).
 //!
 //! Protocol (crash-safe at every instant):
 //! 1. `run.toml` is written (atomically) with `rows_done = 0, bytes_done = 0`
@@ -24,15 +28,14 @@
 use crate::engine::{shard_range, sweep, PointResult, SweepSummary};
 use crate::lock::DirLock;
 use crate::output::{
-    copy_rows, format_rows, header_line, partial_path, remove_stale_temporaries, sync_parent,
-    write_atomic, AppendFile, ContentHash,
+    partial_path, remove_stale_temporaries, sync_parent, write_atomic, ContentHash,
 };
-use crate::pareto::{run_front, shard_selection, FrontSummary, Selection};
+use crate::pareto::{run_front, FrontSummary, Selection};
+use crate::points_file::{data_file_names, PointsFormat, PointsWriter};
 use crate::study::Study;
 use serde::{Deserialize, Serialize};
 use std::fmt;
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::{Duration, Instant};
 
 /// How often completed rows are made durable.
@@ -71,8 +74,11 @@ pub struct Manifest {
     pub bytes_done: u64,
     /// [`ContentHash`] (16 hex digits) of those `bytes_done` bytes.
     pub data_hash: String,
-    /// Whether `points.csv` is complete.
+    /// Whether the data file is complete.
     pub complete: bool,
+    /// The data file's format (recorded only when not CSV).
+    #[serde(default, skip_serializing_if = "PointsFormat::is_csv")]
+    pub format: PointsFormat,
 }
 
 impl Manifest {
@@ -150,6 +156,9 @@ pub struct RunSettings {
     pub shard: (usize, usize),
     /// Continue an interrupted run in the same directory.
     pub resume: bool,
+    /// The data file's format; None: CSV for a fresh run, the run's own
+    /// for `--resume`.
+    pub format: Option<PointsFormat>,
 }
 
 impl Default for RunSettings {
@@ -157,6 +166,7 @@ impl Default for RunSettings {
         RunSettings {
             shard: (1, 1),
             resume: false,
+            format: None,
         }
     }
 }
@@ -220,7 +230,11 @@ pub fn run_study_with(
     let selection = Selection::from_study(study).map_err(|e| RunError(e.to_string()))?;
     let conditions =
         crate::conditions::Conditions::from_study(study).map_err(|e| RunError(e.to_string()))?;
-    if refine > 0 && selection.as_ref().is_some_and(|s| s.input != "points.csv") {
+    if refine > 0
+        && selection
+            .as_ref()
+            .is_some_and(|s| s.input != crate::pareto::POINTS_INPUT)
+    {
         return Err(RunError(
             "--refine refines grid points: this front is over designs.csv ([conditions])".into(),
         ));
@@ -248,7 +262,7 @@ pub fn run_study_with(
     let whole = settings.shard.1 == 1;
     crate::conditions::finish(dir, conditions.as_ref(), whole).map_err(RunError)?;
     if let Some(sel) = &selection {
-        if whole || sel.input == "points.csv" {
+        if whole || sel.input == crate::pareto::POINTS_INPUT {
             let refine = (refine > 0).then_some((study, refine));
             report.pareto = Some(run_front(dir, sel, &study.name, refine).map_err(RunError)?);
         } else {
@@ -277,7 +291,7 @@ fn lock_run_dir(dir: &Path, resume: bool) -> Result<DirLock, RunError> {
 /// The refusal for data files without the manifest that makes them
 /// verifiable: the same for a fresh run and for `--resume`.
 fn orphaned_data(dir: &Path) -> Option<RunError> {
-    let found: Vec<&str> = ["points.csv", "points.csv.partial"]
+    let found: Vec<String> = data_file_names()
         .into_iter()
         .filter(|f| dir.join(f).symlink_metadata().is_ok())
         .collect();
@@ -301,9 +315,10 @@ fn run_points(
     let (k, n) = settings.shard;
     let total = study.point_count();
     let range = shard_range(total, k, n);
-    let points = dir.join("points.csv");
-    let partial = partial_path(&points);
     let existing = Manifest::read(dir)?;
+    let format = run_format(settings, existing.as_ref(), dir)?;
+    let points = dir.join(format.file_name());
+    let partial = partial_path(&points);
     let fresh = Manifest {
         format_version: RUN_FORMAT_VERSION,
         study: study.name.clone(),
@@ -317,6 +332,7 @@ fn run_points(
         bytes_done: 0,
         data_hash: ContentHash::default().hex(),
         complete: false,
+        format,
     };
     if existing.is_none() {
         if let Some(e) = orphaned_data(dir) {
@@ -353,6 +369,7 @@ fn run_points(
         if partial.exists() && !points.exists() {
             std::fs::rename(&partial, &points).map_err(|e| RunError::io(&points, e))?;
         }
+        PointsWriter::discard_commit_files(&partial).map_err(|e| RunError::io(&partial, e))?;
         return Ok(RunReport {
             summary: SweepSummary::default(),
             resumed_rows,
@@ -360,21 +377,7 @@ fn run_points(
             pareto: None,
         });
     }
-    let header = header_line(study);
-    let mut data = if manifest.bytes_done == 0 {
-        if partial.symlink_metadata().is_ok() {
-            // Left by a kill before the first commit: nothing was committed.
-            std::fs::remove_file(&partial).map_err(|e| RunError::io(&partial, e))?;
-        }
-        let mut f = AppendFile::create(&partial).map_err(|e| RunError::io(&partial, e))?;
-        f.append(&header).map_err(|e| RunError::io(&partial, e))?;
-        manifest.rows_done = 0;
-        f
-    } else {
-        let hash = manifest.committed_hash(dir)?;
-        AppendFile::resume(&partial, manifest.bytes_done, hash)
-            .map_err(|e| RunError::io(&partial, e))?
-    };
+    let mut data = open_data(study, &mut manifest, dir, &partial)?;
     let mut last_commit = Instant::now();
     let start = range.start + manifest.rows_done;
     let summary = sweep(
@@ -382,11 +385,11 @@ fn run_points(
         start..range.end,
         CHUNK_POINTS,
         |chunk: &[PointResult]| {
-            data.append(&format_rows(study, chunk))
+            data.append(study, chunk)
                 .map_err(|e| RunError::io(&partial, e))?;
-            manifest.rows_done += chunk.len();
             if last_commit.elapsed() >= COMMIT_INTERVAL {
-                commit(&mut data, &mut manifest, dir, &partial)?;
+                let committed = data.commit().map_err(|e| RunError::io(&partial, e))?;
+                record(&mut manifest, committed, dir)?;
                 last_commit = Instant::now();
             }
             progress(chunk.len());
@@ -394,9 +397,11 @@ fn run_points(
         },
     )?;
     manifest.complete = true;
-    commit(&mut data, &mut manifest, dir, &partial)?;
+    let finished = data.finish().map_err(|e| RunError::io(&partial, e))?;
+    record(&mut manifest, finished, dir)?;
     drop(data);
     std::fs::rename(&partial, &points).map_err(|e| RunError::io(&points, e))?;
+    PointsWriter::discard_commit_files(&partial).map_err(|e| RunError::io(&partial, e))?;
     sync_parent(&points).map_err(|e| RunError::io(&points, e))?;
     Ok(RunReport {
         summary,
@@ -406,15 +411,56 @@ fn run_points(
     })
 }
 
-fn commit(
-    data: &mut AppendFile,
+/// The data format of this run: `--format`, else (resuming) the run's
+/// own; a resume in another format than the run's is refused.
+fn run_format(
+    settings: RunSettings,
+    existing: Option<&Manifest>,
+    dir: &Path,
+) -> Result<PointsFormat, RunError> {
+    let own = existing.filter(|_| settings.resume).map(|m| m.format);
+    match (settings.format, own) {
+        (Some(asked), Some(own)) if asked != own => Err(RunError(format!(
+            "{} holds a run written as {}: resume it without --format, or with --format {}",
+            dir.display(),
+            own.file_name(),
+            own.name()
+        ))),
+        (asked, own) => Ok(asked.or(own).unwrap_or_default()),
+    }
+}
+
+/// The data file of a run: created (with its header) for a run with
+/// nothing committed, else cut back to its last commit.
+fn open_data(
+    study: &Study,
     manifest: &mut Manifest,
     dir: &Path,
     partial: &Path,
+) -> Result<PointsWriter, RunError> {
+    let format = manifest.format;
+    if manifest.bytes_done == 0 {
+        if partial.symlink_metadata().is_ok() {
+            // Left by a kill before the first commit: nothing was committed.
+            std::fs::remove_file(partial).map_err(|e| RunError::io(partial, e))?;
+        }
+        manifest.rows_done = 0;
+        return PointsWriter::create(format, partial, study).map_err(|e| RunError::io(partial, e));
+    }
+    let hash = manifest.committed_hash(dir)?;
+    let committed = (manifest.bytes_done, hash, manifest.rows_done);
+    PointsWriter::resume(format, partial, study, committed).map_err(|e| RunError::io(partial, e))
+}
+
+/// Records a commit (rows, bytes, hash) in `run.toml`.
+fn record(
+    manifest: &mut Manifest,
+    (rows, bytes, hash): (usize, u64, ContentHash),
+    dir: &Path,
 ) -> Result<(), RunError> {
-    data.sync().map_err(|e| RunError::io(partial, e))?;
-    manifest.bytes_done = data.len;
-    manifest.data_hash = data.hash.hex();
+    manifest.rows_done = rows;
+    manifest.bytes_done = bytes;
+    manifest.data_hash = hash.hex();
     manifest.write(dir)
 }
 
@@ -441,292 +487,5 @@ fn check_same_run(found: &Manifest, expected: &Manifest, dir: &Path) -> Result<(
     Ok(())
 }
 
-/// What `merge` wrote.
-#[derive(Debug, Clone, PartialEq)]
-pub struct MergeReport {
-    pub rows: usize,
-    /// The Pareto front, if the shards' study has `[objectives]`.
-    pub pareto: Option<FrontSummary>,
-}
-
-/// Combines complete shard directories of one study into `out`
-/// (`points.csv` and `run.toml` as a single complete run would write them,
-/// and the Pareto front if the study has one). Returns the number of rows.
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize, RunError> {
-    merge_with_front(dirs, out).map(|r| r.rows)
-}
-
-/// [`merge`], reporting the Pareto front too: computed from the merged
-/// `points.csv` by the same function as a single run's, under the
-/// selection the shards recorded (`pareto.toml`), so it is byte-identical.
-pub fn merge_with_front(dirs: &[PathBuf], out: &Path) -> Result<MergeReport, RunError> {
-    let shards = read_shards(dirs)?;
-    let first = shards[0].0.clone();
-    // Shards must not change while they are read: lock them (refused if a
-    // run is still working in one).
-    let _shard_locks = shards
-        .iter()
-        .map(|(_, dir)| DirLock::acquire(dir).map_err(|e| RunError(e.to_string())))
-        .collect::<Result<Vec<_>, _>>()?;
-    let mut header: Option<Vec<u8>> = None;
-    for (m, dir) in &shards {
-        verify_shard(m, dir, &mut header)?;
-    }
-    let shard_dirs: Vec<PathBuf> = shards.iter().map(|(_, d)| d.clone()).collect();
-    let selection = shard_selection(&shard_dirs).map_err(RunError)?;
-    let conditions = crate::conditions::shard_conditions(&shard_dirs).map_err(RunError)?;
-    let header = header.expect("at least one shard");
-    let _out_lock = prepare_merge_output(out, &first)?;
-    let rows = write_merged(&shards, &first, &header, out)?;
-    crate::conditions::finish(out, conditions.as_ref(), true).map_err(RunError)?;
-    let pareto = match &selection {
-        Some(sel) => Some(run_front(out, sel, &first.study, None).map_err(RunError)?),
-        None => None,
-    };
-    Ok(MergeReport { rows, pareto })
-}
-
-/// The manifests of `dirs`, sorted by shard: complete, of one study and
-/// split, each shard once, none missing.
-fn read_shards(dirs: &[PathBuf]) -> Result<Vec<(Manifest, PathBuf)>, RunError> {
-    let mut shards: Vec<(Manifest, PathBuf)> = Vec::new();
-    for dir in dirs {
-        let m = Manifest::read(dir)?.ok_or_else(|| {
-            RunError(format!(
-                "{}: not a run directory (no run.toml)",
-                dir.display()
-            ))
-        })?;
-        let renamed = dir.join("points.csv").exists();
-        if m.complete && !renamed {
-            return Err(RunError(format!(
-                "{}: shard {}/{} was interrupted just before its points.csv was renamed: finish it with run --resume",
-                dir.display(),
-                m.shard,
-                m.shards
-            )));
-        }
-        if !m.complete || !renamed {
-            return Err(RunError(format!(
-                "{}: shard {}/{} is incomplete ({} of {} rows): finish it with run --resume",
-                dir.display(),
-                m.shard,
-                m.shards,
-                m.rows_done,
-                m.end_point.saturating_sub(m.first_point)
-            )));
-        }
-        shards.push((m, dir.clone()));
-    }
-    let (first, first_dir) = shards
-        .first()
-        .cloned()
-        .ok_or_else(|| RunError("merge needs at least one run directory".into()))?;
-    for (m, dir) in &shards {
-        if m.fingerprint != first.fingerprint || m.shards != first.shards {
-            return Err(RunError(format!(
-                "{} belongs to another study or split (\"{}\" {} in {} shards) than {} (\"{}\" {} in {} shards)",
-                dir.display(),
-                m.study,
-                m.fingerprint,
-                m.shards,
-                first_dir.display(),
-                first.study,
-                first.fingerprint,
-                first.shards
-            )));
-        }
-    }
-    shards.sort_by_key(|(m, _)| m.shard);
-    for pair in shards.windows(2) {
-        if pair[0].0.shard == pair[1].0.shard {
-            return Err(RunError(format!(
-                "shard {}/{} given twice: {} and {}",
-                pair[0].0.shard,
-                first.shards,
-                pair[0].1.display(),
-                pair[1].1.display()
-            )));
-        }
-    }
-    let present: Vec<usize> = shards.iter().map(|(m, _)| m.shard).collect();
-    let missing: Vec<String> = (1..=first.shards)
-        .filter(|s| !present.contains(s))
-        .map(|s| format!("{s}/{}", first.shards))
-        .collect();
-    if !missing.is_empty() {
-        return Err(RunError(format!(
-            "missing shard(s): {}",
-            missing.join(", ")
-        )));
-    }
-    Ok(shards)
-}
-
-/// Checks a complete shard against its manifest: its grid range is the one
-/// its shard number gives, and its `points.csv` has exactly the committed
-/// bytes (length and content hash), one header line and `rows_done` rows,
-/// the header equal to the other shards' (`header`, set by the first).
-fn verify_shard(m: &Manifest, dir: &Path, header: &mut Option<Vec<u8>>) -> Result<(), RunError> {
-    let bad = |what: String| {
-        RunError(format!(
-            "{}: shard {}/{} does not match its run.toml ({what}): run that shard again",
-            dir.display(),
-            m.shard,
-            m.shards
-        ))
-    };
-    let range = (m.shard >= 1 && m.shard <= m.shards)
-        .then(|| shard_range(m.total_points, m.shard, m.shards));
-    if range != Some(m.first_point..m.end_point) || m.rows_done != m.end_point - m.first_point {
-        return Err(bad(format!(
-            "points {}..{} and {} rows recorded for shard {} of a {}-point grid",
-            m.first_point, m.end_point, m.rows_done, m.shard, m.total_points
-        )));
-    }
-    let points = dir.join("points.csv");
-    let (hash, bytes, lines) =
-        ContentHash::of_file(&points, None).map_err(|e| RunError::io(&points, e))?;
-    if bytes != m.bytes_done {
-        return Err(bad(format!(
-            "points.csv has {bytes} bytes, {} were committed",
-            m.bytes_done
-        )));
-    }
-    if hash != m.committed_hash(dir)? {
-        return Err(bad(format!(
-            "points.csv content hash {} differs from the committed {}",
-            hash.hex(),
-            m.data_hash
-        )));
-    }
-    if lines != m.rows_done as u64 + 1 {
-        return Err(bad(format!(
-            "points.csv has {} lines, expected a header and {} rows",
-            lines, m.rows_done
-        )));
-    }
-    let own = first_line(&points)?;
-    match header {
-        None => *header = Some(own),
-        Some(h) if *h == own => {}
-        Some(_) => return Err(bad("its header differs from the other shards'".into())),
-    }
-    Ok(())
-}
-
-/// Creates and locks `out` for a merge. A directory holding a finished run
-/// is refused; the leftovers of an interrupted merge (or run) of the same
-/// study without `points.csv` are removed so that the merge can be redone.
-fn prepare_merge_output(out: &Path, first: &Manifest) -> Result<DirLock, RunError> {
-    std::fs::create_dir_all(out).map_err(|e| RunError::io(out, e))?;
-    let mut lock = DirLock::acquire(out).map_err(|e| RunError(e.to_string()))?;
-    let points = out.join("points.csv");
-    let partial = partial_path(&points);
-    let taken = || {
-        RunError(format!(
-            "{} already holds a run: choose another --out",
-            out.display()
-        ))
-    };
-    if points.exists() {
-        return Err(taken());
-    }
-    match Manifest::read(out) {
-        Ok(None) if partial.symlink_metadata().is_ok() => {
-            return Err(orphaned_data(out).unwrap_or_else(taken))
-        }
-        Ok(None) => {}
-        Ok(Some(m)) if m.fingerprint == first.fingerprint && m.shards == 1 => {
-            // An unfinished merge of these shards: start it again.
-            for f in [&partial, &out.join("run.toml")] {
-                if f.symlink_metadata().is_ok() {
-                    std::fs::remove_file(f).map_err(|e| RunError::io(f, e))?;
-                }
-            }
-        }
-        Ok(Some(_)) | Err(_) => return Err(taken()),
-    }
-    lock.announce().map_err(|e| RunError(e.to_string()))?;
-    remove_stale_temporaries(out).map_err(|e| RunError::io(out, e))?;
-    Ok(lock)
-}
-
-/// Writes the merged `points.csv` like a run: an incomplete `run.toml`
-/// first, the rows to `points.csv.partial`, the complete `run.toml`, then
-/// the rename. On an error the partial file and the manifest are removed.
-fn write_merged(
-    shards: &[(Manifest, PathBuf)],
-    first: &Manifest,
-    header: &[u8],
-    out: &Path,
-) -> Result<usize, RunError> {
-    let points = out.join("points.csv");
-    let partial = partial_path(&points);
-    let mut manifest = Manifest {
-        shard: 1,
-        shards: 1,
-        first_point: 0,
-        end_point: first.total_points,
-        rows_done: 0,
-        bytes_done: 0,
-        data_hash: ContentHash::default().hex(),
-        complete: false,
-        ..first.clone()
-    };
-    manifest.write(out)?;
-    let copied = copy_shards(shards, header, &partial);
-    let result = copied.and_then(|data| {
-        manifest.rows_done = first.total_points;
-        manifest.bytes_done = data.len;
-        manifest.data_hash = data.hash.hex();
-        manifest.complete = true;
-        drop(data);
-        manifest.write(out)?;
-        std::fs::rename(&partial, &points).map_err(|e| RunError::io(&points, e))?;
-        sync_parent(&points).map_err(|e| RunError::io(&points, e))
-    });
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&partial);
-        let _ = std::fs::remove_file(out.join("run.toml"));
-        return Err(e);
-    }
-    Ok(first.total_points)
-}
-
-fn copy_shards(
-    shards: &[(Manifest, PathBuf)],
-    header: &[u8],
-    partial: &Path,
-) -> Result<AppendFile, RunError> {
-    let mut data = AppendFile::create(partial).map_err(|e| RunError::io(partial, e))?;
-    data.append(header).map_err(|e| RunError::io(partial, e))?;
-    for (_, dir) in shards {
-        let src = dir.join("points.csv");
-        let mut sink = DataSink(&mut data);
-        copy_rows(&src, header, &mut sink).map_err(|e| RunError::io(&src, e))?;
-    }
-    data.sync().map_err(|e| RunError::io(partial, e))?;
-    Ok(data)
-}
-
-struct DataSink<'a>(&'a mut AppendFile);
-
-impl Write for DataSink<'_> {
-    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        self.0.append(buf)?;
-        Ok(buf.len())
-    }
-    fn flush(&mut self) -> std::io::Result<()> {
-        Ok(())
-    }
-}
-
-fn first_line(path: &Path) -> Result<Vec<u8>, RunError> {
-    use std::io::BufRead;
-    let mut line = Vec::new();
-    std::io::BufReader::new(std::fs::File::open(path).map_err(|e| RunError::io(path, e))?)
-        .read_until(b'\n', &mut line)
-        .map_err(|e| RunError::io(path, e))?;
-    Ok(line)
-}
+mod merge;
+pub use merge::{merge, merge_with_front, MergeReport};

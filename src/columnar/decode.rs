@@ -1,0 +1,327 @@
+//! Reading a Parquet results file: row groups decoded into [`Columns`], and
+//! rows rendered as the CSV text regenopt writes for the same values, so
+//! that every reader of CSV results reads Parquet through the same code.
+//!
+//! The rendering is the CSV writer's own: numbers by
+//! [`crate::output::push_f64`] (the shortest text that parses back to the
+//! same bits; null empty), `stable` as `true`/`false`, text as it is
+//! (quoted only where CSV needs it, which regenopt's statuses never do).
+//! So a row of `points.parquet` renders to the bytes the same row has in
+//! `points.csv`.
+
+use super::encode::{Column, Columns};
+use crate::output::push_f64;
+use parquet::column::reader::{ColumnReader, ColumnReaderImpl};
+use parquet::data_type::{ByteArray, DataType};
+use parquet::file::reader::{ChunkReader, FileReader, Length, RowGroupReader};
+use parquet::file::serialized_reader::SerializedFileReader;
+use rayon::prelude::*;
+use std::fs::File;
+use std::os::unix::fs::FileExt;
+use std::path::Path;
+use std::sync::Arc;
+
+/// Whether `path` names a Parquet file (by its extension).
+pub fn is_parquet(path: &Path) -> bool {
+    path.extension().is_some_and(|e| e == "parquet")
+}
+
+/// A file read at explicit positions (`pread`): unlike a `File`, whose
+/// clones share one position, its readers can be used from several threads
+/// at once, so row groups decode in parallel.
+pub struct PositionalFile {
+    file: Arc<File>,
+    len: u64,
+}
+
+/// A reader of a [`PositionalFile`] from a position on.
+pub struct ReadAt {
+    file: Arc<File>,
+    pos: u64,
+}
+
+impl std::io::Read for ReadAt {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.file.read_at(buf, self.pos)?;
+        self.pos += n as u64;
+        Ok(n)
+    }
+}
+
+impl Length for PositionalFile {
+    fn len(&self) -> u64 {
+        self.len
+    }
+}
+
+impl ChunkReader for PositionalFile {
+    type T = ReadAt;
+
+    fn get_read(&self, start: u64) -> parquet::errors::Result<ReadAt> {
+        Ok(ReadAt {
+            file: self.file.clone(),
+            pos: start,
+        })
+    }
+
+    fn get_bytes(&self, start: u64, length: usize) -> parquet::errors::Result<bytes::Bytes> {
+        let mut buf = vec![0; length];
+        self.file.read_exact_at(&mut buf, start)?;
+        Ok(buf.into())
+    }
+}
+
+/// An open Parquet results file.
+pub struct ParquetTable {
+    reader: SerializedFileReader<PositionalFile>,
+    /// Column names.
+    pub header: Vec<String>,
+    name: String,
+}
+
+impl ParquetTable {
+    /// Opens `path`; a flat schema of numbers, booleans and strings is
+    /// required (errors name the file and the column).
+    pub fn open(path: &Path) -> Result<ParquetTable, String> {
+        let name = path.display().to_string();
+        let file = File::open(path).map_err(|e| format!("{name}: {e}"))?;
+        let len = file.metadata().map_err(|e| format!("{name}: {e}"))?.len();
+        let file = PositionalFile {
+            file: Arc::new(file),
+            len,
+        };
+        let reader = SerializedFileReader::new(file)
+            .map_err(|e| format!("{name}: not a readable Parquet file: {e}"))?;
+        let schema = reader.metadata().file_metadata().schema_descr();
+        let mut header = Vec::with_capacity(schema.num_columns());
+        for c in schema.columns() {
+            if c.max_rep_level() > 0 || c.path().parts().len() != 1 {
+                return Err(format!(
+                    "{name}: column \"{}\" is nested or repeated; only flat tables are read",
+                    c.path()
+                ));
+            }
+            header.push(c.name().to_string());
+        }
+        Ok(ParquetTable {
+            reader,
+            header,
+            name,
+        })
+    }
+
+    /// Number of row groups.
+    pub fn groups(&self) -> usize {
+        self.reader.num_row_groups()
+    }
+
+    /// Number of rows.
+    pub fn rows(&self) -> u64 {
+        self.reader.metadata().file_metadata().num_rows() as u64
+    }
+
+    /// Row group `i`, decoded.
+    pub fn group(&self, i: usize) -> Result<Columns, String> {
+        let err = |e: parquet::errors::ParquetError| format!("{}: row group {i}: {e}", self.name);
+        let group = self.reader.get_row_group(i).map_err(err)?;
+        let rows = group.metadata().num_rows() as usize;
+        let data = (0..self.header.len())
+            .map(|k| read_column(group.as_ref(), k, rows).map_err(err))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Columns { data })
+    }
+
+    /// The whole file as CSV text (header line and rows), row groups
+    /// rendered in parallel.
+    pub fn to_csv(&self) -> Result<Vec<u8>, String> {
+        let parts = (0..self.groups())
+            .into_par_iter()
+            .map(|i| {
+                let mut out = Vec::new();
+                csv_rows(&self.group(i)?, &mut out);
+                Ok(out)
+            })
+            .collect::<Result<Vec<_>, String>>()?;
+        let mut text = header_line(&self.header);
+        for p in parts {
+            text.extend_from_slice(&p);
+        }
+        Ok(text)
+    }
+}
+
+/// `header` as a CSV header line, with its newline.
+pub fn header_line(header: &[String]) -> Vec<u8> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(header).expect("in-memory write");
+    w.into_inner().expect("in-memory write")
+}
+
+/// Appends the rows of `block` as CSV lines.
+pub fn csv_rows(block: &Columns, out: &mut Vec<u8>) {
+    for row in 0..block.rows() {
+        for (k, column) in block.data.iter().enumerate() {
+            if k > 0 {
+                out.push(b',');
+            }
+            match column {
+                Column::Number(v) => push_f64(out, v[row]),
+                Column::Flag(v) => out.extend_from_slice(if v[row] { b"true" } else { b"false" }),
+                Column::Text(v) => push_text(out, v[row].data()),
+            }
+        }
+        out.push(b'\n');
+    }
+}
+
+/// A text cell, quoted (quotes doubled) only if CSV needs it.
+fn push_text(out: &mut Vec<u8>, text: &[u8]) {
+    if !text
+        .iter()
+        .any(|b| matches!(b, b',' | b'"' | b'\n' | b'\r'))
+    {
+        out.extend_from_slice(text);
+        return;
+    }
+    out.push(b'"');
+    for &b in text {
+        if b == b'"' {
+            out.push(b'"');
+        }
+        out.push(b);
+    }
+    out.push(b'"');
+}
+
+/// Values and definition levels of a whole column chunk of `rows` rows.
+fn read_typed<T: DataType>(
+    r: &mut ColumnReaderImpl<T>,
+    rows: usize,
+) -> parquet::errors::Result<(Vec<T::T>, Vec<i16>)> {
+    let (mut values, mut levels) = (Vec::with_capacity(rows), Vec::with_capacity(rows));
+    let mut done = 0;
+    while done < rows {
+        let (records, _, _) = r.read_records(rows - done, Some(&mut levels), None, &mut values)?;
+        if records == 0 {
+            return Err(parquet::errors::ParquetError::EOF(format!(
+                "{done} of {rows} rows"
+            )));
+        }
+        done += records;
+    }
+    Ok((values, levels))
+}
+
+/// Spreads `values` over the rows whose definition level is set (all rows
+/// of a required column, whose levels are left empty), `missing` elsewhere.
+fn spread<T: Clone>(values: Vec<T>, levels: &[i16], rows: usize, missing: T) -> Vec<T> {
+    if levels.is_empty() || values.len() == rows {
+        return values;
+    }
+    let mut it = values.into_iter();
+    levels
+        .iter()
+        .map(|&l| {
+            if l > 0 {
+                it.next().unwrap_or_else(|| missing.clone())
+            } else {
+                missing.clone()
+            }
+        })
+        .collect()
+}
+
+/// Column `k` of a row group as numbers (doubles, floats, integers), flags
+/// (required booleans) or text (strings; booleans with nulls).
+fn read_column(
+    group: &dyn RowGroupReader,
+    k: usize,
+    rows: usize,
+) -> parquet::errors::Result<Column> {
+    let numbers = |v: Vec<f64>, l: &[i16]| Column::Number(spread(v, l, rows, f64::NAN));
+    Ok(match group.get_column_reader(k)? {
+        ColumnReader::DoubleColumnReader(mut r) => {
+            let (v, l) = read_typed(&mut r, rows)?;
+            numbers(v, &l)
+        }
+        ColumnReader::FloatColumnReader(mut r) => {
+            let (v, l) = read_typed(&mut r, rows)?;
+            numbers(v.into_iter().map(f64::from).collect(), &l)
+        }
+        ColumnReader::Int32ColumnReader(mut r) => {
+            let (v, l) = read_typed(&mut r, rows)?;
+            numbers(v.into_iter().map(f64::from).collect(), &l)
+        }
+        ColumnReader::Int64ColumnReader(mut r) => {
+            let (v, l) = read_typed(&mut r, rows)?;
+            numbers(v.into_iter().map(|x| x as f64).collect(), &l)
+        }
+        ColumnReader::BoolColumnReader(mut r) => {
+            let (v, l) = read_typed(&mut r, rows)?;
+            if v.len() == rows {
+                Column::Flag(v)
+            } else {
+                let text = v
+                    .into_iter()
+                    .map(|b| ByteArray::from(if b { "true" } else { "false" }));
+                Column::Text(spread(text.collect(), &l, rows, ByteArray::from("")))
+            }
+        }
+        ColumnReader::ByteArrayColumnReader(mut r) => {
+            let (v, l) = read_typed(&mut r, rows)?;
+            Column::Text(spread(v, &l, rows, ByteArray::from("")))
+        }
+        _ => {
+            let physical = group.metadata().column(k).column_type();
+            let name = group.metadata().column(k).column_path().string();
+            return Err(parquet::errors::ParquetError::General(format!(
+                "column \"{name}\" has type {physical}; numbers, booleans and strings are read"
+            )));
+        }
+    })
+}
+
+/// The CSV text of a Parquet results file as a [`std::io::Read`]: the
+/// header line, then the rows, rendered a row group at a time (memory does
+/// not grow with the file).
+pub struct CsvText {
+    table: ParquetTable,
+    next_group: usize,
+    buf: Vec<u8>,
+    pos: usize,
+}
+
+impl CsvText {
+    /// The text of `table`.
+    pub fn new(table: ParquetTable) -> CsvText {
+        let buf = header_line(&table.header);
+        CsvText {
+            table,
+            next_group: 0,
+            buf,
+            pos: 0,
+        }
+    }
+}
+
+impl std::io::Read for CsvText {
+    fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+        while self.pos == self.buf.len() {
+            if self.next_group == self.table.groups() {
+                return Ok(0);
+            }
+            let block = self
+                .table
+                .group(self.next_group)
+                .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))?;
+            self.next_group += 1;
+            self.buf.clear();
+            self.pos = 0;
+            csv_rows(&block, &mut self.buf);
+        }
+        let n = out.len().min(self.buf.len() - self.pos);
+        out[..n].copy_from_slice(&self.buf[self.pos..self.pos + n]);
+        self.pos += n;
+        Ok(n)
+    }
+}

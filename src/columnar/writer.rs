@@ -1,0 +1,236 @@
+//! `points.parquet.partial`, written the way `points.csv.partial` is: rows
+//! appended in order, made durable at commits, resumable from the last one.
+//!
+//! Rows are gathered into row groups of [`GROUP_ROWS`] (counted from the
+//! file's first row, so the groups, and with them the file's bytes, do not
+//! depend on when commits happened, on the thread count, or on a resume).
+//! A commit covers the row groups written so far: their bytes are synced,
+//! and their metadata (a Parquet footer) is written atomically beside the
+//! data as `points.parquet.footer` before `run.toml` records the committed
+//! length and hash. Rows still gathering are not committed; a resume
+//! recomputes them. The finished file is the groups followed by their
+//! footer.
+
+use super::encode::{as_stored, writer_properties, Column, Columns, EncodedGroup, MAGIC};
+use super::encode::{encode_group, footer, group_end, groups_of_footer, placed, schema_of};
+use crate::engine::PointResult;
+use crate::output::{AppendFile, ContentHash};
+use crate::response::Evaluation;
+use crate::study::Study;
+use parquet::data_type::ByteArray;
+use parquet::file::metadata::RowGroupMetaData;
+use parquet::file::properties::WriterPropertiesPtr;
+use parquet::schema::types::TypePtr;
+use std::io;
+use std::path::{Path, PathBuf};
+
+/// Rows per row group of `points.parquet` (the last group may be shorter).
+pub const GROUP_ROWS: usize = 65_536;
+
+/// `<path>.footer`: the committed row groups' metadata of a partial file.
+pub fn footer_path(partial: &Path) -> PathBuf {
+    let name = partial.file_name().unwrap_or_default().to_string_lossy();
+    let base = name.strip_suffix(".partial").unwrap_or(&name);
+    partial.with_file_name(format!("{base}.footer"))
+}
+
+fn invalid(e: impl std::fmt::Display) -> io::Error {
+    io::Error::new(io::ErrorKind::InvalidData, e.to_string())
+}
+
+/// Rows gathered into row groups of [`GROUP_ROWS`] and encoded (what a
+/// [`ParquetWriter`] does before it places the groups in its file).
+pub struct GroupEncoder {
+    schema: TypePtr,
+    props: WriterPropertiesPtr,
+    /// Rows not yet in a group.
+    pending: Columns,
+}
+
+impl GroupEncoder {
+    /// An encoder for rows with columns `header`.
+    pub fn new(header: &[String]) -> GroupEncoder {
+        GroupEncoder {
+            schema: schema_of(header),
+            props: writer_properties(),
+            pending: Columns::empty(header),
+        }
+    }
+
+    /// The schema of the rows.
+    pub fn schema(&self) -> &TypePtr {
+        &self.schema
+    }
+
+    /// Gathers `block`; returns every group that is now full, encoded, with
+    /// its row count.
+    pub fn push(&mut self, block: Columns) -> io::Result<Vec<(EncodedGroup, usize)>> {
+        self.pending.extend(block);
+        let mut full = Vec::new();
+        while self.pending.rows() >= GROUP_ROWS {
+            let group = self.pending.split_front(GROUP_ROWS);
+            full.push(self.encode(&group)?);
+        }
+        Ok(full)
+    }
+
+    /// The rows still gathering as one group (None if there are none,
+    /// unless `always`: a file needs one group, even an empty one).
+    pub fn rest(&mut self, always: bool) -> io::Result<Option<(EncodedGroup, usize)>> {
+        if self.pending.rows() == 0 && !always {
+            return Ok(None);
+        }
+        let rest = self.pending.split_front(self.pending.rows());
+        self.encode(&rest).map(Some)
+    }
+
+    fn encode(&self, block: &Columns) -> io::Result<(EncodedGroup, usize)> {
+        let encoded = encode_group(&self.schema, &self.props, block).map_err(invalid)?;
+        Ok((encoded, block.rows()))
+    }
+}
+
+/// An append-only Parquet results file.
+pub struct ParquetWriter {
+    file: AppendFile,
+    encoder: GroupEncoder,
+    /// Row groups in the file, placed.
+    groups: Vec<RowGroupMetaData>,
+    /// Rows in the groups.
+    rows: usize,
+}
+
+impl ParquetWriter {
+    /// Creates `path` (which must not exist) for rows with columns `header`.
+    pub fn create(path: &Path, header: &[String]) -> io::Result<ParquetWriter> {
+        let mut file = AppendFile::create(path)?;
+        file.append(MAGIC)?;
+        Ok(ParquetWriter {
+            file,
+            encoder: GroupEncoder::new(header),
+            groups: Vec::new(),
+            rows: 0,
+        })
+    }
+
+    /// Continues `path` after its last commit: the first `len` bytes must
+    /// hash to `hash`, and `footer` (the commit's `.footer` file) must
+    /// describe row groups that end exactly there and hold `rows` rows.
+    pub fn resume(
+        path: &Path,
+        header: &[String],
+        len: u64,
+        hash: ContentHash,
+        footer: &[u8],
+        rows: usize,
+    ) -> io::Result<ParquetWriter> {
+        let file = AppendFile::resume(path, len, hash)?;
+        let mut groups = groups_of_footer(footer).map_err(|e| {
+            invalid(format!(
+                "{}: {e}: start a fresh run",
+                footer_path(path).display()
+            ))
+        })?;
+        // A commit writes the footer before run.toml: groups the manifest
+        // does not cover yet are dropped (their rows are recomputed).
+        groups.retain(|g| group_end(g) <= len);
+        let in_groups: i64 = groups.iter().map(|g| g.num_rows()).sum();
+        let end = groups.last().map_or(MAGIC.len() as u64, group_end);
+        if in_groups != rows as i64 || end != len {
+            return Err(invalid(format!(
+                "{}: its row groups ({in_groups} rows, ending at byte {end}) do not match run.toml ({rows} rows, {len} bytes): start a fresh run",
+                footer_path(path).display()
+            )));
+        }
+        Ok(ParquetWriter {
+            file,
+            encoder: GroupEncoder::new(header),
+            groups,
+            rows,
+        })
+    }
+
+    /// Rows in the file's row groups (what a commit now would cover).
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Bytes written and their hash.
+    pub fn committed(&self) -> (u64, ContentHash) {
+        (self.file.len, self.file.hash)
+    }
+
+    /// Appends rows; every full group of [`GROUP_ROWS`] is written.
+    pub fn push(&mut self, block: Columns) -> io::Result<()> {
+        for group in self.encoder.push(block)? {
+            self.place(group)?;
+        }
+        Ok(())
+    }
+
+    /// Appends an encoded group at the file's end.
+    fn place(&mut self, (encoded, rows): (EncodedGroup, usize)) -> io::Result<()> {
+        let meta = placed(&encoded.meta, self.file.len, self.groups.len())
+            .and_then(|m| as_stored(self.encoder.schema(), m))
+            .map_err(invalid)?;
+        self.file.append(encoded.data())?;
+        self.rows += rows;
+        self.groups.push(meta);
+        Ok(())
+    }
+
+    /// Makes the row groups durable and returns the footer that describes
+    /// them, for the `.footer` file of this commit.
+    pub fn sync(&mut self) -> io::Result<Vec<u8>> {
+        self.file.sync()?;
+        footer(self.encoder.schema(), &self.groups).map_err(invalid)
+    }
+
+    /// Writes the rows still gathering as the last group, then the footer:
+    /// the file is complete (and synced).
+    pub fn finish(&mut self) -> io::Result<()> {
+        if let Some(rest) = self.encoder.rest(self.groups.is_empty())? {
+            self.place(rest)?;
+        }
+        let tail = footer(self.encoder.schema(), &self.groups).map_err(invalid)?;
+        self.file.append(&tail)?;
+        self.file.sync()
+    }
+}
+
+/// The rows of `chunk` as columns of `points.parquet`: the grid values,
+/// `stable`, `status` and the outputs (NaN, written as null, where the
+/// point has none), as [`crate::output::format_rows`] writes them.
+pub fn block_of(study: &Study, chunk: &[PointResult]) -> Columns {
+    let points = study.points();
+    let axes = points.axis_count();
+    let outputs = study.columns().len();
+    let mut data: Vec<Column> = Vec::with_capacity(axes + 2 + outputs);
+    for k in 0..axes {
+        data.push(Column::Number(
+            chunk.iter().map(|r| points.value(r.index, k)).collect(),
+        ));
+    }
+    data.push(Column::Flag(
+        chunk.iter().map(|r| r.evaluation.is_stable()).collect(),
+    ));
+    data.push(Column::Text(
+        chunk
+            .iter()
+            // Static text: no allocation per row.
+            .map(|r| ByteArray::from(bytes::Bytes::from_static(r.evaluation.status().as_bytes())))
+            .collect(),
+    ));
+    for j in 0..outputs {
+        data.push(Column::Number(
+            chunk
+                .iter()
+                .map(|r| match &r.evaluation {
+                    Evaluation::Stable(o) => o.values()[j],
+                    _ => f64::NAN,
+                })
+                .collect(),
+        ));
+    }
+    Columns { data }
+}

@@ -1,0 +1,216 @@
+//! The data file of a run directory, in either format: `points.csv` (the
+//! default) or `points.parquet` (`run --format parquet`). Both are written
+//! as `<name>.partial`, committed, resumed and renamed by the same protocol
+//! ([`crate::run`]); this module is what differs between them.
+
+use crate::columnar::{block_of, footer_path, ParquetTable, ParquetWriter};
+use crate::engine::PointResult;
+use crate::output::ContentHash;
+use crate::output::{format_rows, header_line, points_header, write_atomic, AppendFile};
+use crate::study::Study;
+use serde::{Deserialize, Serialize};
+use std::io;
+use std::path::{Path, PathBuf};
+
+/// The format of a run's data file.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PointsFormat {
+    /// `points.csv`: one text row per grid point.
+    #[default]
+    Csv,
+    /// `points.parquet`: the same rows by column (readable by pandas,
+    /// polars, DuckDB and Arrow).
+    Parquet,
+}
+
+impl PointsFormat {
+    /// Parses `--format`'s value.
+    pub fn parse(text: &str) -> Result<PointsFormat, String> {
+        match text {
+            "csv" => Ok(PointsFormat::Csv),
+            "parquet" => Ok(PointsFormat::Parquet),
+            other => Err(format!("--format expects csv or parquet, got \"{other}\"")),
+        }
+    }
+
+    /// `--format`'s value for this format.
+    pub fn name(self) -> &'static str {
+        match self {
+            PointsFormat::Csv => "csv",
+            PointsFormat::Parquet => "parquet",
+        }
+    }
+
+    /// The data file's name in a run directory.
+    pub fn file_name(self) -> &'static str {
+        match self {
+            PointsFormat::Csv => "points.csv",
+            PointsFormat::Parquet => "points.parquet",
+        }
+    }
+
+    /// Whether this is the default (CSV); `run.toml` records other formats
+    /// only, so a CSV run's manifest is what it was before Parquet existed.
+    pub fn is_csv(&self) -> bool {
+        *self == PointsFormat::Csv
+    }
+
+    /// Both formats, CSV first.
+    pub const ALL: [PointsFormat; 2] = [PointsFormat::Csv, PointsFormat::Parquet];
+}
+
+/// The points file of result directory `dir`: `points.parquet` if it is
+/// there and `points.csv` is not, else `points.csv`.
+pub fn points_file(dir: &Path) -> PathBuf {
+    let parquet = dir.join(PointsFormat::Parquet.file_name());
+    let csv = dir.join(PointsFormat::Csv.file_name());
+    if parquet.exists() && !csv.exists() {
+        parquet
+    } else {
+        csv
+    }
+}
+
+/// The file `input` (a [`crate::pareto::Selection::input`]) of result
+/// directory `dir`: `points.csv` stands for the grid points in either
+/// format ([`points_file`]).
+pub fn resolve(dir: &Path, input: &str) -> PathBuf {
+    if input == crate::pareto::POINTS_INPUT {
+        points_file(dir)
+    } else {
+        dir.join(input)
+    }
+}
+
+/// The data files a run in either format may leave in its directory.
+pub fn data_file_names() -> Vec<String> {
+    let mut names = Vec::new();
+    for f in PointsFormat::ALL {
+        let name = f.file_name();
+        names.push(name.to_string());
+        names.push(format!("{name}.partial"));
+    }
+    names.push(format!("{}.footer", PointsFormat::Parquet.file_name()));
+    names
+}
+
+/// `<path>.partial` of a data file being written.
+pub struct PointsWriter {
+    partial: PathBuf,
+    kind: Kind,
+}
+
+enum Kind {
+    Csv { file: AppendFile, rows: usize },
+    Parquet(ParquetWriter),
+}
+
+impl PointsWriter {
+    /// Creates `partial` (which must not exist) for `study`'s rows.
+    pub fn create(format: PointsFormat, partial: &Path, study: &Study) -> io::Result<Self> {
+        let kind = match format {
+            PointsFormat::Csv => {
+                let mut file = AppendFile::create(partial)?;
+                file.append(&header_line(study))?;
+                Kind::Csv { file, rows: 0 }
+            }
+            PointsFormat::Parquet => {
+                Kind::Parquet(ParquetWriter::create(partial, &points_header(study))?)
+            }
+        };
+        Ok(PointsWriter {
+            partial: partial.to_path_buf(),
+            kind,
+        })
+    }
+
+    /// Continues `partial` after the commit of `rows` rows in `len` bytes
+    /// hashing to `hash`.
+    pub fn resume(
+        format: PointsFormat,
+        partial: &Path,
+        study: &Study,
+        (len, hash, rows): (u64, ContentHash, usize),
+    ) -> io::Result<Self> {
+        let kind = match format {
+            PointsFormat::Csv => Kind::Csv {
+                file: AppendFile::resume(partial, len, hash)?,
+                rows,
+            },
+            PointsFormat::Parquet => {
+                let footer_file = footer_path(partial);
+                let footer = std::fs::read(&footer_file).map_err(|e| {
+                    io::Error::new(e.kind(), format!("{}: {e}", footer_file.display()))
+                })?;
+                let header = points_header(study);
+                Kind::Parquet(ParquetWriter::resume(
+                    partial, &header, len, hash, &footer, rows,
+                )?)
+            }
+        };
+        Ok(PointsWriter {
+            partial: partial.to_path_buf(),
+            kind,
+        })
+    }
+
+    /// Appends the rows of `chunk`.
+    pub fn append(&mut self, study: &Study, chunk: &[PointResult]) -> io::Result<()> {
+        match &mut self.kind {
+            Kind::Csv { file, rows } => {
+                file.append(&format_rows(study, chunk))?;
+                *rows += chunk.len();
+                Ok(())
+            }
+            Kind::Parquet(w) => w.push(block_of(study, chunk)),
+        }
+    }
+
+    /// Makes the rows a commit covers durable; returns their count, and the
+    /// file's length and hash, for `run.toml`.
+    pub fn commit(&mut self) -> io::Result<(usize, u64, ContentHash)> {
+        match &mut self.kind {
+            Kind::Csv { file, rows } => {
+                file.sync()?;
+                Ok((*rows, file.len, file.hash))
+            }
+            Kind::Parquet(w) => {
+                let footer = w.sync()?;
+                write_atomic(&footer_path(&self.partial), &footer)?;
+                let (len, hash) = w.committed();
+                Ok((w.rows(), len, hash))
+            }
+        }
+    }
+
+    /// Completes the file (the Parquet footer) and makes it durable; returns
+    /// what [`PointsWriter::commit`] does. The `.footer` file of the commits
+    /// is left for [`PointsWriter::discard_commit_files`] after the rename.
+    pub fn finish(&mut self) -> io::Result<(usize, u64, ContentHash)> {
+        match &mut self.kind {
+            Kind::Csv { .. } => self.commit(),
+            Kind::Parquet(w) => {
+                w.finish()?;
+                let (len, hash) = w.committed();
+                Ok((w.rows(), len, hash))
+            }
+        }
+    }
+
+    /// Removes what only an unfinished file needs (the `.footer` file).
+    pub fn discard_commit_files(partial: &Path) -> io::Result<()> {
+        let footer = footer_path(partial);
+        match std::fs::remove_file(&footer) {
+            Err(e) if e.kind() != io::ErrorKind::NotFound => Err(e),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// Rows and header of a finished data file (for `merge`'s checks): CSV
+/// lines are counted by the caller; a Parquet file's rows are its footer's.
+pub fn parquet_rows_and_header(path: &Path) -> Result<(u64, Vec<String>), String> {
+    let t = ParquetTable::open(path)?;
+    Ok((t.rows(), t.header.clone()))
+}
