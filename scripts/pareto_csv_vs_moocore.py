@@ -8,6 +8,9 @@ moocore.is_nondominated on them (in memory, one thread) and the whole
 `regenopt pareto FILE --min ... --max ... --out ...` process (read, parse,
 front, pareto.csv and .svg written), best of --repeat each, checks that
 both find the same non-dominated objective vectors, and prints the ratio.
+With the bundled study it also runs the study with `--format parquet` and
+times `regenopt pareto` on that `points.parquet` in the same rounds (its
+front must be the CSV one's, byte for byte).
 
     pip install moocore numpy
     cargo build --release
@@ -73,26 +76,38 @@ def main():
         sys.exit(f"{exe}: build it first (cargo build --release)")
     with tempfile.TemporaryDirectory() as tmp:
         csv = args.csv
+        parquet = None
         if csv is None:
             study = os.path.join(tmp, "study.toml")
             with open(study, "w") as f:
                 f.write(STUDY)
-            subprocess.run([exe, "run", study, "--out", os.path.join(tmp, "run"), "--quiet"],
-                           check=True, capture_output=True)
-            csv = os.path.join(tmp, "run", "points.csv")
+            for fmt in ["csv", "parquet"]:
+                subprocess.run([exe, "run", study, "--out", os.path.join(tmp, fmt), "--quiet",
+                                "--format", fmt], check=True, capture_output=True)
+            csv = os.path.join(tmp, "csv", "points.csv")
+            parquet = os.path.join(tmp, "parquet", "points.parquet")
         points = np.ascontiguousarray(objective_matrix(csv))
         out = os.path.join(tmp, "front.csv")
-        cmd = [exe, "pareto", csv, "--out", out]
-        for c, s in OBJECTIVES:
-            cmd += [f"--{s}", c]
-        best_moo = best_reg = float("inf")
+        out_parquet = os.path.join(tmp, "front-parquet.csv")
+
+        def pareto(data, out):
+            cmd = [exe, "pareto", data, "--out", out]
+            for c, s in OBJECTIVES:
+                cmd += [f"--{s}", c]
+            return cmd
+
+        best_moo = best_reg = best_par = float("inf")
         for _ in range(args.repeat):
             t = time.perf_counter()
             mask = moocore.is_nondominated(points)
             best_moo = min(best_moo, time.perf_counter() - t)
             t = time.perf_counter()
-            subprocess.run(cmd, check=True, capture_output=True)
+            subprocess.run(pareto(csv, out), check=True, capture_output=True)
             best_reg = min(best_reg, time.perf_counter() - t)
+            if parquet:
+                t = time.perf_counter()
+                subprocess.run(pareto(parquet, out_parquet), check=True, capture_output=True)
+                best_par = min(best_par, time.perf_counter() - t)
         ours = objective_matrix(out)
         theirs = points[mask]
         key = lambda a: a[np.lexsort(a.T[::-1])]
@@ -101,9 +116,15 @@ def main():
         size = os.path.getsize(csv) / 1e6
         print(f"moocore {moocore.__version__}, numpy {np.__version__}; {len(points)} rows "
               f"({size:.0f} MB), objectives {', '.join(f'{s} {c}' for c, s in OBJECTIVES)}; best of {args.repeat}")
-        print("| front | moocore is_nondominated, in memory, s | regenopt pareto, whole process, s | ratio |")
-        print("|---:|---:|---:|---:|")
-        print(f"| {len(ours)} | {best_moo:.3f} | {best_reg:.3f} | {best_reg / best_moo:.2f} |")
+        print("| input | front | moocore is_nondominated, in memory, s | regenopt pareto, whole process, s | ratio |")
+        print("|---|---:|---:|---:|---:|")
+        print(f"| points.csv | {len(ours)} | {best_moo:.3f} | {best_reg:.3f} | {best_reg / best_moo:.2f} |")
+        if parquet:
+            with open(out, "rb") as a, open(out_parquet, "rb") as b:
+                if a.read() != b.read():
+                    sys.exit("the front from points.parquet differs from the front from points.csv")
+            size = os.path.getsize(parquet) / 1e6
+            print(f"| points.parquet ({size:.0f} MB) | {len(ours)} | {best_moo:.3f} | {best_par:.3f} | {best_par / best_moo:.2f} |")
 
 
 if __name__ == "__main__":

@@ -181,12 +181,19 @@ pub fn read_header_of(path: &Path) -> Result<Vec<String>, String> {
 
 /// Streams the rows of the CSV at `path`: `f(values, record)` per row,
 /// `values` every cell as a number (NaN when empty or not a number).
-/// Returns the header. Memory does not grow with the file.
+/// Returns the header. Memory does not grow with the file. A `.parquet`
+/// file gives the values and records of its rows' CSV text, without the
+/// text being parsed ([`crate::columnar::ParquetTable::for_each_row`]).
 pub fn stream(
     path: &Path,
     mut f: impl FnMut(&[f64], &csv::ByteRecord),
 ) -> Result<Vec<String>, String> {
     let name = path.display().to_string();
+    if crate::columnar::is_parquet(path) {
+        let table = crate::columnar::ParquetTable::open(path)?;
+        table.for_each_row(f)?;
+        return Ok(table.header);
+    }
     let mut r = csv_reader(path)?;
     let header: Vec<String> = r
         .headers()

@@ -150,6 +150,32 @@ fn pyarrow_reads_the_rows_of_points_csv() {
     assert!(!manifest(&r.csv).unwrap().contains_key("format"));
 }
 
+/// The post-run steps read `points.parquet` as they read `points.csv`: the
+/// overview picture is the same but for the file's name in its title, and
+/// so is the report of the run's rows.
+#[test]
+fn the_overview_and_report_from_parquet_are_the_csvs() {
+    let r = reference();
+    let overview = |dir: &Path| String::from_utf8(read(&dir.join("overview.svg"))).unwrap();
+    assert_eq!(
+        overview(&r.parquet).replace("points.parquet", "points.csv"),
+        overview(&r.csv)
+    );
+    let report = |dir: &Path| {
+        let o = Command::new(bin()).arg("report").arg(dir).output().unwrap();
+        assert_success(&o, "report");
+        let page = String::from_utf8(read(&dir.join("report.html"))).unwrap();
+        page.replace("points.parquet", "points.csv")
+            .replace(&dir.display().to_string(), "DIR")
+    };
+    let (from_csv, from_parquet) = (report(&r.csv), report(&r.parquet));
+    assert!(
+        from_csv.contains("150000 rows"),
+        "the report counts the rows"
+    );
+    assert_eq!(from_parquet, from_csv);
+}
+
 #[test]
 fn the_front_from_parquet_is_the_front_from_csv() {
     let r = reference();

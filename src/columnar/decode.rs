@@ -120,15 +120,64 @@ impl ParquetTable {
         self.reader.metadata().file_metadata().num_rows() as u64
     }
 
+    /// Rows of row group `i`.
+    pub fn group_rows(&self, i: usize) -> u64 {
+        self.reader.metadata().row_group(i).num_rows() as u64
+    }
+
     /// Row group `i`, decoded.
     pub fn group(&self, i: usize) -> Result<Columns, String> {
+        let all = vec![true; self.header.len()];
+        let data = self.group_columns(i, &all)?;
+        Ok(Columns {
+            data: data.into_iter().flatten().collect(),
+        })
+    }
+
+    /// The columns `wanted` (a mask over the header) of row group `i`,
+    /// decoded; None for the others.
+    pub fn group_columns(&self, i: usize, wanted: &[bool]) -> Result<Vec<Option<Column>>, String> {
         let err = |e: parquet::errors::ParquetError| format!("{}: row group {i}: {e}", self.name);
         let group = self.reader.get_row_group(i).map_err(err)?;
         let rows = group.metadata().num_rows() as usize;
-        let data = (0..self.header.len())
-            .map(|k| read_column(group.as_ref(), k, rows).map_err(err))
-            .collect::<Result<Vec<_>, _>>()?;
-        Ok(Columns { data })
+        (0..self.header.len())
+            .map(|k| {
+                wanted[k]
+                    .then(|| read_column(group.as_ref(), k, rows).map_err(err))
+                    .transpose()
+            })
+            .collect()
+    }
+
+    /// Calls `f(values, record)` for every row in order, as
+    /// [`crate::table::stream`] does for the row's CSV line: `values` every
+    /// cell as a number (NaN for a null, a flag or text that is not a
+    /// number), `record` the fields' text. No text is parsed: the numbers
+    /// are the ones the text would parse back to.
+    pub fn for_each_row(&self, mut f: impl FnMut(&[f64], &csv::ByteRecord)) -> Result<(), String> {
+        let mut values = vec![0.0; self.header.len()];
+        let mut record = csv::ByteRecord::new();
+        let mut text = Vec::with_capacity(32);
+        for g in 0..self.groups() {
+            let block = self.group(g)?;
+            for row in 0..block.rows() {
+                record.clear();
+                for (k, column) in block.data.iter().enumerate() {
+                    text.clear();
+                    push_cell(&mut text, column, row);
+                    record.push_field(&text);
+                    values[k] = match column {
+                        Column::Number(v) => v[row],
+                        Column::Flag(_) => f64::NAN,
+                        Column::Text(_) => {
+                            std::str::from_utf8(&text).map_or(f64::NAN, crate::table::parse_cell)
+                        }
+                    };
+                }
+                f(&values, &record);
+            }
+        }
+        Ok(())
     }
 
     /// The whole file as CSV text (header line and rows), row groups
@@ -165,13 +214,34 @@ pub fn csv_rows(block: &Columns, out: &mut Vec<u8>) {
                 out.push(b',');
             }
             match column {
-                Column::Number(v) => push_f64(out, v[row]),
-                Column::Flag(v) => out.extend_from_slice(if v[row] { b"true" } else { b"false" }),
                 Column::Text(v) => push_text(out, v[row].data()),
+                other => push_cell(out, other, row),
             }
         }
         out.push(b'\n');
     }
+}
+
+/// Appends the text of a number or flag cell (text cells are their bytes).
+fn push_cell(out: &mut Vec<u8>, column: &Column, row: usize) {
+    match column {
+        Column::Number(v) => push_f64(out, v[row]),
+        Column::Flag(v) => out.extend_from_slice(if v[row] { b"true" } else { b"false" }),
+        Column::Text(v) => out.extend_from_slice(v[row].data()),
+    }
+}
+
+/// Row `row` of `block` as the record a CSV reader gives for its line in
+/// `points.csv` (fields unquoted).
+pub fn row_record(block: &Columns, row: usize) -> csv::ByteRecord {
+    let mut record = csv::ByteRecord::new();
+    let mut text = Vec::with_capacity(32);
+    for column in &block.data {
+        text.clear();
+        push_cell(&mut text, column, row);
+        record.push_field(&text);
+    }
+    record
 }
 
 /// A text cell, quoted (quotes doubled) only if CSV needs it.

@@ -246,17 +246,51 @@ impl RowPlan {
         minform: &mut [f64],
         counts: &mut Counts,
     ) -> bool {
-        counts.rows += 1;
-        if self
-            .stable
-            .is_some_and(|c| field(c) == Some(b"false".as_slice()))
+        let cells = (
+            |c| field(c) == Some(b"false".as_slice()),
+            |c| field(c).and_then(parse_number),
+        );
+        self.classify_cells(cells, user, minform, counts)
+    }
+
+    /// The columns a row's classification reads (objectives, `stable`,
+    /// constraint variables), as a mask over the header.
+    pub(super) fn columns(&self, width: usize) -> Vec<bool> {
+        let mut mask = vec![false; width];
+        let constraint_columns = self.variables.iter().filter_map(|(_, s)| match s {
+            Source::Column(c) => Some(*c),
+            Source::Baseline(_) => None,
+        });
+        for c in self
+            .objective_columns
+            .iter()
+            .copied()
+            .chain(self.stable)
+            .chain(constraint_columns)
         {
+            mask[c] = true;
+        }
+        mask
+    }
+
+    /// [`RowPlan::classify`] of a row given by its cells: whether column
+    /// `c` reads `false` (`cells.0`), and its number (`cells.1`: None where
+    /// the text is empty or not a number).
+    pub(super) fn classify_cells(
+        &self,
+        (is_false, number): (impl Fn(usize) -> bool, impl Fn(usize) -> Option<f64>),
+        user: &mut [f64],
+        minform: &mut [f64],
+        counts: &mut Counts,
+    ) -> bool {
+        counts.rows += 1;
+        if self.stable.is_some_and(&is_false) {
             counts.unstable += 1;
             return false;
         }
         let mut complete = true;
         for (j, &c) in self.objective_columns.iter().enumerate() {
-            match field(c).and_then(parse_number) {
+            match number(c) {
                 Some(v) if v.is_finite() => {
                     user[j] = v;
                     minform[j] = self.senses[j].to_min(v);
@@ -270,7 +304,7 @@ impl RowPlan {
         }
         let lookup = |var: &str| -> Option<f64> {
             match self.variables.iter().find(|(n, _)| n == var)?.1 {
-                Source::Column(c) => field(c).and_then(parse_number),
+                Source::Column(c) => number(c),
                 Source::Baseline(b) => Some(b),
             }
         };

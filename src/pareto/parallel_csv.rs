@@ -50,10 +50,7 @@ pub fn front_of_file(
 ) -> Result<FrontResult, String> {
     let name = path.display().to_string();
     if crate::columnar::is_parquet(path) {
-        // Rendered as the CSV text of its rows (in parallel), then parsed
-        // in place like a points.csv.
-        let text = crate::columnar::ParquetTable::open(path)?.to_csv()?;
-        return front_of_bytes(&text, &name, selection, options);
+        return super::parquet_front::front_of_parquet(path, selection, options);
     }
     let io_error = |e: io::Error| format!("{name}: {e}");
     let file = std::fs::File::open(path).map_err(io_error)?;
@@ -153,7 +150,7 @@ impl Done {
     }
 }
 
-fn add_counts(a: Counts, b: Counts) -> Counts {
+pub(super) fn add_counts(a: Counts, b: Counts) -> Counts {
     Counts {
         rows: a.rows + b.rows,
         unstable: a.unstable + b.unstable,
