@@ -165,6 +165,9 @@ struct SlurmArgs {
     /// Submit with sbatch; re-running submits only the shards not yet complete.
     #[arg(long)]
     submit: bool,
+    /// The shards' data file format: csv (default) or parquet (see run --format).
+    #[arg(long, value_name = "csv|parquet")]
+    format: Option<String>,
 }
 
 fn main() -> ExitCode {
@@ -284,14 +287,21 @@ fn main() -> ExitCode {
                 cpus_per_task: a.cpus_per_task,
             };
             let (study, shards, out, submit) = (a.study, a.shards, a.out, a.submit);
-            slurm_command(&slurm::SlurmRequest {
-                study,
-                shards,
-                out,
-                resources,
-                submit,
-            })
-            .map(|note| eprintln!("{note}"))
+            a.format
+                .as_deref()
+                .map(PointsFormat::parse)
+                .transpose()
+                .and_then(|format| {
+                    slurm_command(&slurm::SlurmRequest {
+                        study,
+                        shards,
+                        out,
+                        resources,
+                        submit,
+                        format: format.unwrap_or_default(),
+                    })
+                })
+                .map(|note| eprintln!("{note}"))
         }
         Command::Reproduce { out } => regenopt::reproduce::reproduce(&out)
             .map_err(|e| e.to_string())

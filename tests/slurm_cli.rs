@@ -119,6 +119,42 @@ fn scripts_run_by_task_id_merge_to_the_single_run() {
     assert!(!fake.join("sbatch.log").exists(), "sbatch was called");
 }
 
+/// `--format parquet`: the tasks write `points.parquet` shards (a rerun of a
+/// finished one resumes it without a format clash), and the merge job
+/// writes the single run's `points.parquet`.
+#[test]
+fn parquet_shards_by_task_id_merge_to_the_single_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let single = tmp.path().join("single");
+    let parquet = ["--format", "parquet"];
+    assert_success(&run(&bundled_study(), &single, &parquet), "single run");
+    let out = tmp.path().join("cluster");
+    let o = slurm(&bundled_study(), 3, &out, &parquet, &system_path());
+    assert_success(&o, "slurm");
+    let script = String::from_utf8(read(&out.join("slurm/shards.sbatch"))).unwrap();
+    assert!(
+        script.contains("--quiet --format parquet $resume"),
+        "{script}"
+    );
+    for k in [2, 2, 1, 3] {
+        assert_success(
+            &run_script(&out.join("slurm/shards.sbatch"), Some(k)),
+            "task",
+        );
+    }
+    assert!(out.join("shard-2/points.parquet").exists());
+    let o = slurm(&bundled_study(), 3, &out, &parquet, &system_path());
+    assert!(
+        stderr_of(&o).contains("all 3 shards are complete"),
+        "{}",
+        stderr_of(&o)
+    );
+    assert_success(&run_script(&out.join("slurm/merge.sbatch"), None), "merge");
+    for f in ["points.parquet", "pareto.csv"] {
+        assert_same_bytes(&read(&out.join(f)), &read(&single.join(f)), f);
+    }
+}
+
 #[test]
 fn an_interrupted_shard_is_listed_again_and_resumes() {
     let tmp = tempfile::tempdir().unwrap();

@@ -35,7 +35,7 @@ pub fn slurm_command(req: &SlurmRequest) -> Result<String, String> {
     if progress.merged {
         return Ok(format!(
             "{} already holds the merged result of the {} shards: nothing to do",
-            job.out.join("points.csv").display(),
+            job.out.join(job.format.file_name()).display(),
             req.shards
         ));
     }
@@ -112,6 +112,7 @@ fn array_job(req: &SlurmRequest, study: &Study) -> Result<ArrayJob, String> {
         out,
         shards: req.shards,
         resources: req.resources.clone(),
+        format: req.format,
     })
 }
 
@@ -182,7 +183,7 @@ fn submit(sbatch: &Path, job: &ArrayJob, progress: &ClusterProgress) -> Result<S
     let ids = array.iter().chain([&merge]).cloned().collect::<Vec<_>>();
     write_atomic(&jobs, format!("{}\n", ids.join("\n")).as_bytes())
         .map_err(|e| format!("{}: {e}", jobs.display()))?;
-    let result = job.out.join("points.csv");
+    let result = job.out.join(job.format.file_name());
     Ok(match array {
         Some(id) => format!(
             "submitted array job {id} ({}) and merge job {merge} (runs when every task has succeeded) -> {}; logs in {}",

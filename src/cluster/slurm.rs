@@ -12,6 +12,7 @@
 //! Logs go to `OUT/slurm/logs/shard-<task>.<array job>.log` and
 //! `merge.<job>.log`.
 
+use crate::points_file::PointsFormat;
 use std::ffi::OsStr;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -26,6 +27,8 @@ pub struct SlurmRequest {
     pub resources: Resources,
     /// Submit with `sbatch` (otherwise only write the scripts).
     pub submit: bool,
+    /// The shards' data file format (`run --format`).
+    pub format: PointsFormat,
 }
 
 /// What every job asks Slurm for.
@@ -50,6 +53,8 @@ pub struct ArrayJob {
     pub out: PathBuf,
     pub shards: usize,
     pub resources: Resources,
+    /// The shards' data file format.
+    pub format: PointsFormat,
 }
 
 impl ArrayJob {
@@ -143,7 +148,7 @@ shard=\"$SLURM_ARRAY_TASK_ID\"
 dir={out}/shard-\"$shard\"
 resume=
 if [ -e \"$dir/run.toml\" ]; then resume=--resume; fi
-exec {program} run {study} --out \"$dir\" --shard \"$shard/{n}\" --threads {threads} --quiet $resume
+exec {program} run {study} --out \"$dir\" --shard \"$shard/{n}\" --threads {threads} --quiet{format} $resume
 ",
         name = job.name,
         n = job.shards,
@@ -153,6 +158,10 @@ exec {program} run {study} --out \"$dir\" --shard \"$shard/{n}\" --threads {thre
         program = path_word(&job.program),
         study = path_word(&job.study),
         threads = job.resources.cpus_per_task,
+        format = match job.format {
+            PointsFormat::Csv => "",
+            PointsFormat::Parquet => " --format parquet",
+        },
     )
 }
 
@@ -277,6 +286,7 @@ mod tests {
                 time: Some("0:30:00".into()),
                 cpus_per_task: 2,
             },
+            format: PointsFormat::Csv,
         }
     }
 

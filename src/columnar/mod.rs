@@ -15,3 +15,96 @@ pub mod writer;
 pub use decode::{is_parquet, ParquetTable};
 pub use encode::{Column, Columns};
 pub use writer::{block_of, footer_path, GroupEncoder, ParquetWriter, GROUP_ROWS};
+
+#[cfg(test)]
+mod tests {
+    use super::decode::{csv_rows, header_line};
+    use super::*;
+    use parquet::data_type::ByteArray;
+
+    fn header() -> Vec<String> {
+        ["x", "stable", "status", "y"].map(String::from).to_vec()
+    }
+
+    /// Numbers that stress the round trip: signed zeros, subnormals, the
+    /// extremes, and the non-finite values that become nulls.
+    fn block(rows: usize, seed: u64) -> Columns {
+        let special = [
+            0.0,
+            -0.0,
+            5e-324,
+            -2.2250738585072014e-308,
+            f64::MAX,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            0.1,
+        ];
+        let mut s = seed;
+        let mut next = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            s
+        };
+        let numbers = |n: &mut dyn FnMut() -> u64| {
+            (0..rows)
+                .map(|i| match i % 3 {
+                    0 => special[i / 3 % special.len()],
+                    _ => f64::from_bits(n() >> 2),
+                })
+                .collect::<Vec<f64>>()
+        };
+        let x = numbers(&mut next);
+        let y = numbers(&mut next);
+        Columns {
+            data: vec![
+                Column::Number(x),
+                Column::Flag((0..rows).map(|i| i % 5 != 0).collect()),
+                Column::Text(
+                    (0..rows)
+                        .map(|i| ByteArray::from(if i % 5 == 0 { "invalid" } else { "ok" }))
+                        .collect(),
+                ),
+                Column::Number(y),
+            ],
+        }
+    }
+
+    /// Groups written by the writer at their places read back through the
+    /// footer as the same rows, and render as the CSV writer's text (a
+    /// non-finite number becomes an empty cell, as in points.csv).
+    #[test]
+    fn placed_row_groups_read_back_as_the_csv_rows() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.parquet");
+        let blocks = [block(70_000, 1), block(1_000, 2), block(100_000, 3)];
+        let mut w = ParquetWriter::create(&path, &header()).unwrap();
+        let mut expected = header_line(&header());
+        for b in &blocks {
+            csv_rows(b, &mut expected);
+            w.push(b.clone()).unwrap();
+        }
+        w.finish().unwrap();
+        let t = ParquetTable::open(&path).unwrap();
+        assert_eq!(t.header, header());
+        assert_eq!(t.rows(), 171_000);
+        // Groups of GROUP_ROWS from the first row, whatever the blocks.
+        assert_eq!(t.groups(), 171_000usize.div_ceil(GROUP_ROWS));
+        assert_eq!(t.group_rows(0), GROUP_ROWS as u64);
+        let text = t.to_csv().unwrap();
+        assert!(text == expected, "the rendered rows differ");
+        let mut rows = 0;
+        t.for_each_row(|values, record| {
+            let line = record.iter().collect::<Vec<_>>();
+            assert_eq!(line.len(), 4);
+            for (v, field) in values.iter().zip(line) {
+                let parsed = crate::table::parse_cell(std::str::from_utf8(field).unwrap());
+                assert_eq!(v.to_bits(), parsed.to_bits());
+            }
+            rows += 1;
+        })
+        .unwrap();
+        assert_eq!(rows, 171_000);
+    }
+}
