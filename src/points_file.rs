@@ -3,7 +3,7 @@
 //! as `<name>.partial`, committed, resumed and renamed by the same protocol
 //! ([`crate::run`]); this module is what differs between them.
 
-use crate::columnar::{block_of, footer_path, ParquetTable, ParquetWriter};
+use crate::columnar::{block_of, footer_path, ParquetWriter};
 use crate::engine::PointResult;
 use crate::output::ContentHash;
 use crate::output::{format_rows, header_line, points_header, write_atomic, AppendFile};
@@ -95,7 +95,8 @@ pub fn data_file_names() -> Vec<String> {
     names
 }
 
-/// `<path>.partial` of a data file being written.
+/// A run's data file being written (as `<name>.partial`), in either
+/// format.
 pub struct PointsWriter {
     partial: PathBuf,
     kind: Kind,
@@ -206,11 +207,4 @@ impl PointsWriter {
             _ => Ok(()),
         }
     }
-}
-
-/// Rows and header of a finished data file (for `merge`'s checks): CSV
-/// lines are counted by the caller; a Parquet file's rows are its footer's.
-pub fn parquet_rows_and_header(path: &Path) -> Result<(u64, Vec<String>), String> {
-    let t = ParquetTable::open(path)?;
-    Ok((t.rows(), t.header.clone()))
 }

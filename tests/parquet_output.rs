@@ -330,3 +330,57 @@ fn a_damaged_footer_file_stops_the_resume_with_its_name() {
     let e = assert_refused(&run(&s, &dir, &["--resume"]), "damaged footer");
     assert!(e.contains("points.parquet"), "{e}");
 }
+
+/// A Parquet file written by another tool (pyarrow: integer and float32
+/// columns, nulls, a nullable `stable`, text that needs quoting) gives the
+/// front that the same table as CSV gives: the same rows, every cell the
+/// same number (or the same text).
+#[test]
+fn a_foreign_parquet_file_has_the_front_of_its_csv() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (parquet, csv) = (tmp.path().join("t.parquet"), tmp.path().join("t.csv"));
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/python/foreign_parquet.py");
+    let o = Command::new(python_with_pyarrow())
+        .arg(script)
+        .arg(&parquet)
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let front = |input: &Path, out: &str| {
+        let out = tmp.path().join(out);
+        let o = Command::new(bin())
+            .arg("pareto")
+            .arg(input)
+            .args(["--min", "cost", "--max", "gain", "--where", "w <= 20"])
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert_success(&o, "pareto");
+        let mut r = csv::Reader::from_path(&out).unwrap();
+        let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+        let rows: Vec<Vec<String>> = r
+            .records()
+            .map(|rec| rec.unwrap().iter().map(String::from).collect())
+            .collect();
+        (header, rows)
+    };
+    let (h_csv, from_csv) = front(&csv, "a.csv");
+    let (h_parquet, from_parquet) = front(&parquet, "b.csv");
+    assert_eq!(h_parquet, h_csv);
+    assert!(
+        from_csv.len() > 3,
+        "a front of a few rows: {}",
+        from_csv.len()
+    );
+    assert_eq!(from_parquet.len(), from_csv.len());
+    for (a, b) in from_parquet.iter().zip(&from_csv) {
+        for (x, y) in a.iter().zip(b) {
+            match (x.parse::<f64>(), y.parse::<f64>()) {
+                (Ok(u), Ok(v)) => assert_eq!(u.to_bits(), v.to_bits(), "{a:?} vs {b:?}"),
+                _ => assert_eq!(x, y, "{a:?} vs {b:?}"),
+            }
+        }
+    }
+}

@@ -15,7 +15,6 @@ use parquet::column::reader::{ColumnReader, ColumnReaderImpl};
 use parquet::data_type::{ByteArray, DataType};
 use parquet::file::reader::{ChunkReader, FileReader, Length, RowGroupReader};
 use parquet::file::serialized_reader::SerializedFileReader;
-use rayon::prelude::*;
 use std::fs::File;
 use std::os::unix::fs::FileExt;
 use std::path::Path;
@@ -137,7 +136,15 @@ impl ParquetTable {
     /// The columns `wanted` (a mask over the header) of row group `i`,
     /// decoded; None for the others.
     pub fn group_columns(&self, i: usize, wanted: &[bool]) -> Result<Vec<Option<Column>>, String> {
-        let err = |e: parquet::errors::ParquetError| format!("{}: row group {i}: {e}", self.name);
+        let err = |e: parquet::errors::ParquetError| {
+            let hint = match e {
+                parquet::errors::ParquetError::General(ref m) if m.contains("Disabled feature") => {
+                    " (regenopt reads uncompressed and Snappy-compressed Parquet: write the file with one of those)"
+                }
+                _ => "",
+            };
+            format!("{}: row group {i}: {e}{hint}", self.name)
+        };
         let group = self.reader.get_row_group(i).map_err(err)?;
         let rows = group.metadata().num_rows() as usize;
         (0..self.header.len())
@@ -178,24 +185,6 @@ impl ParquetTable {
             }
         }
         Ok(())
-    }
-
-    /// The whole file as CSV text (header line and rows), row groups
-    /// rendered in parallel.
-    pub fn to_csv(&self) -> Result<Vec<u8>, String> {
-        let parts = (0..self.groups())
-            .into_par_iter()
-            .map(|i| {
-                let mut out = Vec::new();
-                csv_rows(&self.group(i)?, &mut out);
-                Ok(out)
-            })
-            .collect::<Result<Vec<_>, String>>()?;
-        let mut text = header_line(&self.header);
-        for p in parts {
-            text.extend_from_slice(&p);
-        }
-        Ok(text)
     }
 }
 

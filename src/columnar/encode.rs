@@ -46,7 +46,8 @@ impl Column {
         }
     }
 
-    /// An empty column of the kind a results column `name` has.
+    /// An empty column of the kind column `k` of a results file with
+    /// `layout` has.
     fn for_name(layout: &Layout, k: usize) -> Column {
         if layout.stable == Some(k) {
             Column::Flag(Vec::new())

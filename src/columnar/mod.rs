@@ -92,7 +92,9 @@ mod tests {
         // Groups of GROUP_ROWS from the first row, whatever the blocks.
         assert_eq!(t.groups(), 171_000usize.div_ceil(GROUP_ROWS));
         assert_eq!(t.group_rows(0), GROUP_ROWS as u64);
-        let text = t.to_csv().unwrap();
+        let mut text = Vec::new();
+        let reader = decode::CsvText::new(ParquetTable::open(&path).unwrap());
+        std::io::Read::read_to_end(&mut { reader }, &mut text).unwrap();
         assert!(text == expected, "the rendered rows differ");
         let mut rows = 0;
         t.for_each_row(|values, record| {

@@ -1,0 +1,54 @@
+"""Writes a Parquet file the way other tools do (pyarrow: int64, float32 and
+float64 columns, nulls, a nullable boolean `stable`, strings that need CSV
+quoting) and the same table as CSV, for tests/parquet_output.rs.
+
+usage: python3 foreign_parquet.py OUT.parquet OUT.csv
+"""
+import csv
+import math
+import random
+import sys
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+
+def main(parquet_path, csv_path):
+    rng = random.Random(20261224)
+    n = 5000
+    cols = {
+        "n": [i % 7 for i in range(n)],
+        "w": [float(rng.randint(0, 100)) / 4 for _ in range(n)],
+        "stable": [None if i % 97 == 0 else (i % 11 != 0) for i in range(n)],
+        "note": [f"run {i % 3}, \"q\"" for i in range(n)],
+        "cost": [None if i % 13 == 0 else rng.uniform(0.0, 10.0) for i in range(n)],
+        "gain": [rng.uniform(-1.0, 1.0) for _ in range(n)],
+    }
+    table = pa.table({
+        "n": pa.array(cols["n"], type=pa.int64()),
+        "w": pa.array(cols["w"], type=pa.float32()),
+        "stable": pa.array(cols["stable"], type=pa.bool_()),
+        "note": pa.array(cols["note"], type=pa.string()),
+        "cost": pa.array(cols["cost"], type=pa.float64()),
+        "gain": pa.array(cols["gain"], type=pa.float64()),
+    })
+    pq.write_table(table, parquet_path, row_group_size=1024)
+
+    def text(v):
+        if v is None:
+            return ""
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, float):
+            return "" if math.isnan(v) else repr(v)
+        return str(v)
+
+    with open(csv_path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(list(cols))
+        for i in range(n):
+            w.writerow([text(cols[c][i]) for c in cols])
+
+
+if __name__ == "__main__":
+    main(sys.argv[1], sys.argv[2])
