@@ -154,7 +154,8 @@ pub fn grid_study(case: &Case, points: usize) -> Study {
 pub fn sweep_rate(study: &Study, rows: Option<PointsFormat>) -> f64 {
     let start = Instant::now();
     let mut bytes = 0usize;
-    let mut parquet = GroupEncoder::new(&points_header(study));
+    let mut parquet =
+        (rows == Some(PointsFormat::Parquet)).then(|| GroupEncoder::new(&points_header(study)));
     let summary = sweep(
         study,
         0..study.point_count(),
@@ -164,7 +165,8 @@ pub fn sweep_rate(study: &Study, rows: Option<PointsFormat>) -> f64 {
                 None => {}
                 Some(PointsFormat::Csv) => bytes += format_rows(study, chunk).len(),
                 Some(PointsFormat::Parquet) => {
-                    for (group, _) in parquet.push(block_of(study, chunk)).map_err(|_| ())? {
+                    let encoder = parquet.as_mut().expect("made for Parquet rows");
+                    for group in encoder.push(block_of(study, chunk)).map_err(|_| ())? {
                         bytes += group.data().len();
                     }
                 }
@@ -173,7 +175,7 @@ pub fn sweep_rate(study: &Study, rows: Option<PointsFormat>) -> f64 {
         },
     )
     .expect("in-memory formatting does not fail");
-    if let Ok(Some((group, _))) = parquet.rest(false) {
+    if let Some(Ok(Some(group))) = parquet.as_mut().map(|p| p.rest(false)) {
         bytes += group.data().len();
     }
     black_box(bytes);

@@ -25,32 +25,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Evaluate every grid point of a study and write DIR/points.csv.
-    Run {
-        /// Study file (TOML).
-        study: PathBuf,
-        /// Output directory (created if missing; must not already hold a run unless --resume).
-        #[arg(long)]
-        out: PathBuf,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Evaluate only shard K of N (1 <= K <= N): a contiguous 1/N slice of the grid.
-        #[arg(long, value_name = "K/N", allow_hyphen_values = true)]
-        shard: Option<String>,
-        /// Finish an interrupted run in DIR.
-        #[arg(long)]
-        resume: bool,
-        /// No progress bar.
-        #[arg(long)]
-        quiet: bool,
-        /// Refine K well-spread Pareto-front points beyond the grid (needs [objectives]; not with --shard).
-        #[arg(long, value_name = "K", default_value_t = 0)]
-        refine: usize,
-        /// Data file format: csv (points.csv, the default) or parquet (points.parquet). --resume keeps the run's own.
-        #[arg(long, value_name = "csv|parquet")]
-        format: Option<String>,
-    },
+    /// Evaluate every grid point of a study and write DIR/points.csv (or DIR/points.parquet).
+    Run(RunArgs),
     /// Write the non-dominated rows of any results CSV (and a picture beside them).
     Pareto {
         /// Input CSV (e.g. DIR/points.csv).
@@ -143,6 +119,34 @@ enum Command {
 }
 
 /// `regenopt slurm` (README "Running on a cluster").
+/// `regenopt run`'s arguments.
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Study file (TOML).
+    study: PathBuf,
+    /// Output directory (created if missing; must not already hold a run unless --resume).
+    #[arg(long)]
+    out: PathBuf,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Evaluate only shard K of N (1 <= K <= N): a contiguous 1/N slice of the grid.
+    #[arg(long, value_name = "K/N", allow_hyphen_values = true)]
+    shard: Option<String>,
+    /// Finish an interrupted run in DIR.
+    #[arg(long)]
+    resume: bool,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+    /// Refine K well-spread Pareto-front points beyond the grid (needs [objectives]; not with --shard).
+    #[arg(long, value_name = "K", default_value_t = 0)]
+    refine: usize,
+    /// Data file format: csv (points.csv, the default) or parquet (points.parquet). --resume keeps the run's own.
+    #[arg(long, value_name = "csv|parquet", value_parser = PointsFormat::parse)]
+    format: Option<PointsFormat>,
+}
+
 #[derive(clap::Args)]
 struct SlurmArgs {
     /// Study file (TOML).
@@ -166,8 +170,8 @@ struct SlurmArgs {
     #[arg(long)]
     submit: bool,
     /// The shards' data file format: csv (default) or parquet (see run --format).
-    #[arg(long, value_name = "csv|parquet")]
-    format: Option<String>,
+    #[arg(long, value_name = "csv|parquet", value_parser = PointsFormat::parse)]
+    format: Option<PointsFormat>,
 }
 
 fn main() -> ExitCode {
@@ -180,25 +184,7 @@ fn main() -> ExitCode {
         Err(e) => return usage_error(e),
     };
     let result = match cli.command {
-        Command::Run {
-            study,
-            out,
-            threads,
-            shard,
-            resume,
-            quiet,
-            refine,
-            format,
-        } => run(RunCommand {
-            study: &study,
-            out: &out,
-            threads,
-            shard: shard.as_deref(),
-            resume,
-            quiet,
-            refine,
-            format: format.as_deref(),
-        }),
+        Command::Run(a) => run(&a),
         Command::Pareto {
             points,
             min,
@@ -287,21 +273,15 @@ fn main() -> ExitCode {
                 cpus_per_task: a.cpus_per_task,
             };
             let (study, shards, out, submit) = (a.study, a.shards, a.out, a.submit);
-            a.format
-                .as_deref()
-                .map(PointsFormat::parse)
-                .transpose()
-                .and_then(|format| {
-                    slurm_command(&slurm::SlurmRequest {
-                        study,
-                        shards,
-                        out,
-                        resources,
-                        submit,
-                        format: format.unwrap_or_default(),
-                    })
-                })
-                .map(|note| eprintln!("{note}"))
+            slurm_command(&slurm::SlurmRequest {
+                study,
+                shards,
+                out,
+                resources,
+                submit,
+                format: a.format.unwrap_or_default(),
+            })
+            .map(|note| eprintln!("{note}"))
         }
         Command::Reproduce { out } => regenopt::reproduce::reproduce(&out)
             .map_err(|e| e.to_string())
@@ -403,32 +383,15 @@ fn refuse_overwriting_input(points: &Path, out: &Path) -> Result<(), String> {
     Ok(())
 }
 
-/// `regenopt run`'s arguments.
-struct RunCommand<'a> {
-    study: &'a Path,
-    out: &'a Path,
-    threads: Option<usize>,
-    shard: Option<&'a str>,
-    resume: bool,
-    quiet: bool,
-    refine: usize,
-    format: Option<&'a str>,
-}
-
-fn run(c: RunCommand) -> Result<(), String> {
-    let RunCommand {
-        study: study_path,
-        out,
-        threads,
-        shard,
-        resume,
-        quiet,
-        refine,
-        format,
-    } = c;
-    let format = format.map(PointsFormat::parse).transpose()?;
-    let study = Study::from_file(study_path).map_err(|e| e.to_string())?;
-    let shard = shard.map(parse_shard).transpose()?.unwrap_or((1, 1));
+fn run(a: &RunArgs) -> Result<(), String> {
+    let (out, threads, quiet) = (a.out.as_path(), a.threads, a.quiet);
+    let study = Study::from_file(&a.study).map_err(|e| e.to_string())?;
+    let shard = a
+        .shard
+        .as_deref()
+        .map(parse_shard)
+        .transpose()?
+        .unwrap_or((1, 1));
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .build()
@@ -441,11 +404,11 @@ fn run(c: RunCommand) -> Result<(), String> {
     let started = Instant::now();
     let settings = RunSettings {
         shard,
-        resume,
-        format,
+        resume: a.resume,
+        format: a.format,
     };
     let report = pool
-        .install(|| run_study_with(&study, out, settings, refine, |rows| bar.inc(rows as u64)))
+        .install(|| run_study_with(&study, out, settings, a.refine, |rows| bar.inc(rows as u64)))
         .map_err(|e| e.to_string())?;
     bar.finish_and_clear();
     let secs = started.elapsed().as_secs_f64();

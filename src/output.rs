@@ -28,9 +28,13 @@ pub fn points_header(study: &Study) -> Vec<String> {
 
 /// The header line of `points.csv`, with its newline.
 pub fn header_line(study: &Study) -> Vec<u8> {
+    csv_header_line(&points_header(study))
+}
+
+/// `names` as a CSV header line, with its newline.
+pub fn csv_header_line(names: &[String]) -> Vec<u8> {
     let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(points_header(study))
-        .expect("in-memory write");
+    w.write_record(names).expect("in-memory write");
     w.into_inner().expect("in-memory write")
 }
 

@@ -6,7 +6,9 @@
 use crate::columnar::{block_of, footer_path, ParquetWriter};
 use crate::engine::PointResult;
 use crate::output::ContentHash;
-use crate::output::{format_rows, header_line, points_header, write_atomic, AppendFile};
+use crate::output::{
+    format_rows, header_line, partial_path, points_header, write_atomic, AppendFile,
+};
 use crate::study::Study;
 use serde::{Deserialize, Serialize};
 use std::io;
@@ -25,12 +27,13 @@ pub enum PointsFormat {
 }
 
 impl PointsFormat {
-    /// Parses `--format`'s value.
+    /// Parses `--format`'s value (the error completes clap's "invalid
+    /// value 'X' for '--format': ...").
     pub fn parse(text: &str) -> Result<PointsFormat, String> {
         match text {
             "csv" => Ok(PointsFormat::Csv),
             "parquet" => Ok(PointsFormat::Parquet),
-            other => Err(format!("--format expects csv or parquet, got \"{other}\"")),
+            _ => Err("expected csv or parquet".into()),
         }
     }
 
@@ -91,7 +94,8 @@ pub fn data_file_names() -> Vec<String> {
         names.push(name.to_string());
         names.push(format!("{name}.partial"));
     }
-    names.push(format!("{}.footer", PointsFormat::Parquet.file_name()));
+    let partial = partial_path(Path::new(PointsFormat::Parquet.file_name()));
+    names.push(footer_path(&partial).display().to_string());
     names
 }
 
@@ -179,8 +183,7 @@ impl PointsWriter {
             Kind::Parquet(w) => {
                 let footer = w.sync()?;
                 write_atomic(&footer_path(&self.partial), &footer)?;
-                let (len, hash) = w.committed();
-                Ok((w.rows(), len, hash))
+                Ok(w.committed())
             }
         }
     }
@@ -193,8 +196,7 @@ impl PointsWriter {
             Kind::Csv { .. } => self.commit(),
             Kind::Parquet(w) => {
                 w.finish()?;
-                let (len, hash) = w.committed();
-                Ok((w.rows(), len, hash))
+                Ok(w.committed())
             }
         }
     }

@@ -173,26 +173,13 @@ impl ParquetTable {
                     text.clear();
                     push_cell(&mut text, column, row);
                     record.push_field(&text);
-                    values[k] = match column {
-                        Column::Number(v) => v[row],
-                        Column::Flag(_) => f64::NAN,
-                        Column::Text(_) => {
-                            std::str::from_utf8(&text).map_or(f64::NAN, crate::table::parse_cell)
-                        }
-                    };
+                    values[k] = cell_number(column, row);
                 }
                 f(&values, &record);
             }
         }
         Ok(())
     }
-}
-
-/// `header` as a CSV header line, with its newline.
-pub fn header_line(header: &[String]) -> Vec<u8> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(header).expect("in-memory write");
-    w.into_inner().expect("in-memory write")
 }
 
 /// Appends the rows of `block` as CSV lines.
@@ -208,6 +195,19 @@ pub fn csv_rows(block: &Columns, out: &mut Vec<u8>) {
             }
         }
         out.push(b'\n');
+    }
+}
+
+/// The number a cell's CSV text parses to ([`crate::table::parse_cell`]):
+/// the value of a number (NaN for a null), NaN for a flag, the parsed
+/// text of a text cell (NaN if it is not a number).
+pub fn cell_number(column: &Column, row: usize) -> f64 {
+    match column {
+        Column::Number(v) => v[row],
+        Column::Flag(_) => f64::NAN,
+        Column::Text(v) => {
+            std::str::from_utf8(v[row].data()).map_or(f64::NAN, crate::table::parse_cell)
+        }
     }
 }
 
@@ -353,7 +353,7 @@ pub struct CsvText {
 impl CsvText {
     /// The text of `table`.
     pub fn new(table: ParquetTable) -> CsvText {
-        let buf = header_line(&table.header);
+        let buf = crate::output::csv_header_line(&table.header);
         CsvText {
             table,
             next_group: 0,

@@ -7,8 +7,7 @@
 //! copied to where it goes in the real file, with the offsets in its
 //! metadata shifted by the difference. Page headers hold no absolute
 //! offsets, so the bytes are the same wherever the group lands. That is
-//! what lets a resumed run continue a file whose writer is gone, and row
-//! groups be encoded in parallel.
+//! what lets a resumed run continue a file whose writer is gone.
 
 use crate::table::Layout;
 use parquet::basic::{Compression, Encoding, LogicalType, Repetition, Type as Physical};
@@ -84,27 +83,42 @@ impl Columns {
     }
 
     /// The first `rows` rows of every column moved out into a block of
-    /// their own.
+    /// their own (all of them without a copy).
     pub fn split_front(&mut self, rows: usize) -> Columns {
+        fn front<T>(v: &mut Vec<T>, rows: usize) -> Vec<T> {
+            if rows == v.len() {
+                std::mem::take(v)
+            } else {
+                v.drain(..rows).collect()
+            }
+        }
         let data = self
             .data
             .iter_mut()
             .map(|c| match c {
-                Column::Number(v) => Column::Number(v.drain(..rows).collect()),
-                Column::Flag(v) => Column::Flag(v.drain(..rows).collect()),
-                Column::Text(v) => Column::Text(v.drain(..rows).collect()),
+                Column::Number(v) => Column::Number(front(v, rows)),
+                Column::Flag(v) => Column::Flag(front(v, rows)),
+                Column::Text(v) => Column::Text(front(v, rows)),
             })
             .collect();
         Columns { data }
     }
 
-    /// Appends the rows of `other` (the same columns).
+    /// Appends the rows of `other` (the same columns); into an empty block
+    /// they are moved, not copied.
     pub fn extend(&mut self, other: Columns) {
+        fn append<T>(a: &mut Vec<T>, b: Vec<T>) {
+            if a.is_empty() {
+                *a = b;
+            } else {
+                a.extend(b);
+            }
+        }
         for (c, o) in self.data.iter_mut().zip(other.data) {
             match (c, o) {
-                (Column::Number(a), Column::Number(b)) => a.extend(b),
-                (Column::Flag(a), Column::Flag(b)) => a.extend(b),
-                (Column::Text(a), Column::Text(b)) => a.extend(b),
+                (Column::Number(a), Column::Number(b)) => append(a, b),
+                (Column::Flag(a), Column::Flag(b)) => append(a, b),
+                (Column::Text(a), Column::Text(b)) => append(a, b),
                 _ => unreachable!("blocks of one header have the same columns"),
             }
         }
@@ -115,21 +129,19 @@ impl Columns {
 /// `status` a required UTF-8 string, every other column an optional double
 /// (null where the CSV cell is empty).
 pub fn schema_of(header: &[String]) -> TypePtr {
-    let layout = Layout::of(header);
+    let kinds = Columns::empty(header).data;
     let fields = header
         .iter()
-        .enumerate()
-        .map(|(k, name)| {
-            let field = if layout.stable == Some(k) {
-                Type::primitive_type_builder(name, Physical::BOOLEAN)
+        .zip(&kinds)
+        .map(|(name, kind)| {
+            let field = match kind {
+                Column::Flag(_) => Type::primitive_type_builder(name, Physical::BOOLEAN)
+                    .with_repetition(Repetition::REQUIRED),
+                Column::Text(_) => Type::primitive_type_builder(name, Physical::BYTE_ARRAY)
                     .with_repetition(Repetition::REQUIRED)
-            } else if layout.status == Some(k) {
-                Type::primitive_type_builder(name, Physical::BYTE_ARRAY)
-                    .with_repetition(Repetition::REQUIRED)
-                    .with_logical_type(Some(LogicalType::String))
-            } else {
-                Type::primitive_type_builder(name, Physical::DOUBLE)
-                    .with_repetition(Repetition::OPTIONAL)
+                    .with_logical_type(Some(LogicalType::String)),
+                Column::Number(_) => Type::primitive_type_builder(name, Physical::DOUBLE)
+                    .with_repetition(Repetition::OPTIONAL),
             };
             Arc::new(field.build().expect("a primitive column"))
         })
@@ -142,6 +154,11 @@ pub fn schema_of(header: &[String]) -> TypePtr {
     )
 }
 
+/// The `created_by` of regenopt's Parquet files.
+fn created_by() -> String {
+    format!("regenopt {}", env!("CARGO_PKG_VERSION"))
+}
+
 /// How regenopt writes Parquet: plain encoding, no compression (a design
 /// point's numbers do not compress much, and the file is written at the
 /// sweep's speed), no statistics, page index or bloom filter (min/max
@@ -150,7 +167,7 @@ pub fn schema_of(header: &[String]) -> TypePtr {
 pub fn writer_properties() -> WriterPropertiesPtr {
     Arc::new(
         WriterProperties::builder()
-            .set_created_by(format!("regenopt {}", env!("CARGO_PKG_VERSION")))
+            .set_created_by(created_by())
             .set_dictionary_enabled(false)
             .set_encoding(Encoding::PLAIN)
             .set_compression(Compression::UNCOMPRESSED)
@@ -263,14 +280,7 @@ pub fn group_end(meta: &RowGroupMetaData) -> u64 {
 pub fn footer(schema: &TypePtr, groups: &[RowGroupMetaData]) -> Result<Vec<u8>, ParquetError> {
     let rows = groups.iter().map(|g| g.num_rows()).sum();
     let descr = Arc::new(SchemaDescriptor::new(schema.clone()));
-    let file = FileMetaData::new(
-        1,
-        rows,
-        Some(format!("regenopt {}", env!("CARGO_PKG_VERSION"))),
-        None,
-        descr,
-        None,
-    );
+    let file = FileMetaData::new(1, rows, Some(created_by()), None, descr, None);
     let metadata = ParquetMetaData::new(file, groups.to_vec());
     let mut out = Vec::new();
     ParquetMetaDataWriter::new(&mut out, &metadata).finish()?;

@@ -18,8 +18,9 @@ pub use writer::{block_of, footer_path, GroupEncoder, ParquetWriter, GROUP_ROWS}
 
 #[cfg(test)]
 mod tests {
-    use super::decode::{csv_rows, header_line};
+    use super::decode::csv_rows;
     use super::*;
+    use crate::output::csv_header_line as header_line;
     use parquet::data_type::ByteArray;
 
     fn header() -> Vec<String> {

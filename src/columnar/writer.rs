@@ -62,9 +62,8 @@ impl GroupEncoder {
         &self.schema
     }
 
-    /// Gathers `block`; returns every group that is now full, encoded, with
-    /// its row count.
-    pub fn push(&mut self, block: Columns) -> io::Result<Vec<(EncodedGroup, usize)>> {
+    /// Gathers `block`; returns every group that is now full, encoded.
+    pub fn push(&mut self, block: Columns) -> io::Result<Vec<EncodedGroup>> {
         self.pending.extend(block);
         let mut full = Vec::new();
         while self.pending.rows() >= GROUP_ROWS {
@@ -76,7 +75,7 @@ impl GroupEncoder {
 
     /// The rows still gathering as one group (None if there are none,
     /// unless `always`: a file needs one group, even an empty one).
-    pub fn rest(&mut self, always: bool) -> io::Result<Option<(EncodedGroup, usize)>> {
+    pub fn rest(&mut self, always: bool) -> io::Result<Option<EncodedGroup>> {
         if self.pending.rows() == 0 && !always {
             return Ok(None);
         }
@@ -84,9 +83,8 @@ impl GroupEncoder {
         self.encode(&rest).map(Some)
     }
 
-    fn encode(&self, block: &Columns) -> io::Result<(EncodedGroup, usize)> {
-        let encoded = encode_group(&self.schema, &self.props, block).map_err(invalid)?;
-        Ok((encoded, block.rows()))
+    fn encode(&self, block: &Columns) -> io::Result<EncodedGroup> {
+        encode_group(&self.schema, &self.props, block).map_err(invalid)
     }
 }
 
@@ -96,8 +94,6 @@ pub struct ParquetWriter {
     encoder: GroupEncoder,
     /// Row groups in the file, placed.
     groups: Vec<RowGroupMetaData>,
-    /// Rows in the groups.
-    rows: usize,
 }
 
 impl ParquetWriter {
@@ -109,7 +105,6 @@ impl ParquetWriter {
             file,
             encoder: GroupEncoder::new(header),
             groups: Vec::new(),
-            rows: 0,
         })
     }
 
@@ -146,18 +141,14 @@ impl ParquetWriter {
             file,
             encoder: GroupEncoder::new(header),
             groups,
-            rows,
         })
     }
 
-    /// Rows in the file's row groups (what a commit now would cover).
-    pub fn rows(&self) -> usize {
-        self.rows
-    }
-
-    /// Bytes written and their hash.
-    pub fn committed(&self) -> (u64, ContentHash) {
-        (self.file.len, self.file.hash)
+    /// What a commit now would cover: the rows in the file's row groups,
+    /// the bytes written and their hash.
+    pub fn committed(&self) -> (usize, u64, ContentHash) {
+        let rows: i64 = self.groups.iter().map(|g| g.num_rows()).sum();
+        (rows as usize, self.file.len, self.file.hash)
     }
 
     /// Appends rows; every full group of [`GROUP_ROWS`] is written.
@@ -169,12 +160,11 @@ impl ParquetWriter {
     }
 
     /// Appends an encoded group at the file's end.
-    fn place(&mut self, (encoded, rows): (EncodedGroup, usize)) -> io::Result<()> {
+    fn place(&mut self, encoded: EncodedGroup) -> io::Result<()> {
         let meta = placed(&encoded.meta, self.file.len, self.groups.len())
             .and_then(|m| as_stored(self.encoder.schema(), m))
             .map_err(invalid)?;
         self.file.append(encoded.data())?;
-        self.rows += rows;
         self.groups.push(meta);
         Ok(())
     }

@@ -15,7 +15,7 @@ use super::front_csv::{Counts, FrontOptions, FrontResult, FrontRow, RowPlan};
 use super::nondominated::{FrontBuilder, FrontSet};
 use super::parallel_csv::add_counts;
 use super::selection::Selection;
-use crate::columnar::decode::{row_record, ParquetTable};
+use crate::columnar::decode::{cell_number, row_record, ParquetTable};
 use crate::columnar::Column;
 use rayon::prelude::*;
 use std::path::Path;
@@ -134,11 +134,7 @@ fn is_false(column: Option<&Column>, row: usize) -> bool {
 /// The cell's number as the CSV readers parse its text: None for a null
 /// (an empty cell) and for text that is not a number.
 fn number(column: Option<&Column>, row: usize) -> Option<f64> {
-    match column {
-        Some(Column::Number(v)) => Some(v[row]).filter(|x| !x.is_nan()),
-        Some(Column::Text(v)) => super::front_csv::parse_number(v[row].data()),
-        _ => None,
-    }
+    column.map(|c| cell_number(c, row)).filter(|x| !x.is_nan())
 }
 
 /// The records of rows `ids`, from the row groups that hold them (decoded

@@ -188,7 +188,7 @@ fn verify_shard(m: &Manifest, dir: &Path, header: &mut Option<Vec<u8>>) -> Resul
         PointsFormat::Csv => (lines.saturating_sub(1), first_line(&points)?),
         PointsFormat::Parquet => {
             let t = ParquetTable::open(&points).map_err(RunError)?;
-            (t.rows(), crate::columnar::decode::header_line(&t.header))
+            (t.rows(), crate::output::csv_header_line(&t.header))
         }
     };
     if rows != m.rows_done as u64 {
@@ -310,7 +310,8 @@ fn merge_parquet(
     }
     let mut w = writer.expect("at least one shard");
     w.finish().map_err(|e| RunError::io(partial, e))?;
-    Ok(w.committed())
+    let (_, len, hash) = w.committed();
+    Ok((len, hash))
 }
 
 fn copy_shards(
