@@ -53,6 +53,9 @@ struct Reference {
     csv: PathBuf,
     parquet: PathBuf,
     took: Duration,
+    /// The two directories' files as the runs left them, listed before any
+    /// test adds to them (`report` writes report.html beside them).
+    files: (Vec<String>, Vec<String>),
 }
 
 fn reference() -> &'static Reference {
@@ -68,11 +71,13 @@ fn reference() -> &'static Reference {
             "Parquet run",
         );
         let took = t.elapsed();
+        let files = (entries(&csv), entries(&parquet));
         Reference {
             _tmp: tmp,
             csv,
             parquet,
             took,
+            files,
         }
     })
 }
@@ -135,14 +140,13 @@ fn pyarrow_reads_the_rows_of_points_csv() {
         format!("rows {POINTS} columns 16 row_groups 3"),
         "{report}"
     );
-    let csv_files = entries(&r.csv);
+    let (csv_files, written) = &r.files;
     let parquet_files: Vec<String> = csv_files
         .iter()
         .map(|f| f.replace("points.csv", "points.parquet"))
         .collect();
     assert_eq!(
-        entries(&r.parquet),
-        parquet_files,
+        written, &parquet_files,
         "the same files, the data in Parquet"
     );
     let m = manifest(&r.parquet).unwrap();
