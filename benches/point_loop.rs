@@ -8,11 +8,9 @@
 //! per point, so start-up cancels. Usage: `point_loop N CASE` (CASE 0–3:
 //! white, white + Wk, w = 2.1, w = 2.1 + Wk; 4–6: the multi-wheel cases of
 //! `wheel_cases`). With `REPS=K` in the environment the loop runs K times
-//! and the fastest pass's seconds go to stderr (`best 0.1917`); with
-//! `SCALAR=1` the points go one at a time instead of four lanes at once.
+//! and the fastest pass's seconds go to stderr (`best 0.1917`).
 use regenopt::bench::{cases, wheel_cases, Case};
-use regenopt::design::{Design, Setters};
-use regenopt::lanes::LANES;
+use regenopt::design::Setters;
 use regenopt::response::{finish_all, Evaluation, Evaluator};
 use std::hint::black_box;
 use std::time::Instant;
@@ -51,34 +49,21 @@ fn main() {
 }
 
 /// `n` points of `case` over R as the sweep engine runs a grid: blocks of
-/// 256, each point by the checked in-place setter, four points at a time
-/// through the kernel's lanes (one at a time with `SCALAR=1` in the
-/// environment, the baseline), then the block's deferred lift-off columns.
-/// Returns Σ a_rms.
+/// 256, each point by the checked in-place setter and the evaluation, then
+/// the block's deferred lift-off columns. Returns Σ a_rms.
 fn run(case: &Case, n: usize) -> f64 {
-    let scalar = std::env::var("SCALAR").is_ok_and(|v| v == "1");
     let mut ev = Evaluator::with_options(case.options).deferring_liftoff();
     let setters = Setters::new(["actuator.load_resistance"]);
-    let mut designs = [case.design; LANES];
+    let mut d = case.design;
     let mut block = Vec::with_capacity(BLOCK);
     let mut sink = 0.0;
     for first in (0..n).step_by(BLOCK) {
         block.clear();
-        let end = (first + BLOCK).min(n);
-        let mut i = first;
-        while i < end {
-            let lanes = if scalar { 1 } else { LANES.min(end - i) };
-            for (l, d) in designs[..lanes].iter_mut().enumerate() {
-                setters
-                    .set(d, |_| 5.0 + ((i + l) % 1000) as f64 * 0.05)
-                    .expect("a physical resistance");
-            }
-            if lanes == LANES {
-                block.extend(Design::evaluate_lanes(&designs, &mut ev));
-            } else {
-                block.extend(designs[..lanes].iter().map(|d| d.evaluate_with(&mut ev)));
-            }
-            i += lanes;
+        for i in first..(first + BLOCK).min(n) {
+            setters
+                .set(&mut d, |_| 5.0 + (i % 1000) as f64 * 0.05)
+                .expect("a physical resistance");
+            block.push(d.evaluate_with(&mut ev));
         }
         finish_all(&mut block);
         for e in &block {

@@ -1,8 +1,6 @@
 //! The sweep engine: evaluates the grid points of a study in parallel and
 //! hands completed chunks, in grid order, to a sink. It knows no file format.
 
-use crate::design::{Design, DesignError};
-use crate::lanes::LANES;
 use crate::response::{finish_all, EvalOptions, Evaluation, Evaluator};
 use crate::study::{GridPoints, Study};
 use rayon::prelude::*;
@@ -177,45 +175,21 @@ impl<'a> Workers<'a> {
         }
         .get_or_insert_with(|| Evaluator::with_options(self.options).deferring_liftoff());
         let mut summary = SweepSummary::default();
-        let mut record = |slot: &mut PointResult, index, evaluation: Evaluation| {
+        // One design for the block, its axes set per point.
+        let mut design = *self.points.base();
+        for (i, slot) in block.iter_mut().enumerate() {
+            let index = first + i;
+            let evaluation = match self.points.set(index, &mut design) {
+                Ok(()) => design.evaluate_with(ev),
+                Err(why) => Evaluation::Invalid(why.into_message()),
+            };
             summary.count(&evaluation);
             *slot = PointResult { index, evaluation };
-        };
-        // Four designs for the block, their axes set per point; valid
-        // points four at a time (the kernel's lanes), the rest one by one.
-        let mut designs = [*self.points.base(); LANES];
-        let mut groups = block.chunks_exact_mut(LANES);
-        let mut at = first;
-        for group in &mut groups {
-            let set: [_; LANES] = std::array::from_fn(|l| self.points.set(at + l, &mut designs[l]));
-            if set.iter().all(Result::is_ok) {
-                let evaluations = Design::evaluate_lanes(&designs, ev);
-                for (l, (slot, e)) in group.iter_mut().zip(evaluations).enumerate() {
-                    record(slot, at + l, e);
-                }
-            } else {
-                for (l, (slot, set)) in group.iter_mut().zip(set).enumerate() {
-                    record(slot, at + l, alone(&designs[l], set, ev));
-                }
-            }
-            at += LANES;
-        }
-        for (i, slot) in groups.into_remainder().iter_mut().enumerate() {
-            let set = self.points.set(at + i, &mut designs[0]);
-            record(slot, at + i, alone(&designs[0], set, ev));
         }
         // The lift-off columns the evaluator deferred, over the block's
         // independent points (at throughput, not at a point's latency).
         finish_all(block.iter_mut().map(|slot| &mut slot.evaluation));
         summary
-    }
-}
-
-/// One point's evaluation, or why its axes' values make no design.
-fn alone(design: &Design, set: Result<(), DesignError>, ev: &mut Evaluator) -> Evaluation {
-    match set {
-        Ok(()) => design.evaluate_with(ev),
-        Err(why) => Evaluation::Invalid(why.into_message()),
     }
 }
 

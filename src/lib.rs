@@ -19,7 +19,6 @@ pub mod engine;
 pub mod expr;
 pub mod figures;
 pub mod grouped;
-pub mod lanes;
 pub mod life;
 pub mod linalg;
 pub mod lock;

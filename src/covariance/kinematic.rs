@@ -25,41 +25,20 @@
 //! checked against a dense solve in the unit tests below, and the whole
 //! kernel against the general Lyapunov solver in `tests/kernel_vs_general.rs`.
 
-use crate::lanes::{self, F64x4, Real, LANES};
 use crate::linalg::solve_array;
 use std::ops::{Add, Mul, Sub};
 
 /// The free entries of a quarter-car system matrix with kinematic rows
 /// (rad/s² for the stiffness terms `a20, a30, a31`, 1/s for the others).
-///
-/// Over [`f64`], one design point; over [`F64x4`], four side by side
-/// ([`KinematicQuarter::lanes`]), whose covariance solve and residual check
-/// are the scalar's bit for bit in every lane (the same generic code, its
-/// branches selections).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct KinematicQuarter<T = f64> {
-    a20: T,
-    a22: T,
-    a23: T,
-    a30: T,
-    a31: T,
-    a32: T,
-    a33: T,
-}
-
-impl KinematicQuarter<F64x4> {
-    /// Four quarter cars side by side, `quarters[l]` in lane `l`.
-    pub fn lanes(quarters: &[KinematicQuarter; LANES]) -> Self {
-        KinematicQuarter {
-            a20: F64x4::gather(quarters, |q| q.a20),
-            a22: F64x4::gather(quarters, |q| q.a22),
-            a23: F64x4::gather(quarters, |q| q.a23),
-            a30: F64x4::gather(quarters, |q| q.a30),
-            a31: F64x4::gather(quarters, |q| q.a31),
-            a32: F64x4::gather(quarters, |q| q.a32),
-            a33: F64x4::gather(quarters, |q| q.a33),
-        }
-    }
+pub struct KinematicQuarter {
+    a20: f64,
+    a22: f64,
+    a23: f64,
+    a30: f64,
+    a31: f64,
+    a32: f64,
+    a33: f64,
 }
 
 impl KinematicQuarter {
@@ -78,6 +57,13 @@ impl KinematicQuarter {
             a32: a[14],
             a33: a[15],
         })
+    }
+
+    /// The free entries `[a20, a22, a23, a30, a31, a32, a33]`.
+    fn entries(&self) -> [f64; 7] {
+        [
+            self.a20, self.a22, self.a23, self.a30, self.a31, self.a32, self.a33,
+        ]
     }
 
     /// `det(sI − A) = s⁴ + c1 s³ + c2 s² + c3 s + c4`, as `[1, c1, c2, c3, c4]`.
@@ -197,16 +183,6 @@ impl KinematicQuarter {
         let row = |i: usize| [z0[i], z1[i], r01[i] - m_z01[i], r1[i] - m_z1[i]];
         [row(0), row(1)]
     }
-}
-
-impl<T: Real> KinematicQuarter<T> {
-    /// The free entries `[a20, a22, a23, a30, a31, a32, a33]`.
-    #[inline(always)]
-    fn entries(&self) -> [T; 7] {
-        [
-            self.a20, self.a22, self.a23, self.a30, self.a31, self.a32, self.a33,
-        ]
-    }
 
     /// Solves `A P + P Aᵀ + S = 0` for symmetric P (S symmetric; both
     /// row-major 4×4).
@@ -216,11 +192,9 @@ impl<T: Real> KinematicQuarter<T> {
     /// `u = [P00, P01, P11, P30]`; equations (0,3), (2,2), (2,3), (3,3) are
     /// then a 4×4 system for `u`, solved with row equilibration and partial
     /// pivoting.
-    #[inline(always)]
-    pub fn lyapunov(&self, s: &[T; 16]) -> [T; 16] {
+    pub fn lyapunov(&self, s: &[f64; 16]) -> [f64; 16] {
         let [a20, a22, a23, a30, a31, a32, a33] = self.entries();
         let s = |i: usize, j: usize| s[i * 4 + j];
-        let c = T::splat;
         // Arrays written out, not `.map`ped: the hot loop must not depend
         // on whether the compiler inlines the iterator adapters.
         let [p00, p01, p11, p30] = [
@@ -229,15 +203,15 @@ impl<T: Real> KinematicQuarter<T> {
             Affine::unknown(2),
             Affine::unknown(3),
         ];
-        let p31 = Affine::constant(c(-0.5) * s(1, 1));
-        let p20 = p30 - c(0.5) * s(0, 0);
+        let p31 = Affine::constant(-0.5 * s(1, 1));
+        let p20 = p30 - 0.5 * s(0, 0);
         let p21 = p31 - p30 - s(0, 1);
-        let p32 = (p01 * a20 + p21 * a22 + p31 * a23) * c(-1.0) - s(1, 2);
-        let p33 = (p01 * a30 + p11 * a31 + p21 * a32 + p31 * a33) * c(-1.0) - s(1, 3);
+        let p32 = (p01 * a20 + p21 * a22 + p31 * a23) * -1.0 - s(1, 2);
+        let p33 = (p01 * a30 + p11 * a31 + p21 * a32 + p31 * a33) * -1.0 - s(1, 3);
         let p22 = p32 - (p00 * a20 + p20 * a22 + p30 * a23) - s(0, 2);
         let equations = [
             p32 - p33 + p00 * a30 + p01 * a31 + p20 * a32 + p30 * a33 + s(0, 3),
-            (p20 * a20 + p22 * a22 + p32 * a23) * c(2.0) + s(2, 2),
+            (p20 * a20 + p22 * a22 + p32 * a23) * 2.0 + s(2, 2),
             p30 * a20
                 + p32 * a22
                 + p33 * a23
@@ -246,19 +220,19 @@ impl<T: Real> KinematicQuarter<T> {
                 + p22 * a32
                 + p32 * a33
                 + s(2, 3),
-            (p30 * a30 + p31 * a31 + p32 * a32 + p33 * a33) * c(2.0) + s(3, 3),
+            (p30 * a30 + p31 * a31 + p32 * a32 + p33 * a33) * 2.0 + s(3, 3),
         ];
-        let mut m = [[c(0.0); 4]; 4];
-        let mut rhs = [c(0.0); 4];
+        let mut m = [[0.0; 4]; 4];
+        let mut rhs = [0.0; 4];
         for (k, e) in equations.iter().enumerate() {
-            let scale = e.0[1..].iter().fold(c(0.0), |acc, x| acc.max(x.abs()));
-            let inv = T::select(scale.gt(c(0.0)), c(1.0) / scale, c(1.0));
-            for (mkj, x) in m[k].iter_mut().zip(&e.0[1..]) {
-                *mkj = *x * inv;
+            let scale = e.0[1..].iter().fold(0.0f64, |acc, c| acc.max(c.abs()));
+            let inv = if scale > 0.0 { 1.0 / scale } else { 1.0 };
+            for (mkj, c) in m[k].iter_mut().zip(&e.0[1..]) {
+                *mkj = c * inv;
             }
             rhs[k] = -e.0[0] * inv;
         }
-        let u = lanes::solve(m, rhs);
+        let u = solve_array(m, rhs);
         let [v00, v01, v11, v30] = u;
         let [v20, v21, v22, v31, v32, v33] = [
             p20.at(&u),
@@ -300,30 +274,22 @@ impl KinematicQuarter {
             }
         })
     }
-}
 
-impl<T: Real> KinematicQuarter<T> {
     /// Whether [`KinematicQuarter::residual`] is at most `tol`, without its
-    /// ten divisions (the hot path asks only this), per lane.
-    #[inline(always)]
-    pub fn residual_within(&self, p: &[T; 16], s: &[T; 16], tol: f64) -> T::Mask {
+    /// ten divisions (the hot path asks only this).
+    pub fn residual_within(&self, p: &[f64; 16], s: &[f64; 16], tol: f64) -> bool {
         let (r, scale) = self.residual_terms(p, s);
-        let tol = T::splat(tol);
-        (1..10).fold(r[0].le(tol * scale[0]), |ok, k| {
-            T::and(ok, r[k].le(tol * scale[k]))
-        })
+        (0..10).all(|k| r[k] <= tol * scale[k])
     }
 
     /// `|R_ij|` and its scale `Σ_k |A_ik P_kj| + |P_ik A_jk| + |S_ij|` for
     /// the ten entries i ≤ j. Rows 0 and 1 of A are kinematic (`[0 0 1 −1]`,
     /// `[0 0 0 1]`), so only rows 2 and 3 multiply, and no zero is added.
-    #[inline(always)]
-    fn residual_terms(&self, p: &[T; 16], s: &[T; 16]) -> ([T; 10], [T; 10]) {
+    fn residual_terms(&self, p: &[f64; 16], s: &[f64; 16]) -> ([f64; 10], [f64; 10]) {
         let [a20, a22, a23, a30, a31, a32, a33] = self.entries();
         // (A P)_ij and Σ_k |A_ik P_kj|, column j of P at a time.
-        let zero = T::splat(0.0);
-        let mut m = [[zero; 4]; 4];
-        let mut t = [[zero; 4]; 4];
+        let mut m = [[0.0; 4]; 4];
+        let mut t = [[0.0; 4]; 4];
         for j in 0..4 {
             let [p0, p1, p2, p3] = [p[j], p[4 + j], p[8 + j], p[12 + j]];
             m[0][j] = p2 - p3;
@@ -337,8 +303,8 @@ impl<T: Real> KinematicQuarter<T> {
             m[3][j] = row3[0] + row3[1] + row3[2] + row3[3];
             t[3][j] = row3[0].abs() + row3[1].abs() + row3[2].abs() + row3[3].abs();
         }
-        let mut r = [zero; 10];
-        let mut scale = [zero; 10];
+        let mut r = [0.0; 10];
+        let mut scale = [0.0; 10];
         let mut k = 0;
         for i in 0..4 {
             for j in i..4 {
@@ -354,32 +320,27 @@ impl<T: Real> KinematicQuarter<T> {
 
 /// `c₀ + Σ c_k u_k` over the four unknowns of [`KinematicQuarter::lyapunov`].
 #[derive(Debug, Clone, Copy)]
-struct Affine<T>([T; 5]);
+struct Affine([f64; 5]);
 
-impl<T: Real> Affine<T> {
-    #[inline(always)]
-    fn constant(c: T) -> Self {
-        let zero = T::splat(0.0);
-        Affine([c, zero, zero, zero, zero])
+impl Affine {
+    fn constant(c: f64) -> Self {
+        Affine([c, 0.0, 0.0, 0.0, 0.0])
     }
 
-    #[inline(always)]
     fn unknown(k: usize) -> Self {
-        let mut a = [T::splat(0.0); 5];
-        a[k + 1] = T::splat(1.0);
+        let mut a = [0.0; 5];
+        a[k + 1] = 1.0;
         Affine(a)
     }
 
-    #[inline(always)]
-    fn at(&self, u: &[T; 4]) -> T {
+    fn at(&self, u: &[f64; 4]) -> f64 {
         self.0[0] + self.0[1] * u[0] + self.0[2] * u[1] + self.0[3] * u[2] + self.0[4] * u[3]
     }
 }
 
-impl<T: Real> Add for Affine<T> {
-    type Output = Affine<T>;
-    #[inline(always)]
-    fn add(self, o: Affine<T>) -> Affine<T> {
+impl Add for Affine {
+    type Output = Affine;
+    fn add(self, o: Affine) -> Affine {
         let (a, b) = (self.0, o.0);
         Affine([
             a[0] + b[0],
@@ -391,10 +352,9 @@ impl<T: Real> Add for Affine<T> {
     }
 }
 
-impl<T: Real> Sub for Affine<T> {
-    type Output = Affine<T>;
-    #[inline(always)]
-    fn sub(self, o: Affine<T>) -> Affine<T> {
+impl Sub for Affine {
+    type Output = Affine;
+    fn sub(self, o: Affine) -> Affine {
         let (a, b) = (self.0, o.0);
         Affine([
             a[0] - b[0],
@@ -407,29 +367,26 @@ impl<T: Real> Sub for Affine<T> {
 }
 
 /// Adds a constant.
-impl<T: Real> Add<T> for Affine<T> {
-    type Output = Affine<T>;
-    #[inline(always)]
-    fn add(mut self, c: T) -> Affine<T> {
-        self.0[0] = self.0[0] + c;
+impl Add<f64> for Affine {
+    type Output = Affine;
+    fn add(mut self, c: f64) -> Affine {
+        self.0[0] += c;
         self
     }
 }
 
 /// Subtracts a constant.
-impl<T: Real> Sub<T> for Affine<T> {
-    type Output = Affine<T>;
-    #[inline(always)]
-    fn sub(mut self, c: T) -> Affine<T> {
-        self.0[0] = self.0[0] - c;
+impl Sub<f64> for Affine {
+    type Output = Affine;
+    fn sub(mut self, c: f64) -> Affine {
+        self.0[0] -= c;
         self
     }
 }
 
-impl<T: Real> Mul<T> for Affine<T> {
-    type Output = Affine<T>;
-    #[inline(always)]
-    fn mul(self, f: T) -> Affine<T> {
+impl Mul<f64> for Affine {
+    type Output = Affine;
+    fn mul(self, f: f64) -> Affine {
         let a = self.0;
         Affine([a[0] * f, a[1] * f, a[2] * f, a[3] * f, a[4] * f])
     }
@@ -627,59 +584,6 @@ mod tests {
             }
         }
         println!("worst {worst:e}");
-    }
-
-    /// Four quarter cars side by side solve and check exactly as each does
-    /// alone: every entry of P to the bit and every lane's residual verdict,
-    /// over the generator's whole parameter range, with white-road and
-    /// general S, and with lanes perturbed so that verdicts differ.
-    #[test]
-    fn four_lanes_are_four_scalar_solves_bit_for_bit() {
-        use crate::lanes::{F64x4, LANES};
-        let mut g = Gen(11);
-        let mut passed = [0usize; 2];
-        for trial in 0..5_000 {
-            let quarters: [KinematicQuarter; LANES] =
-                std::array::from_fn(|_| KinematicQuarter::from_row_major(&g.quarter()).unwrap());
-            let ss: [[f64; 16]; LANES] = std::array::from_fn(|_| {
-                if trial % 2 == 0 {
-                    let b = [0.0, -1.0, 0.0, g.unit() * 10.0];
-                    std::array::from_fn(|k| b[k / 4] * b[k % 4])
-                } else {
-                    let v: [f64; 8] = std::array::from_fn(|_| g.unit() - 0.5);
-                    std::array::from_fn(|k| {
-                        let (i, j) = (k / 4, k % 4);
-                        v[i] * v[j] + v[i + 4] * v[j + 4]
-                    })
-                }
-            });
-            let lanes = KinematicQuarter::lanes(&quarters);
-            let s: [F64x4; 16] = std::array::from_fn(|k| F64x4::gather(&ss, |s| s[k]));
-            let mut p = lanes.lyapunov(&s);
-            let mut scalar: [[f64; 16]; LANES] =
-                std::array::from_fn(|l| quarters[l].lyapunov(&ss[l]));
-            for l in 0..LANES {
-                for k in 0..16 {
-                    assert_eq!(p[k].0[l].to_bits(), scalar[l][k].to_bits(), "{trial}");
-                }
-            }
-            // Perturb an off-diagonal pair in some lanes only.
-            for l in 0..LANES {
-                if g.unit() < 0.5 {
-                    let k = 1 + (g.unit() * 2.999) as usize;
-                    scalar[l][k] *= 1.0 + 1e-6 * g.unit();
-                    scalar[l][k * 4] = scalar[l][k];
-                }
-            }
-            p = std::array::from_fn(|k| F64x4::gather(&scalar, |p| p[k]));
-            let verdicts = lanes.residual_within(&p, &s, MAX_RESIDUAL);
-            for l in 0..LANES {
-                let alone = quarters[l].residual_within(&scalar[l], &ss[l], MAX_RESIDUAL);
-                assert_eq!(verdicts[l], alone, "{trial}, lane {l}");
-                passed[alone as usize] += 1;
-            }
-        }
-        assert!(passed[0] > 1000 && passed[1] > 1000, "verdicts {passed:?}");
     }
 
     /// The residual against `A P + P Aᵀ + S` formed by plain dense

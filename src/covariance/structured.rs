@@ -32,7 +32,6 @@ use super::kinematic::{KinematicQuarter, MAX_RESIDUAL};
 use super::lyapunov::{solve_lyapunov, LyapunovError};
 pub use super::small::{is_hurwitz, ROUTH_TOLERANCE};
 use super::small::{resize, routh_hurwitz_4, symmetric_lyapunov, Scratch, MAX_N};
-use crate::lanes::{F64x4, LANES};
 use crate::linalg::{solve_array, solve_dense_in_place};
 use crate::statespace::Siso;
 use faer::Mat;
@@ -348,80 +347,10 @@ fn solve_blocks_kinematic(
     ws: &mut Workspace,
     out: &mut BlockCovariance,
 ) -> bool {
-    let Some(s) = kinematic_drive(env, quarter, a_v, b_v, ws, out) else {
-        return false;
-    };
-    let p = quarter.lyapunov(&s);
-    let within = quarter.residual_within(&p, &s, MAX_RESIDUAL);
-    kinematic_finish(env, quarter, (a_v, b_v, c_a), (&s, &p, within), ws, out);
-    true
-}
-
-/// [`solve_blocks`] for four vehicles at once, `a_v[l]`, `b_v[l]`, `c_a[l]`
-/// in lane `l` (each as in [`solve_blocks`]) with their own workspace and
-/// result: where all four are kinematic quarter cars their Lyapunov solves
-/// and residual checks run side by side ([`KinematicQuarter::lanes`]),
-/// else one by one. Lane `l`'s verdict and `out[l]` are the bits
-/// [`solve_blocks`] gives for it alone.
-pub fn solve_blocks_lanes(
-    env: &Environment,
-    a_v: [&[f64]; LANES],
-    b_v: [&[f64]; LANES],
-    c_a: [&[f64]; LANES],
-    ws: &mut [Workspace; LANES],
-    out: &mut [BlockCovariance; LANES],
-) -> [bool; LANES] {
-    let [Some(q0), Some(q1), Some(q2), Some(q3)] = a_v.map(KinematicQuarter::from_row_major) else {
-        return std::array::from_fn(|l| {
-            solve_blocks(env, a_v[l], b_v[l], c_a[l], &mut ws[l], &mut out[l])
-        });
-    };
-    let quarters = [q0, q1, q2, q3];
-    let mut stable = [false; LANES];
-    // An unstable lane's drive is zero: solved along, its result unread.
-    let mut drives = [[0.0; 16]; LANES];
-    for l in 0..LANES {
-        ws[l].reserve(4, env);
-        if let Some(s) = kinematic_drive(env, &quarters[l], a_v[l], b_v[l], &mut ws[l], &mut out[l])
-        {
-            drives[l] = s;
-            stable[l] = true;
-        }
-    }
-    let lanes = KinematicQuarter::lanes(&quarters);
-    let s: [F64x4; 16] = std::array::from_fn(|k| F64x4::gather(&drives, |s| s[k]));
-    let p = lanes.lyapunov(&s);
-    let within = lanes.residual_within(&p, &s, MAX_RESIDUAL);
-    for l in (0..LANES).filter(|&l| stable[l]) {
-        let p: [f64; 16] = std::array::from_fn(|k| p[k].0[l]);
-        let solved = (&drives[l], &p, within[l]);
-        kinematic_finish(
-            env,
-            &quarters[l],
-            (a_v[l], b_v[l], c_a[l]),
-            solved,
-            &mut ws[l],
-            &mut out[l],
-        );
-    }
-    stable
-}
-
-/// The kinematic route up to its Lyapunov solve: the characteristic
-/// polynomial into `out`, the stability test, `P_vf` into `ws`, and the
-/// drive `S` of `A P + P Aᵀ + S = 0`; None where `A_v` is not Hurwitz.
-fn kinematic_drive(
-    env: &Environment,
-    quarter: &KinematicQuarter,
-    a_v: &[f64],
-    b_v: &[f64],
-    ws: &mut Workspace,
-    out: &mut BlockCovariance,
-) -> Option<[f64; 16]> {
     let characteristic = quarter.characteristic_polynomial();
     out.characteristic = Some(characteristic);
     if a_v.iter().any(|v| !v.is_finite()) || !routh_hurwitz_4(&characteristic) {
-        return None;
+        return false;
     }
     let b = [b_v[0], b_v[1], b_v[2], b_v[3]];
     solve_p_vf_4(env, &b, &mut ws.p_vf[..4 * env.nf], |akk, r| {
@@ -439,27 +368,19 @@ fn kinematic_drive(
         let (i, j) = (k / 4, k % 4);
         *sk = b[i] * h[j] + h[i] * b[j] + d2 * b[i] * b[j];
     }
-    Some(s)
-}
-
-/// The kinematic route after its Lyapunov solve `(S, P, within)`
-/// (`within`: the residual check passed): the residual where it failed,
-/// `P_vv` and the weighted variance into `out`.
-fn kinematic_finish(
-    env: &Environment,
-    quarter: &KinematicQuarter,
-    (a_v, b_v, c_a): (&[f64], &[f64], &[f64]),
-    (s, p, within): (&[f64; 16], &[f64; 16], bool),
-    ws: &mut Workspace,
-    out: &mut BlockCovariance,
-) {
-    out.residual = if within { 0.0 } else { quarter.residual(p, s) };
+    let p = quarter.lyapunov(&s);
+    out.residual = if quarter.residual_within(&p, &s, MAX_RESIDUAL) {
+        0.0
+    } else {
+        quarter.residual(&p, &s)
+    };
     out.p_vv.clear();
-    out.p_vv.extend_from_slice(p);
+    out.p_vv.extend_from_slice(&p);
     out.a_w_var = match &env.wk {
-        Some(w) => weighted_variance(env, w, Some(quarter), a_v, b_v, c_a, p, ws),
+        Some(w) => weighted_variance(env, w, Some(quarter), a_v, b_v, c_a, &p, ws),
         None => f64::NAN,
     };
+    true
 }
 
 /// `A_v X + X A_fᵀ + b_v gᵀ = 0`, column k: `(A_v + a_kk I) x_k = -b_v g_k - Σ_{j<k} a_kj x_j`.

@@ -3,7 +3,6 @@
 //! solve, cross-checked; the multi-wheel models by their dense route.
 
 use super::{Design, RoadSpec};
-use crate::lanes::LANES;
 use crate::model::{Rule, Structure, Vehicle};
 use crate::response::{
     harmonic_response, random_response, EvalOptions, Evaluation, Evaluator, Outputs, ACCURACY,
@@ -127,62 +126,24 @@ impl Design {
                     return random_response(ev.system(), columns, &road, wk.as_ref());
                 }
                 let fast = ev.random_response(&road, columns);
-                let characteristic = ev.characteristic_polynomial();
-                self.settled(fast, characteristic, ev.options(), ev.system())
+                let options = ev.options();
+                // A damped quarter car is stable: an `Unstable` verdict for
+                // one is the stability test's tolerance, not the physics.
+                let plausible = !matches!(fast, Evaluation::Unstable) || !self.is_damped();
+                // The kernel's own residual check.
+                let accurate = !matches!(fast, Evaluation::IllConditioned(_));
+                if ev
+                    .characteristic_polynomial()
+                    .is_some_and(within_fast_range)
+                    && complete(&fast, options)
+                    && plausible
+                    && accurate
+                {
+                    return fast;
+                }
+                self.cross_checked(fast, options, stiffness_ratio(ev.system()))
             }
         }
-    }
-
-    /// [`Design::evaluate_with`] of four designs at once: where all four
-    /// are quarter cars on the same random road, their covariance solves
-    /// run side by side ([`Evaluator::random_response_lanes`]), else one
-    /// by one. Each result is the bits `evaluate_with` gives for that
-    /// design alone.
-    pub fn evaluate_lanes(designs: &[Design; LANES], ev: &mut Evaluator) -> [Evaluation; LANES] {
-        let road = designs[0].road;
-        let together = matches!(road, RoadSpec::Random { .. })
-            && designs
-                .iter()
-                .all(|d| d.road == road && d.vehicle.structure() == Structure::QuarterCar);
-        let Some(random) = road.random_road().filter(|_| together) else {
-            return std::array::from_fn(|l| designs[l].evaluate_with(ev));
-        };
-        for (l, d) in designs.iter().enumerate() {
-            d.vehicle
-                .state_space_into(&d.actuator, ev.lane_system_mut(l));
-        }
-        let fast = ev.random_response_lanes(&random, designs[0].vehicle.columns());
-        let mut fast = fast.map(Some);
-        std::array::from_fn(|l| {
-            let lane = fast[l].take().expect("each lane once");
-            let characteristic = ev.lane_characteristic_polynomial(l);
-            designs[l].settled(lane, characteristic, ev.options(), ev.lane_system(l))
-        })
-    }
-
-    /// The fast kernel's result `fast` for this design (its system
-    /// `system`, characteristic polynomial `characteristic`) where its
-    /// cheap checks pass, else [`Design::cross_checked`].
-    fn settled(
-        &self,
-        fast: Evaluation,
-        characteristic: Option<[f64; 5]>,
-        options: EvalOptions,
-        system: &crate::model::VehicleSystem,
-    ) -> Evaluation {
-        // A damped quarter car is stable: an `Unstable` verdict for
-        // one is the stability test's tolerance, not the physics.
-        let plausible = !matches!(fast, Evaluation::Unstable) || !self.is_damped();
-        // The kernel's own residual check.
-        let accurate = !matches!(fast, Evaluation::IllConditioned(_));
-        if characteristic.is_some_and(within_fast_range)
-            && complete(&fast, options)
-            && plausible
-            && accurate
-        {
-            return fast;
-        }
-        self.cross_checked(fast, options, stiffness_ratio(system))
     }
 
     /// Where the fast kernel's accuracy check fails: the accurate route

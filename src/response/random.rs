@@ -20,8 +20,6 @@ use faer::Mat;
 use num_complex::Complex64;
 use std::f64::consts::PI;
 
-mod lanes;
-
 /// Largest vehicle model the allocation-free output kernels accept.
 pub const MAX_VEHICLE_STATES: usize = 16;
 
@@ -485,8 +483,6 @@ pub struct Evaluator {
     dense_only: bool,
     /// When the quarter car's kernel computes its lift-off column.
     liftoff: Liftoff,
-    /// Four vehicles' buffers for [`Evaluator::random_response_lanes`].
-    lanes: lanes::LaneBuffers,
 }
 
 impl Evaluator {
@@ -534,46 +530,53 @@ impl Evaluator {
     /// `road`.
     pub fn random_response(&mut self, road: &RandomRoad, columns: OutputSet) -> Evaluation {
         self.cov.characteristic = None;
-        let slot = match self.environment(road) {
-            Ok(slot) => slot,
-            Err(refusal) => return refusal,
+        let weighted = self.options.weighted_acceleration;
+        let cached = self
+            .envs
+            .iter()
+            .position(|(r, w, _, _)| r == road && *w == weighted);
+        let slot = match cached {
+            Some(i) => i,
+            None => {
+                let wk = weighted.then(wk_filter);
+                let env = match Environment::new(&road.shaping_filter(), wk.as_ref()) {
+                    Ok(env) => env,
+                    Err(e) => return Evaluation::Invalid(e.to_string()),
+                };
+                if self.envs.len() == ROAD_CACHE {
+                    self.envs.remove(0);
+                }
+                self.envs
+                    .push((*road, weighted, env, road.low_frequency_deficit()));
+                self.envs.len() - 1
+            }
         };
         let (_, _, env, deficit) = &self.envs[slot];
         let sys = &self.system;
-        if let Some(refusal) = refusal(sys) {
-            return refusal;
+        // The structured kernel's own shape check; feedthrough is the
+        // caller's to refuse (a model declaring the quarter car's
+        // structure has none).
+        if sys.order() > MAX_VEHICLE_STATES || sys.inputs != 1 {
+            return Evaluation::Invalid("not a single-input vehicle model".into());
         }
-        let stable = solve_blocks(
+        if !solve_blocks(
             env,
             &sys.a,
             &sys.b,
             sys.state_signal(0),
             &mut self.ws,
             &mut self.cov,
-        );
-        settled(stable, sys, &self.cov, columns, *deficit, self.liftoff)
-    }
-
-    /// The index in `envs` of `road`'s environment (with this evaluator's
-    /// weighting), made and kept if it is not there.
-    fn environment(&mut self, road: &RandomRoad) -> Result<usize, Evaluation> {
-        let weighted = self.options.weighted_acceleration;
-        let cached = self
-            .envs
-            .iter()
-            .position(|(r, w, _, _)| r == road && *w == weighted);
-        if let Some(i) = cached {
-            return Ok(i);
+        ) {
+            return Evaluation::Unstable;
         }
-        let wk = weighted.then(wk_filter);
-        let env = Environment::new(&road.shaping_filter(), wk.as_ref())
-            .map_err(|e| Evaluation::Invalid(e.to_string()))?;
-        if self.envs.len() == ROAD_CACHE {
-            self.envs.remove(0);
+        if self.cov.residual > MAX_RESIDUAL {
+            return Evaluation::IllConditioned(format!(
+                "the kinematic covariance solve's residual {:.3e} exceeds {MAX_RESIDUAL:e}",
+                self.cov.residual
+            ));
         }
-        self.envs
-            .push((*road, weighted, env, road.low_frequency_deficit()));
-        Ok(self.envs.len() - 1)
+        let (p_vv, a_w_var) = (&self.cov.p_vv, self.cov.a_w_var);
+        outputs_deferring(sys, columns, p_vv, a_w_var, *deficit, self.liftoff)
     }
 
     /// `[1, c1, c2, c3, c4]` of `det(sI − A)` for the quarter car the last
@@ -649,35 +652,6 @@ impl Evaluator {
     pub fn system(&self) -> &VehicleSystem {
         &self.system
     }
-}
-
-/// The structured kernel's own shape check; feedthrough is the caller's
-/// to refuse (a model declaring the quarter car's structure has none).
-fn refusal(sys: &VehicleSystem) -> Option<Evaluation> {
-    (sys.order() > MAX_VEHICLE_STATES || sys.inputs != 1)
-        .then(|| Evaluation::Invalid("not a single-input vehicle model".into()))
-}
-
-/// The evaluation of a vehicle whose blocks the kernel solved into `cov`
-/// (`stable`: its verdict).
-fn settled(
-    stable: bool,
-    sys: &VehicleSystem,
-    cov: &BlockCovariance,
-    columns: OutputSet,
-    deficit: f64,
-    liftoff: Liftoff,
-) -> Evaluation {
-    if !stable {
-        return Evaluation::Unstable;
-    }
-    if cov.residual > MAX_RESIDUAL {
-        return Evaluation::IllConditioned(format!(
-            "the kinematic covariance solve's residual {:.3e} exceeds {MAX_RESIDUAL:e}",
-            cov.residual
-        ));
-    }
-    outputs_deferring(sys, columns, &cov.p_vv, cov.a_w_var, deficit, liftoff)
 }
 
 #[cfg(test)]
