@@ -253,11 +253,18 @@ pub struct Workspace {
     dense: Scratch,
     poly: Vec<f64>,
     tmp: Vec<f64>,
+    /// `(n, nf, nw)` the arrays were last sized for: the buffers only
+    /// grow, so the same shape again needs no check (a sweep's every point).
+    sized: (usize, usize, usize),
 }
 
 impl Workspace {
     fn reserve(&mut self, n: usize, env: &Environment) {
         let nw = env.wk.as_ref().map_or(0, |w| w.n);
+        if self.sized == (n, env.nf, nw) {
+            return;
+        }
+        self.sized = (n, env.nf, nw);
         let nsym = n * (n + 1) / 2;
         let big = nsym.max(2 * n).max(n);
         resize(&mut self.p_vf, n * env.nf);
