@@ -22,6 +22,7 @@ pub mod grouped;
 pub mod life;
 pub mod linalg;
 pub mod lock;
+pub mod mapped;
 pub mod model;
 pub mod optim;
 pub mod output;

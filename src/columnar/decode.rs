@@ -10,6 +10,7 @@
 //! `points.csv`.
 
 use super::encode::{Column, Columns};
+use crate::mapped::MappedFile;
 use crate::output::push_f64;
 use parquet::column::reader::{ColumnReader, ColumnReaderImpl};
 use parquet::data_type::{ByteArray, DataType};
@@ -72,7 +73,7 @@ impl ChunkReader for PositionalFile {
 
 /// An open Parquet results file.
 pub struct ParquetTable {
-    reader: SerializedFileReader<PositionalFile>,
+    reader: Box<dyn FileReader>,
     /// Column names.
     pub header: Vec<String>,
     name: String,
@@ -84,13 +85,22 @@ impl ParquetTable {
     pub fn open(path: &Path) -> Result<ParquetTable, String> {
         let name = path.display().to_string();
         let file = File::open(path).map_err(|e| format!("{name}: {e}"))?;
-        let len = file.metadata().map_err(|e| format!("{name}: {e}"))?.len();
-        let file = PositionalFile {
-            file: Arc::new(file),
-            len,
+        let unreadable = |e| format!("{name}: not a readable Parquet file: {e}");
+        // Mapped, pages are slices of the file (no buffer zeroed, no copy);
+        // a file that cannot be mapped is read with pread.
+        let reader: Box<dyn FileReader> = match MappedFile::of(&file) {
+            Some(map) => Box::new(
+                SerializedFileReader::new(bytes::Bytes::from_owner(map)).map_err(unreadable)?,
+            ),
+            None => {
+                let len = file.metadata().map_err(|e| format!("{name}: {e}"))?.len();
+                let file = PositionalFile {
+                    file: Arc::new(file),
+                    len,
+                };
+                Box::new(SerializedFileReader::new(file).map_err(unreadable)?)
+            }
         };
-        let reader = SerializedFileReader::new(file)
-            .map_err(|e| format!("{name}: not a readable Parquet file: {e}"))?;
         let schema = reader.metadata().file_metadata().schema_descr();
         let mut header = Vec::with_capacity(schema.num_columns());
         for c in schema.columns() {
@@ -133,9 +143,32 @@ impl ParquetTable {
         })
     }
 
+    /// The rows `rows` (ascending, within the group) of row group `i`,
+    /// every column, as a block of `rows.len()` rows: the other rows are
+    /// never kept, and stretches of the chunk without a listed row are
+    /// skipped undecoded.
+    pub fn group_rows_listed(&self, i: usize, rows: &[usize]) -> Result<Columns, String> {
+        let all = vec![true; self.header.len()];
+        let data = self.read_group(i, &all, Rows::Listed(rows))?;
+        Ok(Columns {
+            data: data.into_iter().flatten().collect(),
+        })
+    }
+
     /// The columns `wanted` (a mask over the header) of row group `i`,
     /// decoded; None for the others.
     pub fn group_columns(&self, i: usize, wanted: &[bool]) -> Result<Vec<Option<Column>>, String> {
+        let rows = self.group_rows(i) as usize;
+        self.read_group(i, wanted, Rows::All(rows))
+    }
+
+    /// The columns `wanted` of row group `i`, the rows `rows` of each.
+    fn read_group(
+        &self,
+        i: usize,
+        wanted: &[bool],
+        rows: Rows<'_>,
+    ) -> Result<Vec<Option<Column>>, String> {
         let err = |e: parquet::errors::ParquetError| {
             let hint = match e {
                 parquet::errors::ParquetError::General(ref m) if m.contains("Disabled feature") => {
@@ -146,7 +179,6 @@ impl ParquetTable {
             format!("{}: row group {i}: {e}{hint}", self.name)
         };
         let group = self.reader.get_row_group(i).map_err(err)?;
-        let rows = group.metadata().num_rows() as usize;
         (0..self.header.len())
             .map(|k| {
                 wanted[k]
@@ -252,21 +284,117 @@ fn push_text(out: &mut Vec<u8>, text: &[u8]) {
     out.push(b'"');
 }
 
-/// Values and definition levels of a whole column chunk of `rows` rows.
-fn read_typed<T: DataType>(
+/// Which rows of a column chunk to read.
+#[derive(Clone, Copy)]
+enum Rows<'a> {
+    /// All of them (the chunk's row count).
+    All(usize),
+    /// These, ascending: decoded a batch at a time and picked out, and
+    /// batches without one of them skipped.
+    Listed(&'a [usize]),
+}
+
+impl Rows<'_> {
+    fn count(&self) -> usize {
+        match self {
+            Rows::All(n) => *n,
+            Rows::Listed(rows) => rows.len(),
+        }
+    }
+}
+
+/// Rows of a fixed-width column decoded per call when picking listed rows:
+/// a call to the column reader costs about as much as decoding a hundred
+/// such values, so a batch is decoded whole rather than one call made per
+/// listed row.
+const PICK_BATCH: usize = 1024;
+
+/// The same for text: every decoded string takes and drops a reference to
+/// its page, which costs more than the call, so text rows are read one at
+/// a time and the others skipped (skipping only walks their lengths).
+const PICK_TEXT: usize = 1;
+
+/// Reads exactly `count` records of `r`, appending their definition levels
+/// (none for a required column) and values.
+fn read_exact<T: DataType>(
     r: &mut ColumnReaderImpl<T>,
-    rows: usize,
-) -> parquet::errors::Result<(Vec<T::T>, Vec<i16>)> {
-    let (mut values, mut levels) = (Vec::with_capacity(rows), Vec::with_capacity(rows));
+    count: usize,
+    levels: &mut Vec<i16>,
+    values: &mut Vec<T::T>,
+) -> parquet::errors::Result<()> {
     let mut done = 0;
-    while done < rows {
-        let (records, _, _) = r.read_records(rows - done, Some(&mut levels), None, &mut values)?;
+    while done < count {
+        let (records, _, _) = r.read_records(count - done, Some(&mut *levels), None, values)?;
         if records == 0 {
             return Err(parquet::errors::ParquetError::EOF(format!(
-                "{done} of {rows} rows"
+                "{done} of {count} rows"
             )));
         }
         done += records;
+    }
+    Ok(())
+}
+
+/// Values and definition levels of the rows `rows` of a column chunk, as
+/// [`spread`] takes them; listed rows are picked out of batches of `batch`
+/// rows.
+fn read_typed<T: DataType>(
+    r: &mut ColumnReaderImpl<T>,
+    rows: Rows<'_>,
+    batch: usize,
+) -> parquet::errors::Result<(Vec<T::T>, Vec<i16>)> {
+    let n = rows.count();
+    let (mut values, mut levels) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    let list = match rows {
+        Rows::All(n) => {
+            read_exact(r, n, &mut levels, &mut values)?;
+            return Ok((values, levels));
+        }
+        Rows::Listed(list) => list,
+    };
+    let (mut batch_values, mut batch_levels) = (Vec::new(), Vec::new());
+    let Some(&last) = list.last() else {
+        return Ok((values, levels));
+    };
+    // `at`: the first row of the batch; `next`: the first listed row not
+    // yet picked.
+    let (mut at, mut next) = (0, 0);
+    while next < list.len() {
+        let gap = list[next] - at;
+        if gap >= batch {
+            let skip = gap - gap % batch;
+            if r.skip_records(skip)? != skip {
+                return Err(parquet::errors::ParquetError::EOF(format!(
+                    "row {} of a shorter column chunk",
+                    list[next]
+                )));
+            }
+            at += skip;
+        }
+        let count = batch.min(last + 1 - at);
+        batch_values.clear();
+        batch_levels.clear();
+        read_exact(r, count, &mut batch_levels, &mut batch_values)?;
+        // A required column has no levels: row i of the batch is value i.
+        // Otherwise value j belongs to the j-th row with a level set.
+        let (mut row, mut value) = (0, 0);
+        while next < list.len() && list[next] < at + count {
+            let want = list[next] - at;
+            if batch_levels.is_empty() {
+                values.push(batch_values[want].clone());
+            } else {
+                while row < want {
+                    value += usize::from(batch_levels[row] > 0);
+                    row += 1;
+                }
+                levels.push(batch_levels[want]);
+                if batch_levels[want] > 0 {
+                    values.push(batch_values[value].clone());
+                }
+            }
+            next += 1;
+        }
+        at += count;
     }
     Ok((values, levels))
 }
@@ -295,28 +423,29 @@ fn spread<T: Clone>(values: Vec<T>, levels: &[i16], rows: usize, missing: T) -> 
 fn read_column(
     group: &dyn RowGroupReader,
     k: usize,
-    rows: usize,
+    selected: Rows<'_>,
 ) -> parquet::errors::Result<Column> {
+    let rows = selected.count();
     let numbers = |v: Vec<f64>, l: &[i16]| Column::Number(spread(v, l, rows, f64::NAN));
     Ok(match group.get_column_reader(k)? {
         ColumnReader::DoubleColumnReader(mut r) => {
-            let (v, l) = read_typed(&mut r, rows)?;
+            let (v, l) = read_typed(&mut r, selected, PICK_BATCH)?;
             numbers(v, &l)
         }
         ColumnReader::FloatColumnReader(mut r) => {
-            let (v, l) = read_typed(&mut r, rows)?;
+            let (v, l) = read_typed(&mut r, selected, PICK_BATCH)?;
             numbers(v.into_iter().map(f64::from).collect(), &l)
         }
         ColumnReader::Int32ColumnReader(mut r) => {
-            let (v, l) = read_typed(&mut r, rows)?;
+            let (v, l) = read_typed(&mut r, selected, PICK_BATCH)?;
             numbers(v.into_iter().map(f64::from).collect(), &l)
         }
         ColumnReader::Int64ColumnReader(mut r) => {
-            let (v, l) = read_typed(&mut r, rows)?;
+            let (v, l) = read_typed(&mut r, selected, PICK_BATCH)?;
             numbers(v.into_iter().map(|x| x as f64).collect(), &l)
         }
         ColumnReader::BoolColumnReader(mut r) => {
-            let (v, l) = read_typed(&mut r, rows)?;
+            let (v, l) = read_typed(&mut r, selected, PICK_BATCH)?;
             if v.len() == rows {
                 Column::Flag(v)
             } else {
@@ -327,7 +456,7 @@ fn read_column(
             }
         }
         ColumnReader::ByteArrayColumnReader(mut r) => {
-            let (v, l) = read_typed(&mut r, rows)?;
+            let (v, l) = read_typed(&mut r, selected, PICK_TEXT)?;
             Column::Text(spread(v, &l, rows, ByteArray::from("")))
         }
         _ => {

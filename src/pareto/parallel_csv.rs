@@ -15,6 +15,7 @@ use super::front_csv::{front_of_reader, Counts, FrontOptions, FrontResult, Front
 use super::nondominated::{FrontBuilder, FrontSet};
 use super::selection::Selection;
 
+use crate::mapped::MappedFile;
 use rayon::prelude::*;
 use std::io;
 use std::ops::Range;
@@ -54,7 +55,7 @@ pub fn front_of_file(
     }
     let io_error = |e: io::Error| format!("{name}: {e}");
     let file = std::fs::File::open(path).map_err(io_error)?;
-    if let Some(map) = Mapping::of(&file) {
+    if let Some(map) = MappedFile::of(&file) {
         return front_of_bytes(map.bytes(), &name, selection, options);
     }
     front_of_reader(
@@ -63,51 +64,6 @@ pub fn front_of_file(
         selection,
         options,
     )
-}
-
-/// A read-only private mapping of a whole regular file.
-struct Mapping {
-    ptr: *mut libc::c_void,
-    len: usize,
-}
-
-impl Mapping {
-    /// The mapping of `file`, or None if it is empty or cannot be mapped.
-    fn of(file: &std::fs::File) -> Option<Mapping> {
-        use std::os::unix::io::AsRawFd;
-        let meta = file.metadata().ok()?;
-        let len = usize::try_from(meta.len()).ok()?;
-        if !meta.is_file() || len == 0 {
-            return None;
-        }
-        // SAFETY: a fresh private read-only mapping of `len` bytes of an
-        // open file; checked for failure below, unmapped on drop.
-        let ptr = unsafe {
-            libc::mmap(
-                std::ptr::null_mut(),
-                len,
-                libc::PROT_READ,
-                libc::MAP_PRIVATE,
-                file.as_raw_fd(),
-                0,
-            )
-        };
-        (ptr != libc::MAP_FAILED).then_some(Mapping { ptr, len })
-    }
-
-    fn bytes(&self) -> &[u8] {
-        // SAFETY: `ptr` maps `len` readable bytes for the mapping's life.
-        unsafe { std::slice::from_raw_parts(self.ptr as *const u8, self.len) }
-    }
-}
-
-impl Drop for Mapping {
-    fn drop(&mut self) {
-        // SAFETY: unmaps exactly the mapping made in `Mapping::of`.
-        unsafe {
-            libc::munmap(self.ptr, self.len);
-        }
-    }
 }
 
 /// A feasible row of a window: `id` is `piece << 32 | row within the

@@ -2,9 +2,9 @@
 //! `stable` and constraint columns are decoded (no other column, no text)
 //! in parallel, every row is classified as the CSV readers classify it, a
 //! front is built per group and the groups' fronts are merged (the front
-//! of a union is the front of the parts' fronts). Only the groups holding
-//! front rows are then decoded whole, and only the front rows rendered as
-//! the records the CSV readers would give.
+//! of a union is the front of the parts' fronts). Then only the front rows
+//! are read again, every column (picked out of the groups that hold them),
+//! and rendered as the records the CSV readers would give.
 //!
 //! The same front, counts and background as the CSV readers give for the
 //! `points.csv` of the same rows: an empty CSV cell is a null here (a
@@ -137,8 +137,8 @@ fn number(column: Option<&Column>, row: usize) -> Option<f64> {
     column.map(|c| cell_number(c, row)).filter(|x| !x.is_nan())
 }
 
-/// The records of rows `ids`, from the row groups that hold them (decoded
-/// whole, in parallel).
+/// The records of rows `ids`, from the row groups that hold them (in
+/// parallel; only those rows picked out and rendered).
 fn front_records(
     table: &ParquetTable,
     first_row: &[u64],
@@ -154,13 +154,13 @@ fn front_records(
         .enumerate()
         .filter(|(_, ids)| !ids.is_empty())
         .map(|(g, ids)| {
-            let block = table.group(g)?;
-            Ok(ids
+            let mut rows: Vec<usize> = ids.iter().map(|&id| (id - first_row[g]) as usize).collect();
+            rows.sort_unstable();
+            let block = table.group_rows_listed(g, &rows)?;
+            Ok(rows
                 .iter()
-                .map(|&id| {
-                    let row = (id - first_row[g]) as usize;
-                    (id, row_record(&block, row))
-                })
+                .enumerate()
+                .map(|(i, &row)| (first_row[g] + row as u64, row_record(&block, i)))
                 .collect::<Vec<_>>())
         })
         .collect::<Result<Vec<_>, String>>()?;

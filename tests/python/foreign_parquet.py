@@ -1,6 +1,8 @@
 """Writes a Parquet file the way other tools do (pyarrow: int64, float32 and
 float64 columns, nulls, a nullable boolean `stable`, strings that need CSV
-quoting) and the same table as CSV, for tests/parquet_output.rs.
+quoting; dictionary pages, Snappy, several data pages per column chunk, so
+that a reader skipping to the front rows skips within and across pages)
+and the same table as CSV, for tests/parquet_output.rs.
 
 usage: python3 foreign_parquet.py OUT.parquet OUT.csv
 """
@@ -15,7 +17,7 @@ import pyarrow.parquet as pq
 
 def main(parquet_path, csv_path):
     rng = random.Random(20261224)
-    n = 5000
+    n = 20000
     cols = {
         "n": [i % 7 for i in range(n)],
         "w": [float(rng.randint(0, 100)) / 4 for _ in range(n)],
@@ -32,7 +34,10 @@ def main(parquet_path, csv_path):
         "cost": pa.array(cols["cost"], type=pa.float64()),
         "gain": pa.array(cols["gain"], type=pa.float64()),
     })
-    pq.write_table(table, parquet_path, row_group_size=1024)
+    # Row groups of 8192 rows in pages of about 64: the few front rows lie
+    # thousands of rows apart, so a reader picking them out skips pages.
+    pq.write_table(table, parquet_path, row_group_size=8192,
+                   data_page_size=256, write_batch_size=64)
 
     def text(v):
         if v is None:
