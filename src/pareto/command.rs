@@ -32,9 +32,19 @@ pub fn write_front(
             csv.display()
         ));
     }
-    let picture = super::plot::front_svg(result, selection, title)?;
-    write_atomic(csv, &result.to_csv()).map_err(|e| format!("{}: {e}", csv.display()))?;
-    write_atomic(&svg, picture.as_bytes()).map_err(|e| format!("{}: {e}", svg.display()))?;
+    // The picture and the table are independent: made, then written, side
+    // by side (the picture takes longer to make than the table).
+    let (picture, table) = rayon::join(
+        || super::plot::front_svg(result, selection, title),
+        || result.to_csv(),
+    );
+    let picture = picture?;
+    let (wrote_table, wrote_picture) = rayon::join(
+        || write_atomic(csv, &table).map_err(|e| format!("{}: {e}", csv.display())),
+        || write_atomic(&svg, picture.as_bytes()).map_err(|e| format!("{}: {e}", svg.display())),
+    );
+    wrote_table?;
+    wrote_picture?;
     Ok(vec![csv.to_path_buf(), svg])
 }
 

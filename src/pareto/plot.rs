@@ -187,6 +187,11 @@ fn panels(result: &FrontResult, selection: &Selection) -> Vec<Panel> {
     pairs
         .into_iter()
         .map(|(yj, y, colour)| {
+            // An objective colours the points from the row's parsed values,
+            // any other column from its text.
+            let colour_objective = colour
+                .as_deref()
+                .and_then(|c| objs.iter().position(|o| *o == c));
             let front = result
                 .rows
                 .iter()
@@ -197,7 +202,10 @@ fn panels(result: &FrontResult, selection: &Selection) -> Vec<Panel> {
                     } else {
                         r.objectives[yj]
                     };
-                    let c = colour.as_deref().map_or(f64::NAN, |c| value(r, c));
+                    let c = match colour_objective {
+                        Some(j) => r.objectives[j],
+                        None => colour.as_deref().map_or(f64::NAN, |c| value(r, c)),
+                    };
                     (r.objectives[0], yv, c, r.refined)
                 })
                 .collect();
