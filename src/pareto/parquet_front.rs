@@ -53,13 +53,16 @@ pub fn front_of_parquet(
     let mut front = FrontSet::new(k);
     let mut counts = Counts::default();
     let mut background = keep_background.then(Vec::new);
-    for p in parts {
-        front = front.merge(p.front);
+    // One reduction of all the groups' fronts together: merging them one
+    // by one would sort the growing front again for every group.
+    for mut p in parts {
+        front.append(&mut p.front);
         counts = add_counts(counts, p.counts);
         if let Some(b) = &mut background {
             b.extend_from_slice(&p.background);
         }
     }
+    front.reduce();
     let mut records = front_records(&table, &first_row, front.ids())?;
     records.sort_unstable_by_key(|(id, _)| *id);
     let front = front.map(|id, _| {
