@@ -140,13 +140,13 @@ fn pyarrow_reads_the_rows_of_points_csv() {
         format!("rows {POINTS} columns 16 row_groups 3"),
         "{report}"
     );
-    let (csv_files, written) = &r.files;
+    let (csv_files, parquet_dir_files) = &r.files;
     let parquet_files: Vec<String> = csv_files
         .iter()
         .map(|f| f.replace("points.csv", "points.parquet"))
         .collect();
     assert_eq!(
-        written, &parquet_files,
+        parquet_dir_files, &parquet_files,
         "the same files, the data in Parquet"
     );
     let m = manifest(&r.parquet).unwrap();

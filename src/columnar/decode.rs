@@ -14,66 +14,20 @@ use crate::mapped::MappedFile;
 use crate::output::push_f64;
 use parquet::column::reader::{ColumnReader, ColumnReaderImpl};
 use parquet::data_type::{ByteArray, DataType};
-use parquet::file::reader::{ChunkReader, FileReader, Length, RowGroupReader};
+use parquet::file::reader::{FileReader, RowGroupReader};
 use parquet::file::serialized_reader::SerializedFileReader;
 use std::fs::File;
-use std::os::unix::fs::FileExt;
+use std::io::Read;
 use std::path::Path;
-use std::sync::Arc;
 
 /// Whether `path` names a Parquet file (by its extension).
 pub fn is_parquet(path: &Path) -> bool {
     path.extension().is_some_and(|e| e == "parquet")
 }
 
-/// A file read at explicit positions (`pread`): unlike a `File`, whose
-/// clones share one position, its readers can be used from several threads
-/// at once, so row groups decode in parallel.
-pub struct PositionalFile {
-    file: Arc<File>,
-    len: u64,
-}
-
-/// A reader of a [`PositionalFile`] from a position on.
-pub struct ReadAt {
-    file: Arc<File>,
-    pos: u64,
-}
-
-impl std::io::Read for ReadAt {
-    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
-        let n = self.file.read_at(buf, self.pos)?;
-        self.pos += n as u64;
-        Ok(n)
-    }
-}
-
-impl Length for PositionalFile {
-    fn len(&self) -> u64 {
-        self.len
-    }
-}
-
-impl ChunkReader for PositionalFile {
-    type T = ReadAt;
-
-    fn get_read(&self, start: u64) -> parquet::errors::Result<ReadAt> {
-        Ok(ReadAt {
-            file: self.file.clone(),
-            pos: start,
-        })
-    }
-
-    fn get_bytes(&self, start: u64, length: usize) -> parquet::errors::Result<bytes::Bytes> {
-        let mut buf = vec![0; length];
-        self.file.read_exact_at(&mut buf, start)?;
-        Ok(buf.into())
-    }
-}
-
 /// An open Parquet results file.
 pub struct ParquetTable {
-    reader: Box<dyn FileReader>,
+    reader: SerializedFileReader<bytes::Bytes>,
     /// Column names.
     pub header: Vec<String>,
     name: String,
@@ -84,23 +38,21 @@ impl ParquetTable {
     /// required (errors name the file and the column).
     pub fn open(path: &Path) -> Result<ParquetTable, String> {
         let name = path.display().to_string();
-        let file = File::open(path).map_err(|e| format!("{name}: {e}"))?;
-        let unreadable = |e| format!("{name}: not a readable Parquet file: {e}");
-        // Mapped, pages are slices of the file (no buffer zeroed, no copy);
-        // a file that cannot be mapped is read with pread.
-        let reader: Box<dyn FileReader> = match MappedFile::of(&file) {
-            Some(map) => Box::new(
-                SerializedFileReader::new(bytes::Bytes::from_owner(map)).map_err(unreadable)?,
-            ),
+        let mut file = File::open(path).map_err(|e| format!("{name}: {e}"))?;
+        // Mapped, pages are slices of the file (no buffer zeroed, no copy),
+        // shared by the threads that decode row groups; a file that cannot
+        // be mapped (not a regular file, or mmap refused) is read whole.
+        let bytes = match MappedFile::of(&file) {
+            Some(map) => bytes::Bytes::from_owner(map),
             None => {
-                let len = file.metadata().map_err(|e| format!("{name}: {e}"))?.len();
-                let file = PositionalFile {
-                    file: Arc::new(file),
-                    len,
-                };
-                Box::new(SerializedFileReader::new(file).map_err(unreadable)?)
+                let mut data = Vec::new();
+                file.read_to_end(&mut data)
+                    .map_err(|e| format!("{name}: {e}"))?;
+                bytes::Bytes::from(data)
             }
         };
+        let reader = SerializedFileReader::new(bytes)
+            .map_err(|e| format!("{name}: not a readable Parquet file: {e}"))?;
         let schema = reader.metadata().file_metadata().schema_descr();
         let mut header = Vec::with_capacity(schema.num_columns());
         for c in schema.columns() {
@@ -136,11 +88,7 @@ impl ParquetTable {
 
     /// Row group `i`, decoded.
     pub fn group(&self, i: usize) -> Result<Columns, String> {
-        let all = vec![true; self.header.len()];
-        let data = self.group_columns(i, &all)?;
-        Ok(Columns {
-            data: data.into_iter().flatten().collect(),
-        })
+        self.block(i, Rows::All(self.group_rows(i) as usize))
     }
 
     /// The rows `rows` (ascending, within the group) of row group `i`,
@@ -148,8 +96,13 @@ impl ParquetTable {
     /// never kept, and stretches of the chunk without a listed row are
     /// skipped undecoded.
     pub fn group_rows_listed(&self, i: usize, rows: &[usize]) -> Result<Columns, String> {
+        self.block(i, Rows::Listed(rows))
+    }
+
+    /// Every column of row group `i`, the rows `rows` of each.
+    fn block(&self, i: usize, rows: Rows<'_>) -> Result<Columns, String> {
         let all = vec![true; self.header.len()];
-        let data = self.read_group(i, &all, Rows::Listed(rows))?;
+        let data = self.read_group(i, &all, rows)?;
         Ok(Columns {
             data: data.into_iter().flatten().collect(),
         })
