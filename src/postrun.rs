@@ -61,8 +61,9 @@ fn count_stable(path: &Path) -> Result<usize, String> {
     let header = crate::table::read_header_of(path)?;
     let s = crate::table::Layout::of(&header).stable;
     let mut n = 0;
-    crate::table::stream(path, |_, rec| {
-        n += usize::from(s.is_some_and(|s| &rec[s] == b"true"));
+    let wanted: Vec<usize> = s.into_iter().collect();
+    crate::table::stream(path, &wanted, |row| {
+        n += usize::from(s.is_some_and(|s| row.is_true(s)));
     })?;
     Ok(n)
 }

@@ -140,31 +140,6 @@ impl ParquetTable {
             })
             .collect()
     }
-
-    /// Calls `f(values, record)` for every row in order, as
-    /// [`crate::table::stream`] does for the row's CSV line: `values` every
-    /// cell as a number (NaN for a null, a flag or text that is not a
-    /// number), `record` the fields' text. No text is parsed: the numbers
-    /// are the ones the text would parse back to.
-    pub fn for_each_row(&self, mut f: impl FnMut(&[f64], &csv::ByteRecord)) -> Result<(), String> {
-        let mut values = vec![0.0; self.header.len()];
-        let mut record = csv::ByteRecord::new();
-        let mut text = Vec::with_capacity(32);
-        for g in 0..self.groups() {
-            let block = self.group(g)?;
-            for row in 0..block.rows() {
-                record.clear();
-                for (k, column) in block.data.iter().enumerate() {
-                    text.clear();
-                    push_cell(&mut text, column, row);
-                    record.push_field(&text);
-                    values[k] = cell_number(column, row);
-                }
-                f(&values, &record);
-            }
-        }
-        Ok(())
-    }
 }
 
 /// Appends the rows of `block` as CSV lines.
@@ -193,6 +168,21 @@ pub fn cell_number(column: &Column, row: usize) -> f64 {
         Column::Text(v) => {
             std::str::from_utf8(v[row].data()).map_or(f64::NAN, crate::table::parse_cell)
         }
+    }
+}
+
+/// The text of a cell as its CSV field has it, unquoted (numbers as
+/// [`push_f64`] renders them).
+pub fn cell_text(column: &Column, row: usize) -> std::borrow::Cow<'_, [u8]> {
+    use std::borrow::Cow;
+    match column {
+        Column::Number(v) => {
+            let mut out = Vec::with_capacity(24);
+            push_f64(&mut out, v[row]);
+            Cow::Owned(out)
+        }
+        Column::Flag(v) => Cow::Borrowed(if v[row] { b"true" } else { b"false" }),
+        Column::Text(v) => Cow::Borrowed(v[row].data()),
     }
 }
 

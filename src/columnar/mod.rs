@@ -98,12 +98,11 @@ mod tests {
         std::io::Read::read_to_end(&mut { reader }, &mut text).unwrap();
         assert!(text == expected, "the rendered rows differ");
         let mut rows = 0;
-        t.for_each_row(|values, record| {
-            let line = record.iter().collect::<Vec<_>>();
-            assert_eq!(line.len(), 4);
-            for (v, field) in values.iter().zip(line) {
-                let parsed = crate::table::parse_cell(std::str::from_utf8(field).unwrap());
-                assert_eq!(v.to_bits(), parsed.to_bits());
+        crate::table::stream(&path, &[0], |row| {
+            for c in 0..4 {
+                let text = row.text(c);
+                let parsed = crate::table::parse_cell(std::str::from_utf8(&text).unwrap());
+                assert_eq!(row.value(c).to_bits(), parsed.to_bits());
             }
             rows += 1;
         })

@@ -67,9 +67,9 @@ pub fn overview(run: &RunDir, title: &str) -> Result<Option<Figure>, String> {
     let na = layout.axes.len();
     let mut distinct: Vec<Vec<f64>> = vec![Vec::new(); na];
     let mut seen: Vec<std::collections::HashSet<u64>> = vec![Default::default(); na];
-    stream(&input, |v, _| {
+    stream(&input, &layout.axes, |row| {
         for (k, d) in distinct.iter_mut().enumerate() {
-            let x = v[layout.axes[k]];
+            let x = row.value(layout.axes[k]);
             if x.is_finite() && d.len() < MAX_TRACKED && seen[k].insert(x.to_bits()) {
                 d.push(x);
             }
@@ -131,24 +131,28 @@ pub fn overview(run: &RunDir, title: &str) -> Result<Option<Figure>, String> {
             }
         })
         .collect();
-    stream(&input, |v, _| {
+    stream(&input, &layout.axes, |row| {
         for g in groups.iter_mut() {
             let held = (0..na)
                 .filter(|&a| a != g.axis && Some(a) != g.next)
-                .all(|a| v[layout.axes[a]] == reference[a]);
+                .all(|a| row.value(layout.axes[a]) == reference[a]);
             if !held {
                 continue;
             }
             let line = match g.next {
-                Some(j) => match g.values.iter().position(|x| *x == v[layout.axes[j]]) {
+                Some(j) => match g
+                    .values
+                    .iter()
+                    .position(|x| *x == row.value(layout.axes[j]))
+                {
                     Some(l) => l,
                     None => continue,
                 },
                 None => 0,
             };
             g.lines[line].push((
-                v[layout.axes[g.axis]],
-                outputs.iter().map(|&c| v[c]).collect(),
+                row.value(layout.axes[g.axis]),
+                outputs.iter().map(|&c| row.value(c)).collect(),
             ));
         }
     })?;

@@ -20,8 +20,9 @@ fn status_counts(path: &Path) -> Result<Vec<(String, usize)>, String> {
         return Ok(Vec::new());
     };
     let mut counts: Vec<(String, usize)> = Vec::new();
-    stream(path, |_, rec| {
-        let s = String::from_utf8_lossy(&rec[status]);
+    stream(path, &[], |row| {
+        let text = row.text(status);
+        let s = String::from_utf8_lossy(&text);
         match counts.iter_mut().find(|c| c.0 == s) {
             Some(c) => c.1 += 1,
             None => counts.push((s.into_owned(), 1)),

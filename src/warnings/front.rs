@@ -97,15 +97,16 @@ pub fn constraint_counts(run: &RunDir) -> Result<Option<ConstraintCounts>, Strin
             .collect(),
         feasible: 0,
     };
-    stream(&input, |v, rec| {
+    stream(&input, &[], |row| {
         c.rows += 1;
-        if stable_col.is_some_and(|s| &rec[s] != b"true") {
+        if stable_col.is_some_and(|s| !row.is_true(s)) {
             return;
         }
         c.stable += 1;
         let look = |n: &str| -> Option<f64> {
             if let Some(&i) = index.get(n) {
-                return v[i].is_finite().then_some(v[i]);
+                let v = row.value(i);
+                return v.is_finite().then_some(v);
             }
             sel.baseline_value(n.strip_prefix("baseline.")?)
         };
@@ -148,10 +149,11 @@ pub fn boundary_warnings(run: &RunDir) -> Result<Vec<Warning>, String> {
         .collect();
     let mut range = vec![[f64::INFINITY, f64::NEG_INFINITY]; axes.len()];
     let mut two = vec![false; axes.len()];
-    stream(&input, |v, _| {
+    let wanted: Vec<usize> = cols.iter().flatten().copied().collect();
+    stream(&input, &wanted, |row| {
         for (k, c) in cols.iter().enumerate() {
             if let Some(c) = c {
-                let x = v[*c];
+                let x = row.value(*c);
                 if x.is_finite() {
                     two[k] |= range[k][0].is_finite() && x != range[k][0];
                     range[k] = [range[k][0].min(x), range[k][1].max(x)];

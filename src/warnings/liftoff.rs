@@ -42,55 +42,57 @@ pub fn liftoff_warning(run: &RunDir) -> Result<Option<Warning>, String> {
     let mut flagged = 0usize;
     let mut total = 0usize;
     let mut worst: Option<(f64, String)> = None;
-    let mut visit = |header: &[String], values: &[f64], cells: &dyn Fn(usize) -> String| {
-        let Some((col, is_p)) = liftoff_column(header) else {
-            return;
-        };
-        let v = values[col];
-        if !v.is_finite() {
-            return;
-        }
-        total += 1;
-        // The written column's own formula when only the ratio is there.
-        let p = if is_p {
-            v
-        } else {
-            liftoff(v, Distribution::Gaussian)
-        };
-        if p > LIFTOFF_THRESHOLD {
-            flagged += 1;
-            if worst.as_ref().is_none_or(|(w, _)| p > *w) {
-                let layout = Layout::of(header);
-                let at: Vec<String> = layout
-                    .axes
-                    .iter()
-                    .map(|&a| format!("{}={}", header[a], cells(a)))
-                    .collect();
-                worst = Some((
-                    p,
-                    format!("{}={} at {}", header[col], number(v, 4), at.join(" ")),
-                ));
+    // One row: `v` its lift-off column's value (`col` of `header`, a
+    // probability if `is_p`), `cells` its cells' text.
+    let mut visit =
+        |header: &[String], (col, is_p): (usize, bool), v: f64, cells: &dyn Fn(usize) -> String| {
+            if !v.is_finite() {
+                return;
             }
-        }
-    };
+            total += 1;
+            // The written column's own formula when only the ratio is there.
+            let p = if is_p {
+                v
+            } else {
+                liftoff(v, Distribution::Gaussian)
+            };
+            if p > LIFTOFF_THRESHOLD {
+                flagged += 1;
+                if worst.as_ref().is_none_or(|(w, _)| p > *w) {
+                    let layout = Layout::of(header);
+                    let at: Vec<String> = layout
+                        .axes
+                        .iter()
+                        .map(|&a| format!("{}={}", header[a], cells(a)))
+                        .collect();
+                    worst = Some((
+                        p,
+                        format!("{}={} at {}", header[col], number(v, 4), at.join(" ")),
+                    ));
+                }
+            }
+        };
     let what = if let Some(front) = &run.front {
-        for i in 0..front.len() {
-            visit(&front.header, &front.values[i], &|c| {
-                front.cells[i][c].clone()
-            });
+        if let Some(column) = liftoff_column(&front.header) {
+            for i in 0..front.len() {
+                let cells = |c: usize| front.cells[i][c].clone();
+                visit(&front.header, column, front.values[i][column.0], &cells);
+            }
         }
         "front designs"
     } else {
         let input = run.main_input();
         let header = crate::table::read_header_of(&input)?;
         let stable = Layout::of(&header).stable;
-        stream(&input, |v, rec| {
-            if stable.is_some_and(|s| &rec[s] != b"true") {
-                return;
-            }
-            let cells = |c: usize| String::from_utf8_lossy(&rec[c]).into_owned();
-            visit(&header, v, &cells);
-        })?;
+        if let Some(column) = liftoff_column(&header) {
+            stream(&input, &[column.0], |row| {
+                if stable.is_some_and(|s| !row.is_true(s)) {
+                    return;
+                }
+                let cells = |c: usize| String::from_utf8_lossy(&row.text(c)).into_owned();
+                visit(&header, column, row.value(column.0), &cells);
+            })?;
+        }
         "stable rows"
     };
     Ok(worst.map(|(p, at)| Warning {

@@ -11,6 +11,9 @@
 
 use std::path::Path;
 
+mod stream;
+pub use stream::{stream, Row};
+
 /// The text of the results file at `path` (errors name it): the file's
 /// bytes, or for a `.parquet` file the CSV text of its rows.
 pub fn open_text(path: &Path) -> Result<Box<dyn std::io::Read + Send>, String> {
@@ -177,44 +180,6 @@ pub fn read_header_of(path: &Path) -> Result<Vec<String>, String> {
         .iter()
         .map(str::to_string)
         .collect())
-}
-
-/// Streams the rows of the CSV at `path`: `f(values, record)` per row,
-/// `values` every cell as a number (NaN when empty or not a number).
-/// Returns the header. Memory does not grow with the file. A `.parquet`
-/// file gives the values and records of its rows' CSV text, without the
-/// text being parsed ([`crate::columnar::ParquetTable::for_each_row`]).
-pub fn stream(
-    path: &Path,
-    mut f: impl FnMut(&[f64], &csv::ByteRecord),
-) -> Result<Vec<String>, String> {
-    let name = path.display().to_string();
-    if crate::columnar::is_parquet(path) {
-        let table = crate::columnar::ParquetTable::open(path)?;
-        table.for_each_row(f)?;
-        return Ok(table.header);
-    }
-    let mut r = csv_reader(path)?;
-    let header: Vec<String> = r
-        .headers()
-        .map_err(|e| format!("{name}: {e}"))?
-        .iter()
-        .map(str::to_string)
-        .collect();
-    let mut rec = csv::ByteRecord::new();
-    let mut values = Vec::with_capacity(header.len());
-    while r
-        .read_byte_record(&mut rec)
-        .map_err(|e| format!("{name}: {e}"))?
-    {
-        values.clear();
-        values.extend(
-            rec.iter()
-                .map(|c| std::str::from_utf8(c).map_or(f64::NAN, parse_cell)),
-        );
-        f(&values, &rec);
-    }
-    Ok(header)
 }
 
 /// A cell as a number: NaN if empty or not a number.

@@ -1,0 +1,411 @@
+//! Streaming the rows of a results file in order, for the passes that
+//! `run`, `merge` and `report` make over a finished `points.csv` (the
+//! overview, the warnings, the counts).
+//!
+//! The plain CSV that regenopt writes (no quotes, no carriage returns, no
+//! empty lines, every row with the header's number of fields) is read from
+//! a memory mapping in place: pieces of about a megabyte, cut at line ends,
+//! are split into fields in parallel, and the columns the caller names as
+//! `wanted` are parsed there; any other column of a row is parsed when the
+//! caller asks for it. Text that is not plain goes through the `csv` crate
+//! from its first row that is not: the rows before it were given already,
+//! and the crate reads them alike, so the rows, values and errors are the
+//! crate's either way. A `.parquet` file's row groups are decoded and its
+//! cells given as the numbers and text its CSV rendering would parse to.
+
+use super::parse_cell;
+use crate::columnar::decode::{cell_number, cell_text};
+use crate::columnar::encode::Column;
+use crate::columnar::ParquetTable;
+use crate::mapped::MappedFile;
+use rayon::prelude::*;
+use std::borrow::Cow;
+use std::ops::Range;
+use std::path::Path;
+
+/// One row of a results file, as [`stream`] gives it.
+pub struct Row<'a>(Source<'a>);
+
+enum Source<'a> {
+    /// A line of plain CSV: `fields[k]..fields[k + 1] - 1` is field `k` of
+    /// `line`; `eager` holds the wanted columns' values, `slots` maps a
+    /// column to its place there (`NOT_EAGER` for the others).
+    Line {
+        line: &'a [u8],
+        fields: &'a [usize],
+        eager: &'a [f64],
+        slots: &'a [usize],
+    },
+    /// A record of the `csv` crate and every cell's value.
+    Record {
+        record: &'a csv::ByteRecord,
+        values: &'a [f64],
+    },
+    /// Row `row` of a decoded Parquet row group.
+    Parquet { columns: &'a [Column], row: usize },
+}
+
+/// `slots` entry of a column parsed only when asked for.
+const NOT_EAGER: usize = usize::MAX;
+
+impl<'a> Row<'a> {
+    /// Column `c` as a number: NaN when empty, not a number or a flag
+    /// ([`parse_cell`] of its text).
+    pub fn value(&self, c: usize) -> f64 {
+        match &self.0 {
+            Source::Line {
+                eager,
+                slots,
+                line,
+                fields,
+                ..
+            } => match slots[c] {
+                NOT_EAGER => cell_value(field(line, fields, c)),
+                s => eager[s],
+            },
+            Source::Record { values, .. } => values[c],
+            Source::Parquet { columns, row } => cell_number(&columns[c], *row),
+        }
+    }
+
+    /// The text of column `c`, as its CSV field has it (unquoted).
+    pub fn text(&self, c: usize) -> Cow<'a, [u8]> {
+        match &self.0 {
+            Source::Line { line, fields, .. } => Cow::Borrowed(field(line, fields, c)),
+            Source::Record { record, .. } => Cow::Borrowed(&record[c]),
+            Source::Parquet { columns, row } => cell_text(&columns[c], *row),
+        }
+    }
+
+    /// Whether column `c` reads `true` (the `stable` column's test).
+    pub fn is_true(&self, c: usize) -> bool {
+        self.text(c).as_ref() == b"true"
+    }
+}
+
+fn field<'l>(line: &'l [u8], fields: &[usize], c: usize) -> &'l [u8] {
+    &line[fields[c]..fields[c + 1] - 1]
+}
+
+/// A cell's bytes as a number, as the `csv` path has always read them.
+fn cell_value(bytes: &[u8]) -> f64 {
+    std::str::from_utf8(bytes).map_or(f64::NAN, parse_cell)
+}
+
+/// Streams the rows of the results file at `path` in order: `f(row)` per
+/// row. `wanted` names the columns the caller reads from (nearly) every
+/// row: those are parsed in parallel, ahead; any other column is parsed
+/// when asked for. Returns the header. Memory does not grow with the file.
+pub fn stream(
+    path: &Path,
+    wanted: &[usize],
+    mut f: impl FnMut(&Row<'_>),
+) -> Result<Vec<String>, String> {
+    let name = path.display().to_string();
+    if crate::columnar::is_parquet(path) {
+        return stream_parquet(path, &mut f);
+    }
+    let file = std::fs::File::open(path).map_err(|e| format!("{name}: {e}"))?;
+    let Some(map) = MappedFile::of(&file) else {
+        return stream_records(super::csv_reader(path)?, &name, 0, &mut f);
+    };
+    let bytes = map.bytes();
+    let given = match PlainText::start(bytes, wanted) {
+        Some(plain) => match plain.stream(&mut f) {
+            Ok(()) => return Ok(plain.header),
+            Err(given) => given,
+        },
+        None => 0,
+    };
+    let reader = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .from_reader(bytes);
+    stream_records(reader, &name, given, &mut f)
+}
+
+/// The rows of a `csv` reader, the first `skip` not given to `f`.
+fn stream_records<R: std::io::Read>(
+    mut r: csv::Reader<R>,
+    name: &str,
+    skip: usize,
+    f: &mut impl FnMut(&Row<'_>),
+) -> Result<Vec<String>, String> {
+    let header: Vec<String> = r
+        .headers()
+        .map_err(|e| format!("{name}: {e}"))?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    let mut record = csv::ByteRecord::new();
+    let mut values = Vec::with_capacity(header.len());
+    let mut row = 0usize;
+    while r
+        .read_byte_record(&mut record)
+        .map_err(|e| format!("{name}: {e}"))?
+    {
+        row += 1;
+        if row <= skip {
+            continue;
+        }
+        values.clear();
+        values.extend(record.iter().map(cell_value));
+        f(&Row(Source::Record {
+            record: &record,
+            values: &values,
+        }));
+    }
+    Ok(header)
+}
+
+/// The rows of a Parquet file, a row group at a time.
+fn stream_parquet(path: &Path, f: &mut impl FnMut(&Row<'_>)) -> Result<Vec<String>, String> {
+    let table = ParquetTable::open(path)?;
+    for g in 0..table.groups() {
+        let block = table.group(g)?;
+        for row in 0..block.rows() {
+            f(&Row(Source::Parquet {
+                columns: &block.data,
+                row,
+            }));
+        }
+    }
+    Ok(table.header)
+}
+
+/// Bytes of text per piece split by one task.
+const PIECE_BYTES: usize = 1 << 20;
+
+/// Pieces split in parallel before their rows are given.
+const WINDOW_PIECES: usize = 32;
+
+/// Plain CSV text in memory, read in place.
+struct PlainText<'a> {
+    header: Vec<String>,
+    body: &'a [u8],
+    /// Per column: its place among the wanted columns, or `NOT_EAGER`.
+    slots: Vec<usize>,
+    wanted: Vec<usize>,
+}
+
+/// One piece's rows split into fields.
+struct Piece {
+    /// Each row's line, as a range of the body.
+    lines: Vec<Range<usize>>,
+    /// `columns + 1` field bounds per row (see [`Source::Line`]).
+    fields: Vec<usize>,
+    /// The wanted columns' values, `wanted.len()` per row.
+    eager: Vec<f64>,
+    /// Whether the piece ended early at a line that is not plain.
+    stopped: bool,
+}
+
+impl<'a> PlainText<'a> {
+    /// The text after a plain header line, or None when the header is not
+    /// plain (quoted, with a carriage return or byte-order mark, not UTF-8).
+    fn start(bytes: &'a [u8], wanted: &[usize]) -> Option<PlainText<'a>> {
+        let end = memchr::memchr(b'\n', bytes).unwrap_or(bytes.len());
+        let line = &bytes[..end];
+        if line.is_empty() || line.starts_with(b"\xef\xbb\xbf") || has_quote_or_cr(line) {
+            return None;
+        }
+        let header: Vec<String> = std::str::from_utf8(line)
+            .ok()?
+            .split(',')
+            .map(str::to_string)
+            .collect();
+        let mut slots = vec![NOT_EAGER; header.len()];
+        let mut kept = Vec::new();
+        for &c in wanted.iter().filter(|&&c| c < header.len()) {
+            if slots[c] == NOT_EAGER {
+                slots[c] = kept.len();
+                kept.push(c);
+            }
+        }
+        Some(PlainText {
+            header,
+            body: &bytes[(end + 1).min(bytes.len())..],
+            slots,
+            wanted: kept,
+        })
+    }
+
+    /// Gives every row to `f`; on a line that is not plain, stops before it
+    /// and returns how many rows were given.
+    fn stream(&self, f: &mut impl FnMut(&Row<'_>)) -> Result<(), usize> {
+        let mut given = 0usize;
+        let mut start = 0;
+        while start < self.body.len() {
+            let mut cuts = Vec::with_capacity(WINDOW_PIECES);
+            while cuts.len() < WINDOW_PIECES && start < self.body.len() {
+                let end = piece_end(self.body, start);
+                cuts.push(start..end);
+                start = end;
+            }
+            let pieces: Vec<Piece> = cuts.into_par_iter().map(|r| self.split(r)).collect();
+            for piece in &pieces {
+                given += self.give(piece, f);
+                if piece.stopped {
+                    return Err(given);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Splits the lines of `range` of the body into fields and parses the
+    /// wanted columns, up to the first line that is not plain.
+    fn split(&self, range: Range<usize>) -> Piece {
+        let columns = self.header.len();
+        let mut piece = Piece {
+            lines: Vec::new(),
+            fields: Vec::new(),
+            eager: Vec::new(),
+            stopped: false,
+        };
+        let mut at = range.start;
+        while at < range.end {
+            let end =
+                memchr::memchr(b'\n', &self.body[at..range.end]).map_or(range.end, |i| at + i);
+            let line = &self.body[at..end];
+            let mark = piece.fields.len();
+            piece.fields.push(0);
+            piece
+                .fields
+                .extend(memchr::memchr_iter(b',', line).map(|i| i + 1));
+            piece.fields.push(line.len() + 1);
+            if line.is_empty() || piece.fields.len() - mark != columns + 1 || has_quote_or_cr(line)
+            {
+                piece.fields.truncate(mark);
+                piece.stopped = true;
+                break;
+            }
+            let fields = &piece.fields[mark..];
+            piece.eager.extend(
+                self.wanted
+                    .iter()
+                    .map(|&c| cell_value(field(line, fields, c))),
+            );
+            piece.lines.push(at..end);
+            at = end + 1;
+        }
+        piece
+    }
+
+    /// Gives the rows of `piece` to `f`; returns how many.
+    fn give(&self, piece: &Piece, f: &mut impl FnMut(&Row<'_>)) -> usize {
+        let columns = self.header.len();
+        let w = self.wanted.len();
+        for (i, line) in piece.lines.iter().enumerate() {
+            f(&Row(Source::Line {
+                line: &self.body[line.clone()],
+                fields: &piece.fields[i * (columns + 1)..(i + 1) * (columns + 1)],
+                eager: &piece.eager[i * w..(i + 1) * w],
+                slots: &self.slots,
+            }));
+        }
+        piece.lines.len()
+    }
+}
+
+/// The end of the piece that starts at `start`: past the line end at or
+/// after `start + PIECE_BYTES`, or the end of the text.
+fn piece_end(body: &[u8], start: usize) -> usize {
+    let target = start + PIECE_BYTES;
+    if target >= body.len() {
+        return body.len();
+    }
+    memchr::memchr(b'\n', &body[target..]).map_or(body.len(), |i| target + i + 1)
+}
+
+fn has_quote_or_cr(line: &[u8]) -> bool {
+    memchr::memchr2(b'"', b'\r', line).is_some()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A header and every row as (value bits, text) of each column.
+    type Read = (Vec<String>, Vec<(Vec<u64>, Vec<Vec<u8>>)>);
+
+    /// Rows of `text` as (values of every column, text of every column),
+    /// by [`stream`] over a file holding it.
+    fn rows_of(text: &[u8], wanted: &[usize]) -> Result<Read, String> {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.csv");
+        std::fs::write(&path, text).unwrap();
+        let mut rows = Vec::new();
+        let header = stream(&path, wanted, |row| {
+            let n = text
+                .split(|&b| b == b'\n')
+                .next()
+                .unwrap()
+                .split(|&b| b == b',')
+                .count();
+            rows.push((
+                (0..n).map(|c| row.value(c).to_bits()).collect(),
+                (0..n).map(|c| row.text(c).into_owned()).collect(),
+            ));
+        })?;
+        Ok((header, rows))
+    }
+
+    /// The same rows read by the `csv` crate alone.
+    fn reference(text: &[u8]) -> Result<Read, String> {
+        let mut rows = Vec::new();
+        let r = csv::ReaderBuilder::new()
+            .has_headers(true)
+            .from_reader(text);
+        let header = stream_records(r, "t", 0, &mut |row: &Row<'_>| {
+            let Source::Record { record, .. } = &row.0 else {
+                unreachable!()
+            };
+            let n = record.len();
+            rows.push((
+                (0..n).map(|c| row.value(c).to_bits()).collect(),
+                (0..n).map(|c| row.text(c).into_owned()).collect(),
+            ));
+        })?;
+        Ok((header, rows))
+    }
+
+    #[test]
+    fn plain_and_quoted_text_read_as_the_csv_crate_reads_them() {
+        let plain =
+            b"a,stable,status,x\n1,true,ok,2.5\n2,false,unstable,\n3,true,ok, 7 \n".to_vec();
+        let mut long = b"a,b,c\n".to_vec();
+        for i in 0..200_000 {
+            long.extend_from_slice(format!("{i},{}.25,x{}\n", i % 7, i % 3).as_bytes());
+        }
+        let mut late_quote = long.clone();
+        late_quote.extend_from_slice(b"\"5\",6,7\n9,9,9");
+        let mut ragged = long.clone();
+        ragged.extend_from_slice(b"1,2\n");
+        let mut empty_line = long.clone();
+        empty_line.extend_from_slice(b"\n4,5,6\n");
+        for text in [
+            plain,
+            long,
+            late_quote,
+            ragged,
+            empty_line,
+            b"a,b\r\n1,2\r\n".to_vec(),
+            b"a,b".to_vec(),
+        ] {
+            for wanted in [&[][..], &[0, 2], &[1, 1, 9]] {
+                // Errors compared without the file's name.
+                let unnamed = |e: String| e.split_once(": ").map(|(_, m)| m.to_string());
+                assert_eq!(
+                    rows_of(&text, wanted).map_err(unnamed),
+                    reference(&text).map_err(unnamed)
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_ragged_row_is_the_csv_crates_error() {
+        let e = rows_of(b"a,b\n1,2\n3\n", &[0]).unwrap_err();
+        assert!(e.contains("found record with 1 field"), "{e}");
+    }
+}
