@@ -95,7 +95,8 @@ fn cell_value(bytes: &[u8]) -> f64 {
 /// Streams the rows of the results file at `path` in order: `f(row)` per
 /// row. `wanted` names the columns the caller reads from (nearly) every
 /// row: those are parsed in parallel, ahead; any other column is parsed
-/// when asked for. Returns the header. Memory does not grow with the file.
+/// when asked for. Returns the header. Memory does not grow with the file
+/// (a mapped file's pages are the kernel's page cache, reclaimable).
 pub fn stream(
     path: &Path,
     wanted: &[usize],
@@ -188,6 +189,7 @@ struct PlainText<'a> {
 }
 
 /// One piece's rows split into fields.
+#[derive(Default)]
 struct Piece {
     /// Each row's line, as a range of the body.
     lines: Vec<Range<usize>>,
@@ -197,6 +199,15 @@ struct Piece {
     eager: Vec<f64>,
     /// Whether the piece ended early at a line that is not plain.
     stopped: bool,
+}
+
+impl Piece {
+    fn clear(&mut self) {
+        self.lines.clear();
+        self.fields.clear();
+        self.eager.clear();
+        self.stopped = false;
+    }
 }
 
 impl<'a> PlainText<'a> {
@@ -234,15 +245,21 @@ impl<'a> PlainText<'a> {
     fn stream(&self, f: &mut impl FnMut(&Row<'_>)) -> Result<(), usize> {
         let mut given = 0usize;
         let mut start = 0;
+        // Reused from window to window: no fresh pages per window.
+        let mut pieces: Vec<Piece> = (0..WINDOW_PIECES).map(|_| Piece::default()).collect();
+        let mut cuts = Vec::with_capacity(WINDOW_PIECES);
         while start < self.body.len() {
-            let mut cuts = Vec::with_capacity(WINDOW_PIECES);
+            cuts.clear();
             while cuts.len() < WINDOW_PIECES && start < self.body.len() {
                 let end = piece_end(self.body, start);
                 cuts.push(start..end);
                 start = end;
             }
-            let pieces: Vec<Piece> = cuts.into_par_iter().map(|r| self.split(r)).collect();
-            for piece in &pieces {
+            let used = &mut pieces[..cuts.len()];
+            used.par_iter_mut()
+                .zip(cuts.par_iter())
+                .for_each(|(piece, range)| self.split(range.clone(), piece));
+            for piece in used.iter() {
                 given += self.give(piece, f);
                 if piece.stopped {
                     return Err(given);
@@ -252,43 +269,64 @@ impl<'a> PlainText<'a> {
         Ok(())
     }
 
-    /// Splits the lines of `range` of the body into fields and parses the
-    /// wanted columns, up to the first line that is not plain.
-    fn split(&self, range: Range<usize>) -> Piece {
-        let columns = self.header.len();
-        let mut piece = Piece {
-            lines: Vec::new(),
-            fields: Vec::new(),
-            eager: Vec::new(),
-            stopped: false,
-        };
-        let mut at = range.start;
-        while at < range.end {
-            let end =
-                memchr::memchr(b'\n', &self.body[at..range.end]).map_or(range.end, |i| at + i);
-            let line = &self.body[at..end];
-            let mark = piece.fields.len();
-            piece.fields.push(0);
-            piece
-                .fields
-                .extend(memchr::memchr_iter(b',', line).map(|i| i + 1));
-            piece.fields.push(line.len() + 1);
-            if line.is_empty() || piece.fields.len() - mark != columns + 1 || has_quote_or_cr(line)
-            {
-                piece.fields.truncate(mark);
-                piece.stopped = true;
-                break;
-            }
-            let fields = &piece.fields[mark..];
-            piece.eager.extend(
-                self.wanted
-                    .iter()
-                    .map(|&c| cell_value(field(line, fields, c))),
-            );
-            piece.lines.push(at..end);
-            at = end + 1;
+    /// Splits the lines of `range` of the body into `piece` (emptied first)
+    /// and parses the wanted columns, up to the first line that is not
+    /// plain. One pass over the text finds every separator and line end.
+    fn split(&self, range: Range<usize>, piece: &mut Piece) {
+        piece.clear();
+        let mut text = &self.body[range.clone()];
+        // A quote or carriage return: only the lines before its line.
+        if let Some(p) = memchr::memchr2(b'"', b'\r', text) {
+            text = &text[..memchr::memrchr(b'\n', &text[..p]).map_or(0, |i| i + 1)];
+            piece.stopped = true;
         }
-        piece
+        let mut line_start = 0;
+        let mut mark = 0;
+        piece.fields.push(0);
+        for i in memchr::memchr2_iter(b',', b'\n', text) {
+            if text[i] == b',' {
+                piece.fields.push(i + 1 - line_start);
+                continue;
+            }
+            if !self.end_line(piece, mark, range.start + line_start..range.start + i) {
+                return;
+            }
+            line_start = i + 1;
+            mark = piece.fields.len();
+            piece.fields.push(0);
+        }
+        if line_start < text.len() {
+            // The last line of the text, without a line end.
+            self.end_line(
+                piece,
+                mark,
+                range.start + line_start..range.start + text.len(),
+            );
+        } else {
+            piece.fields.truncate(mark);
+        }
+    }
+
+    /// Completes the row of `line` (a range of the body) whose field
+    /// starts are `piece.fields[mark..]`: checks that it is plain and
+    /// parses its wanted columns. Returns false (and marks the piece
+    /// stopped, the row left out) if it is not plain.
+    fn end_line(&self, piece: &mut Piece, mark: usize, line: Range<usize>) -> bool {
+        let text = &self.body[line.clone()];
+        piece.fields.push(text.len() + 1);
+        if text.is_empty() || piece.fields.len() - mark != self.header.len() + 1 {
+            piece.fields.truncate(mark);
+            piece.stopped = true;
+            return false;
+        }
+        let fields = &piece.fields[mark..];
+        piece.eager.extend(
+            self.wanted
+                .iter()
+                .map(|&c| cell_value(field(text, fields, c))),
+        );
+        piece.lines.push(line);
+        true
     }
 
     /// Gives the rows of `piece` to `f`; returns how many.
