@@ -11,7 +11,7 @@ use crate::covariance::lyapunov::{LyapunovMethod, LyapunovPath, LyapunovSolver};
 use crate::design::{Design, RoadLevel, RoadSpec, Setters};
 use crate::engine::sweep;
 use crate::model::quarter::QuarterCar;
-use crate::output::{format_rows, points_header};
+use crate::output::{format_rows, points_header, GridTexts};
 use crate::points_file::PointsFormat;
 use crate::response::{EvalOptions, Evaluation, Evaluator};
 use crate::road::FilterFit;
@@ -154,6 +154,7 @@ pub fn grid_study(case: &Case, points: usize) -> Study {
 pub fn sweep_rate(study: &Study, rows: Option<PointsFormat>) -> f64 {
     let start = Instant::now();
     let mut bytes = 0usize;
+    let grid = GridTexts::new(study);
     let mut parquet =
         (rows == Some(PointsFormat::Parquet)).then(|| GroupEncoder::new(&points_header(study)));
     let summary = sweep(
@@ -163,7 +164,7 @@ pub fn sweep_rate(study: &Study, rows: Option<PointsFormat>) -> f64 {
         |chunk| {
             match rows {
                 None => {}
-                Some(PointsFormat::Csv) => bytes += format_rows(study, chunk).len(),
+                Some(PointsFormat::Csv) => bytes += format_rows(study, &grid, chunk).len(),
                 Some(PointsFormat::Parquet) => {
                     let encoder = parquet.as_mut().expect("made for Parquet rows");
                     for group in encoder.push(block_of(study, chunk)).map_err(|_| ())? {

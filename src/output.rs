@@ -2,7 +2,8 @@
 //!
 //! Rows are formatted in parallel into byte buffers (floats as the shortest
 //! text that parses back to the same f64, via `zmij`; non-finite and absent
-//! values empty) and appended to `points.csv.partial`; the file is renamed to
+//! values empty; a grid value's text made once per run, [`GridTexts`]) and
+//! appended to `points.csv.partial`; the file is renamed to
 //! `points.csv` only when complete, so a result file is never seen
 //! half-written.
 
@@ -45,10 +46,67 @@ pub fn push_f64(out: &mut Vec<u8>, v: f64) {
     }
 }
 
+/// The CSV text of every value of a study's grid axes, made once per run,
+/// so that a row copies its grid cells instead of formatting them again
+/// (an axis of more than [`MAX_CACHED_VALUES`] values is formatted per row).
+pub struct GridTexts {
+    axes: Vec<Option<ValueTexts>>,
+}
+
+/// Most values of one axis whose text [`GridTexts`] keeps.
+pub const MAX_CACHED_VALUES: usize = 1 << 16;
+
+/// The texts of one axis's values, end to end: value `j` is
+/// `text[ends[j - 1]..ends[j]]` (from 0 for the first).
+struct ValueTexts {
+    text: Vec<u8>,
+    ends: Vec<usize>,
+}
+
+impl ValueTexts {
+    fn get(&self, j: usize) -> &[u8] {
+        let start = if j == 0 { 0 } else { self.ends[j - 1] };
+        &self.text[start..self.ends[j]]
+    }
+}
+
+impl GridTexts {
+    /// The texts of `study`'s grid values.
+    pub fn new(study: &Study) -> GridTexts {
+        let points = study.points();
+        let axes = (0..points.axis_count())
+            .map(|k| {
+                let values = points.axis_values(k);
+                (values.len() <= MAX_CACHED_VALUES).then(|| {
+                    let mut texts = ValueTexts {
+                        text: Vec::new(),
+                        ends: Vec::with_capacity(values.len()),
+                    };
+                    for &v in values {
+                        push_f64(&mut texts.text, v);
+                        texts.ends.push(texts.text.len());
+                    }
+                    texts
+                })
+            })
+            .collect();
+        GridTexts { axes }
+    }
+}
+
 /// Appends one CSV row for `r`. Grid keys and numbers never need quoting.
-fn push_row(out: &mut Vec<u8>, points: &GridPoints, outputs: usize, r: &PointResult) {
-    for k in 0..points.axis_count() {
-        push_f64(out, points.value(r.index, k));
+fn push_row(
+    out: &mut Vec<u8>,
+    points: &GridPoints,
+    grid: &GridTexts,
+    outputs: usize,
+    r: &PointResult,
+) {
+    for (k, texts) in grid.axes.iter().enumerate() {
+        match texts {
+            Some(t) => out.extend_from_slice(t.get(points.value_index(r.index, k))),
+            None => push_f64(out, points.value(r.index, k)),
+        }
         out.push(b',');
     }
     let e = &r.evaluation;
@@ -70,10 +128,11 @@ fn push_row(out: &mut Vec<u8>, points: &GridPoints, outputs: usize, r: &PointRes
 /// text of an f64 has at most 24 characters (`-2.2250738585072014e-308`).
 const MAX_FIELD_BYTES: usize = 25;
 
-/// Formats a chunk of results as CSV rows, in parallel, in order. Each part
-/// of 512 rows is formatted into one buffer sized for the longest possible
-/// rows, so a chunk costs one allocation per 512 rows plus four.
-pub fn format_rows(study: &Study, chunk: &[PointResult]) -> Vec<u8> {
+/// Formats a chunk of results of `study` as CSV rows, in parallel, in
+/// order; `grid` is [`GridTexts::new`] of the same study. Each part of 512
+/// rows is formatted into one buffer sized for the longest possible rows,
+/// so a chunk costs one allocation per 512 rows plus four.
+pub fn format_rows(study: &Study, grid: &GridTexts, chunk: &[PointResult]) -> Vec<u8> {
     let points = study.points();
     let outputs = study.columns().len();
     let row_bytes = (points.axis_count() + 1 + outputs) * MAX_FIELD_BYTES;
@@ -82,7 +141,7 @@ pub fn format_rows(study: &Study, chunk: &[PointResult]) -> Vec<u8> {
         .map(|part| {
             let mut buf = Vec::with_capacity(part.len() * row_bytes);
             for r in part {
-                push_row(&mut buf, &points, outputs, r);
+                push_row(&mut buf, &points, grid, outputs, r);
             }
             buf
         })
@@ -347,6 +406,43 @@ mod tests {
         let mode = |p: &std::path::Path| p.metadata().unwrap().permissions().mode() & 0o777;
         assert_eq!(mode(&atomic), mode(&plain));
         assert_eq!(std::fs::read(&atomic).unwrap(), b"x\n");
+    }
+
+    /// Rows formatted with the grid's texts made once carry, parsed back,
+    /// the grid values of their points: on axes short enough to keep and on
+    /// one too long to keep (formatted per row).
+    #[test]
+    fn rows_carry_their_grid_values() {
+        use crate::engine::PointResult;
+        use crate::response::Evaluation;
+        let case = &crate::bench::cases()[0];
+        let study = crate::bench::grid_study(case, 10 * 70_000 * 70_000);
+        let points = study.points();
+        assert!(points.axis_values(0).len() > super::MAX_CACHED_VALUES);
+        assert!(points.axis_values(2).len() <= super::MAX_CACHED_VALUES);
+        let chunk: Vec<PointResult> = (0..3000u64)
+            .map(|i| PointResult {
+                index: (i.wrapping_mul(0x9e37_79b9_7f4a_7c15) % study.point_count() as u64)
+                    as usize,
+                evaluation: Evaluation::Unstable,
+            })
+            .collect();
+        let grid = super::GridTexts::new(&study);
+        let text = super::format_rows(&study, &grid, &chunk);
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .from_reader(&text[..]);
+        let mut rows = 0;
+        for (r, record) in chunk.iter().zip(reader.records()) {
+            let record = record.unwrap();
+            for k in 0..points.axis_count() {
+                let parsed: f64 = record[k].parse().unwrap();
+                assert_eq!(parsed.to_bits(), points.value(r.index, k).to_bits());
+            }
+            assert_eq!(&record[points.axis_count()], "false");
+            rows += 1;
+        }
+        assert_eq!(rows, chunk.len());
     }
 
     fn text(v: f64) -> String {

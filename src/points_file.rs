@@ -7,7 +7,7 @@ use crate::columnar::{block_of, footer_path, ParquetWriter};
 use crate::engine::PointResult;
 use crate::output::ContentHash;
 use crate::output::{
-    format_rows, header_line, partial_path, points_header, write_atomic, AppendFile,
+    format_rows, header_line, partial_path, points_header, write_atomic, AppendFile, GridTexts,
 };
 use crate::study::Study;
 use serde::{Deserialize, Serialize};
@@ -107,7 +107,11 @@ pub struct PointsWriter {
 }
 
 enum Kind {
-    Csv { file: AppendFile, rows: usize },
+    Csv {
+        file: AppendFile,
+        rows: usize,
+        grid: GridTexts,
+    },
     Parquet(ParquetWriter),
 }
 
@@ -118,7 +122,11 @@ impl PointsWriter {
             PointsFormat::Csv => {
                 let mut file = AppendFile::create(partial)?;
                 file.append(&header_line(study))?;
-                Kind::Csv { file, rows: 0 }
+                Kind::Csv {
+                    file,
+                    rows: 0,
+                    grid: GridTexts::new(study),
+                }
             }
             PointsFormat::Parquet => {
                 Kind::Parquet(ParquetWriter::create(partial, &points_header(study))?)
@@ -142,6 +150,7 @@ impl PointsWriter {
             PointsFormat::Csv => Kind::Csv {
                 file: AppendFile::resume(partial, len, hash)?,
                 rows,
+                grid: GridTexts::new(study),
             },
             PointsFormat::Parquet => {
                 let footer_file = footer_path(partial);
@@ -163,8 +172,8 @@ impl PointsWriter {
     /// Appends the rows of `chunk`.
     pub fn append(&mut self, study: &Study, chunk: &[PointResult]) -> io::Result<()> {
         match &mut self.kind {
-            Kind::Csv { file, rows } => {
-                file.append(&format_rows(study, chunk))?;
+            Kind::Csv { file, rows, grid } => {
+                file.append(&format_rows(study, grid, chunk))?;
                 *rows += chunk.len();
                 Ok(())
             }
@@ -176,7 +185,7 @@ impl PointsWriter {
     /// file's length and hash, for `run.toml`.
     pub fn commit(&mut self) -> io::Result<(usize, u64, ContentHash)> {
         match &mut self.kind {
-            Kind::Csv { file, rows } => {
+            Kind::Csv { file, rows, .. } => {
                 file.sync()?;
                 Ok((*rows, file.len, file.hash))
             }

@@ -281,8 +281,9 @@ fn the_engine_allocates_per_sweep_and_the_csv_writer_per_512_rows() {
         );
         let with_csv = |study: &Study| {
             let mut bytes = 0;
+            let grid = regenopt::output::GridTexts::new(study);
             let n = sweep_allocations(&pool, study, chunk, |c| {
-                bytes += regenopt::output::format_rows(study, c).len()
+                bytes += regenopt::output::format_rows(study, &grid, c).len()
             });
             assert!(bytes > 0);
             n

@@ -55,8 +55,17 @@ impl<'a> GridPoints<'a> {
 
     /// Value of axis `k` at grid point `index`.
     pub fn value(&self, index: usize, k: usize) -> f64 {
-        let axis = &self.axes[k].values;
-        axis[(index / self.strides[k]) % axis.len()]
+        self.axes[k].values[self.value_index(index, k)]
+    }
+
+    /// Which of axis `k`'s values grid point `index` has.
+    pub fn value_index(&self, index: usize, k: usize) -> usize {
+        (index / self.strides[k]) % self.axes[k].values.len()
+    }
+
+    /// The values of axis `k`.
+    pub fn axis_values(&self, k: usize) -> &'a [f64] {
+        &self.axes[k].values
     }
 
     /// The design at grid point `index` (an axis the base design lacks is
