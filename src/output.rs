@@ -209,39 +209,33 @@ pub fn sync_parent(path: &Path) -> io::Result<()> {
     }
 }
 
-/// 64-bit FNV-1a of a byte stream: the content hash `run.toml` records of
-/// the committed data (detects truncation, edits and appended rows; not a
-/// defence against deliberate forgery).
+/// The content hash `run.toml` records of the committed data: the 64-bit
+/// XXH3 of the bytes (default seed and secret). It detects truncation,
+/// edits and appended rows; it is not a defence against deliberate forgery.
+/// XXH3 reads many bytes per instruction where run format 2's FNV-1a took
+/// a multiply per byte, on the writer's serial path.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ContentHash(pub u64);
 
 impl Default for ContentHash {
+    /// The hash of no bytes.
     fn default() -> Self {
-        ContentHash(0xcbf2_9ce4_8422_2325)
+        DataHasher::default().digest()
     }
 }
 
 impl ContentHash {
-    /// Continues the hash over `bytes`.
-    pub fn update(&mut self, bytes: &[u8]) {
-        let mut h = self.0;
-        for &b in bytes {
-            h = (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
-        }
-        self.0 = h;
-    }
-
     /// The hash as 16 hex digits.
     pub fn hex(&self) -> String {
         format!("{:016x}", self.0)
     }
 
-    /// Hash, byte length and line count of the first `len` bytes of `path`
-    /// (all of it if `len` is None).
-    pub fn of_file(path: &Path, len: Option<u64>) -> io::Result<(ContentHash, u64, u64)> {
+    /// The hash state after, byte length and line count of the first `len`
+    /// bytes of `path` (all of it if `len` is None).
+    pub fn of_file(path: &Path, len: Option<u64>) -> io::Result<(DataHasher, u64, u64)> {
         let file = open_no_follow(path, false)?;
         let mut reader = BufReader::with_capacity(1 << 20, file.take(len.unwrap_or(u64::MAX)));
-        let (mut hash, mut bytes, mut lines) = (ContentHash::default(), 0u64, 0u64);
+        let (mut hash, mut bytes, mut lines) = (DataHasher::default(), 0u64, 0u64);
         loop {
             let buf = reader.fill_buf()?;
             if buf.is_empty() {
@@ -249,11 +243,27 @@ impl ContentHash {
             }
             hash.update(buf);
             bytes += buf.len() as u64;
-            lines += buf.iter().filter(|&&b| b == b'\n').count() as u64;
+            lines += memchr::memchr_iter(b'\n', buf).count() as u64;
             let n = buf.len();
             reader.consume(n);
         }
         Ok((hash, bytes, lines))
+    }
+}
+
+/// A [`ContentHash`] being computed over a stream of bytes.
+#[derive(Clone, Default)]
+pub struct DataHasher(Box<xxhash_rust::xxh3::Xxh3Default>);
+
+impl DataHasher {
+    /// Continues the hash over `bytes`.
+    pub fn update(&mut self, bytes: &[u8]) {
+        self.0.update(bytes);
+    }
+
+    /// The hash of every byte so far.
+    pub fn digest(&self) -> ContentHash {
+        ContentHash(self.0.digest())
     }
 }
 
@@ -274,7 +284,7 @@ pub struct AppendFile {
     /// Bytes written so far (committed or not).
     pub len: u64,
     /// Hash of everything written so far.
-    pub hash: ContentHash,
+    pub hash: DataHasher,
 }
 
 impl AppendFile {
@@ -284,7 +294,7 @@ impl AppendFile {
         Ok(AppendFile {
             file: OpenOptions::new().write(true).create_new(true).open(path)?,
             len: 0,
-            hash: ContentHash::default(),
+            hash: DataHasher::default(),
         })
     }
 
@@ -303,7 +313,7 @@ impl AppendFile {
             ));
         }
         let (hash, _, _) = ContentHash::of_file(path, Some(len))?;
-        if hash != expected {
+        if hash.digest() != expected {
             return Err(io::Error::new(
                 io::ErrorKind::InvalidData,
                 format!(

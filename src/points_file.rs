@@ -187,7 +187,7 @@ impl PointsWriter {
         match &mut self.kind {
             Kind::Csv { file, rows, .. } => {
                 file.sync()?;
-                Ok((*rows, file.len, file.hash))
+                Ok((*rows, file.len, file.hash.digest()))
             }
             Kind::Parquet(w) => {
                 let footer = w.sync()?;

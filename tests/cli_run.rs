@@ -626,7 +626,7 @@ fn end_of_run_summary_counts_points_unstable_and_invalid() {
             Some("rows_done") => format!("rows_done = {committed}\n"),
             Some("bytes_done") => format!("bytes_done = {keep}\n"),
             Some("data_hash") => {
-                format!("data_hash = \"{:016x}\"\n", fnv1a(&csv.as_bytes()[..keep]))
+                format!("data_hash = \"{:016x}\"\n", xxh3(&csv.as_bytes()[..keep]))
             }
             Some("complete") => "complete = false\n".to_string(),
             _ => format!("{l}\n"),
@@ -645,10 +645,8 @@ fn end_of_run_summary_counts_points_unstable_and_invalid() {
     );
 }
 
-/// 64-bit FNV-1a (the content hash run.toml records), written from its
-/// definition.
-fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf29ce484222325, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x100000001b3)
-    })
+/// 64-bit XXH3 (the content hash run.toml records), by twox-hash: an
+/// implementation independent of the one regenopt uses (xxhash-rust).
+fn xxh3(bytes: &[u8]) -> u64 {
+    twox_hash::XxHash3_64::oneshot(bytes)
 }

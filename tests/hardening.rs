@@ -205,7 +205,7 @@ fn a_merge_interrupted_before_its_rename_can_be_redone() {
 fn manifests_of_another_format_are_refused_naming_the_version() {
     let s = shards();
     let m = std::fs::read_to_string(s.dirs[0].join("run.toml")).unwrap();
-    assert!(m.contains("format_version = 2"), "{m}");
+    assert!(m.contains("format_version = 3"), "{m}");
     let old: String = m
         .lines()
         .filter(|l| !l.starts_with("format_version") && !l.starts_with("data_hash"))
@@ -220,13 +220,13 @@ fn manifests_of_another_format_are_refused_naming_the_version() {
         "resume of format 1",
     );
     assert!(
-        line.contains("run format 1") && line.contains("reads run format 2"),
+        line.contains("run format 1") && line.contains("reads run format 3"),
         "{line}"
     );
     assert_snapshot_unchanged(&before, &s.dirs[0], "resume of format 1");
     std::fs::write(
         s.dirs[0].join("run.toml"),
-        m.replace("format_version = 2", "format_version = 7"),
+        m.replace("format_version = 3", "format_version = 7"),
     )
     .unwrap();
     assert_merge_refused(&s, &s.dirs, "format 7 shard", "run format 7");

@@ -148,7 +148,7 @@ impl ParquetWriter {
     /// the bytes written and their hash.
     pub fn committed(&self) -> (usize, u64, ContentHash) {
         let rows: i64 = self.groups.iter().map(|g| g.num_rows()).sum();
-        (rows as usize, self.file.len, self.file.hash)
+        (rows as usize, self.file.len, self.file.hash.digest())
     }
 
     /// Appends rows; every full group of [`GROUP_ROWS`] is written.

@@ -169,8 +169,9 @@ fn verify_shard(m: &Manifest, dir: &Path, header: &mut Option<Vec<u8>>) -> Resul
     }
     let name = m.format.file_name();
     let points = dir.join(name);
-    let (hash, bytes, lines) =
+    let (hasher, bytes, lines) =
         ContentHash::of_file(&points, None).map_err(|e| RunError::io(&points, e))?;
+    let hash = hasher.digest();
     if bytes != m.bytes_done {
         return Err(bad(format!(
             "{name} has {bytes} bytes, {} were committed",
@@ -327,7 +328,7 @@ fn copy_shards(
         copy_rows(&src, header, &mut sink).map_err(|e| RunError::io(&src, e))?;
     }
     data.sync().map_err(|e| RunError::io(partial, e))?;
-    Ok((data.len, data.hash))
+    Ok((data.len, data.hash.digest()))
 }
 
 struct DataSink<'a>(&'a mut AppendFile);

@@ -47,8 +47,10 @@ pub const CHUNK_POINTS: usize = 16_384;
 /// Version of the run-directory format (`run.toml` fields and the study
 /// fingerprint). Directories written in another format are refused by
 /// `--resume` and `merge` with a message naming both versions. Format 1
-/// (regenopt before the version was recorded) had no `format_version`.
-pub const RUN_FORMAT_VERSION: u32 = 2;
+/// (regenopt before the version was recorded) had no `format_version`;
+/// format 2 hashed the data with FNV-1a, format 3 with XXH3
+/// ([`crate::output::ContentHash`]).
+pub const RUN_FORMAT_VERSION: u32 = 3;
 
 /// Contents of `run.toml`.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]

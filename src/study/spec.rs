@@ -176,9 +176,10 @@ impl Study {
                 let _ = write!(canonical, "{:016x},", v.to_bits());
             }
         }
-        let mut hash = crate::output::ContentHash::default();
-        hash.update(canonical.as_bytes());
-        format!("v{FINGERPRINT_VERSION}-{}", hash.hex())
+        format!(
+            "v{FINGERPRINT_VERSION}-{:016x}",
+            fnv1a(canonical.as_bytes())
+        )
     }
 
     /// Line index of the study source, for errors about its sections.
@@ -253,4 +254,12 @@ impl Study {
     pub fn points(&self) -> GridPoints<'_> {
         GridPoints::new(&self.axes, &self.base)
     }
+}
+
+/// 64-bit FNV-1a of `bytes`: the fingerprint's hash (short text; the
+/// fingerprints of earlier runs stay valid).
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
 }
