@@ -6,7 +6,7 @@ mod wheels;
 pub use wheels::{export_system, wheel_cases, wheel_point_rates, wheel_sweep_rates};
 
 use crate::actuator::Actuator;
-use crate::columnar::{block_of, GroupEncoder};
+use crate::columnar::GroupEncoder;
 use crate::covariance::lyapunov::{LyapunovMethod, LyapunovPath, LyapunovSolver};
 use crate::design::{Design, RoadLevel, RoadSpec, Setters};
 use crate::engine::sweep;
@@ -167,7 +167,7 @@ pub fn sweep_rate(study: &Study, rows: Option<PointsFormat>) -> f64 {
                 Some(PointsFormat::Csv) => bytes += format_rows(study, &grid, chunk).len(),
                 Some(PointsFormat::Parquet) => {
                     let encoder = parquet.as_mut().expect("made for Parquet rows");
-                    for group in encoder.push(block_of(study, chunk)).map_err(|_| ())? {
+                    for group in encoder.push_rows(study, chunk).map_err(|_| ())? {
                         bytes += group.data().len();
                     }
                 }

@@ -3,7 +3,7 @@
 //! as `<name>.partial`, committed, resumed and renamed by the same protocol
 //! ([`crate::run`]); this module is what differs between them.
 
-use crate::columnar::{block_of, footer_path, ParquetWriter};
+use crate::columnar::{footer_path, ParquetWriter};
 use crate::engine::PointResult;
 use crate::output::ContentHash;
 use crate::output::{
@@ -177,7 +177,7 @@ impl PointsWriter {
                 *rows += chunk.len();
                 Ok(())
             }
-            Kind::Parquet(w) => w.push(block_of(study, chunk)),
+            Kind::Parquet(w) => w.push_rows(study, chunk),
         }
     }
 

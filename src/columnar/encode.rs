@@ -104,6 +104,17 @@ impl Columns {
         Columns { data }
     }
 
+    /// Makes room for `rows` more rows in every column.
+    pub fn reserve(&mut self, rows: usize) {
+        for c in &mut self.data {
+            match c {
+                Column::Number(v) => v.reserve(rows),
+                Column::Flag(v) => v.reserve(rows),
+                Column::Text(v) => v.reserve(rows),
+            }
+        }
+    }
+
     /// Appends the rows of `other` (the same columns); into an empty block
     /// they are moved, not copied.
     pub fn extend(&mut self, other: Columns) {
@@ -211,14 +222,23 @@ pub fn encode_group(
     let buffer = Vec::with_capacity(capacity);
     let mut file = SerializedFileWriter::new(buffer, schema.clone(), props.clone())?;
     let mut group = file.next_row_group()?;
+    let mut all_present: Option<Vec<i16>> = None;
     let mut k = 0;
     while let Some(mut column) = group.next_column()? {
         let data = block.data.get(k).ok_or_else(|| mismatch(k))?;
         match (data, column.untyped()) {
             (Column::Number(v), ColumnWriter::DoubleColumnWriter(w)) => {
-                let present: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-                let levels: Vec<i16> = v.iter().map(|x| x.is_finite() as i16).collect();
-                w.write_batch(&present, Some(&levels), None)?;
+                // A fold, not `all`: no early exit, so it vectorises.
+                if v.iter().fold(true, |all, x| all & x.is_finite()) {
+                    // Every value present (the usual column): written where
+                    // it lies, with the group's shared all-present levels.
+                    let ones = all_present.get_or_insert_with(|| vec![1; v.len()]);
+                    w.write_batch(v, Some(ones), None)?;
+                } else {
+                    let present: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+                    let levels: Vec<i16> = v.iter().map(|x| x.is_finite() as i16).collect();
+                    w.write_batch(&present, Some(&levels), None)?;
+                }
             }
             (Column::Flag(v), ColumnWriter::BoolColumnWriter(w)) => {
                 w.write_batch(v, None, None)?;

@@ -14,7 +14,7 @@ pub mod writer;
 
 pub use decode::{is_parquet, ParquetTable};
 pub use encode::{Column, Columns};
-pub use writer::{block_of, footer_path, GroupEncoder, ParquetWriter, GROUP_ROWS};
+pub use writer::{append_rows, footer_path, GroupEncoder, ParquetWriter, GROUP_ROWS};
 
 #[cfg(test)]
 mod tests {

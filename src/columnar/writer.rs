@@ -65,6 +65,26 @@ impl GroupEncoder {
     /// Gathers `block`; returns every group that is now full, encoded.
     pub fn push(&mut self, block: Columns) -> io::Result<Vec<EncodedGroup>> {
         self.pending.extend(block);
+        self.full_groups()
+    }
+
+    /// Gathers the rows of `chunk` of `study`'s sweep (appended where they
+    /// gather, [`append_rows`]); returns every group now full, encoded.
+    pub fn push_rows(
+        &mut self,
+        study: &Study,
+        chunk: &[PointResult],
+    ) -> io::Result<Vec<EncodedGroup>> {
+        if self.pending.rows() == 0 {
+            // Room for a whole group: a group's rows are not moved again.
+            self.pending.reserve(GROUP_ROWS.max(chunk.len()));
+        }
+        append_rows(&mut self.pending, study, chunk);
+        self.full_groups()
+    }
+
+    /// Every full group of the rows gathered, encoded.
+    fn full_groups(&mut self) -> io::Result<Vec<EncodedGroup>> {
         let mut full = Vec::new();
         while self.pending.rows() >= GROUP_ROWS {
             let group = self.pending.split_front(GROUP_ROWS);
@@ -159,6 +179,15 @@ impl ParquetWriter {
         Ok(())
     }
 
+    /// Appends the rows of `chunk` of `study`'s sweep, as
+    /// [`ParquetWriter::push`] their [`append_rows`].
+    pub fn push_rows(&mut self, study: &Study, chunk: &[PointResult]) -> io::Result<()> {
+        for group in self.encoder.push_rows(study, chunk)? {
+            self.place(group)?;
+        }
+        Ok(())
+    }
+
     /// Appends an encoded group at the file's end.
     fn place(&mut self, encoded: EncodedGroup) -> io::Result<()> {
         let meta = placed(&encoded.meta, self.file.len, self.groups.len())
@@ -188,39 +217,46 @@ impl ParquetWriter {
     }
 }
 
-/// The rows of `chunk` as columns of `points.parquet`: the grid values,
-/// `stable`, `status` and the outputs (NaN, written as null, where the
-/// point has none), as [`crate::output::format_rows`] writes them.
-pub fn block_of(study: &Study, chunk: &[PointResult]) -> Columns {
+/// Appends the rows of `chunk` to `block` (the columns of `points.parquet`
+/// for `study`): the grid values, `stable`, `status` and the outputs (NaN,
+/// written as null, where the point has none), as
+/// [`crate::output::format_rows`] writes them. The outputs are gathered in
+/// one pass over the rows (a pass per column read every result again).
+pub fn append_rows(block: &mut Columns, study: &Study, chunk: &[PointResult]) {
     let points = study.points();
-    let axes = points.axis_count();
-    let outputs = study.columns().len();
-    let mut data: Vec<Column> = Vec::with_capacity(axes + 2 + outputs);
-    for k in 0..axes {
-        data.push(Column::Number(
-            chunk.iter().map(|r| points.value(r.index, k)).collect(),
-        ));
+    let (axes, rest) = block.data.split_at_mut(points.axis_count());
+    for (k, axis) in axes.iter_mut().enumerate() {
+        numbers(axis).extend(chunk.iter().map(|r| points.value(r.index, k)));
     }
-    data.push(Column::Flag(
-        chunk.iter().map(|r| r.evaluation.is_stable()).collect(),
-    ));
-    data.push(Column::Text(
+    let [Column::Flag(stable), Column::Text(status), outputs @ ..] = rest else {
+        unreachable!("a points header: the axes, stable, status, the outputs")
+    };
+    stable.extend(chunk.iter().map(|r| r.evaluation.is_stable()));
+    // Static text: no allocation per row.
+    status.extend(
         chunk
             .iter()
-            // Static text: no allocation per row.
-            .map(|r| ByteArray::from(bytes::Bytes::from_static(r.evaluation.status().as_bytes())))
-            .collect(),
-    ));
-    for j in 0..outputs {
-        data.push(Column::Number(
-            chunk
-                .iter()
-                .map(|r| match &r.evaluation {
-                    Evaluation::Stable(o) => o.values()[j],
-                    _ => f64::NAN,
-                })
-                .collect(),
-        ));
+            .map(|r| ByteArray::from(bytes::Bytes::from_static(r.evaluation.status().as_bytes()))),
+    );
+    let mut outputs: Vec<&mut Vec<f64>> = outputs.iter_mut().map(numbers).collect();
+    for v in outputs.iter_mut() {
+        v.reserve(chunk.len());
     }
-    Columns { data }
+    for r in chunk {
+        match &r.evaluation {
+            Evaluation::Stable(o) => {
+                for (v, &x) in outputs.iter_mut().zip(o.values()) {
+                    v.push(x);
+                }
+            }
+            _ => outputs.iter_mut().for_each(|v| v.push(f64::NAN)),
+        }
+    }
+}
+
+fn numbers(column: &mut Column) -> &mut Vec<f64> {
+    match column {
+        Column::Number(v) => v,
+        _ => unreachable!("grid and output columns are numbers"),
+    }
 }
