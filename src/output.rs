@@ -131,12 +131,14 @@ const MAX_FIELD_BYTES: usize = 25;
 /// Formats a chunk of results of `study` as CSV rows, in parallel, in
 /// order; `grid` is [`GridTexts::new`] of the same study. Each part of 512
 /// rows is formatted into one buffer sized for the longest possible rows,
-/// so a chunk costs one allocation per 512 rows plus four.
-pub fn format_rows(study: &Study, grid: &GridTexts, chunk: &[PointResult]) -> Vec<u8> {
+/// so a chunk costs one allocation per 512 rows plus one; the parts are
+/// handed on as they are (their concatenation is the chunk's text), not
+/// copied into one buffer.
+pub fn format_rows(study: &Study, grid: &GridTexts, chunk: &[PointResult]) -> CsvRows {
     let points = study.points();
     let outputs = study.columns().len();
     let row_bytes = (points.axis_count() + 1 + outputs) * MAX_FIELD_BYTES;
-    let parts: Vec<Vec<u8>> = chunk
+    let parts = chunk
         .par_chunks(512)
         .map(|part| {
             let mut buf = Vec::with_capacity(part.len() * row_bytes);
@@ -146,7 +148,29 @@ pub fn format_rows(study: &Study, grid: &GridTexts, chunk: &[PointResult]) -> Ve
             buf
         })
         .collect();
-    parts.concat()
+    CsvRows { parts }
+}
+
+/// CSV rows of a chunk ([`format_rows`]): pieces of text in order.
+pub struct CsvRows {
+    parts: Vec<Vec<u8>>,
+}
+
+impl CsvRows {
+    /// The pieces, in order.
+    pub fn parts(&self) -> &[Vec<u8>] {
+        &self.parts
+    }
+
+    /// Bytes in all.
+    pub fn len(&self) -> usize {
+        self.parts.iter().map(Vec::len).sum()
+    }
+
+    /// Whether there are no rows.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
 }
 
 /// `<path>.partial`.
@@ -438,7 +462,7 @@ mod tests {
             })
             .collect();
         let grid = super::GridTexts::new(&study);
-        let text = super::format_rows(&study, &grid, &chunk);
+        let text = super::format_rows(&study, &grid, &chunk).parts().concat();
         let mut reader = csv::ReaderBuilder::new()
             .has_headers(false)
             .from_reader(&text[..]);

@@ -173,7 +173,9 @@ impl PointsWriter {
     pub fn append(&mut self, study: &Study, chunk: &[PointResult]) -> io::Result<()> {
         match &mut self.kind {
             Kind::Csv { file, rows, grid } => {
-                file.append(&format_rows(study, grid, chunk))?;
+                for part in format_rows(study, grid, chunk).parts() {
+                    file.append(part)?;
+                }
                 *rows += chunk.len();
                 Ok(())
             }
