@@ -67,9 +67,17 @@ pub fn overview(run: &RunDir, title: &str) -> Result<Option<Figure>, String> {
     let na = layout.axes.len();
     let mut distinct: Vec<Vec<f64>> = vec![Vec::new(); na];
     let mut seen: Vec<std::collections::HashSet<u64>> = vec![Default::default(); na];
+    // Each axis's value in the row before: in grid order most rows repeat
+    // it, and a repeat is never a first appearance (no hashing for it).
+    // (Compared by bits, as the set is: 0.0 and -0.0 are two values.)
+    let mut before = vec![f64::NAN.to_bits(); na];
     stream(&input, &layout.axes, |row| {
         for (k, d) in distinct.iter_mut().enumerate() {
             let x = row.value(layout.axes[k]);
+            if x.to_bits() == before[k] {
+                continue;
+            }
+            before[k] = x.to_bits();
             if x.is_finite() && d.len() < MAX_TRACKED && seen[k].insert(x.to_bits()) {
                 d.push(x);
             }
