@@ -12,8 +12,7 @@
 
 use crate::figures::{axis_label, Axis, Figure, Panel, Series};
 use crate::pareto::{
-    front_of_reader, read_header, svg_path_for, FrontOptions, FrontResult, FrontSummary, Selection,
-    Sense,
+    front_of_reader, svg_path_for, FrontOptions, FrontResult, FrontSummary, Selection, Sense,
 };
 use std::fmt::Write as _;
 use std::path::Path;
@@ -30,7 +29,7 @@ pub fn grouped_fronts(
     selection: &Selection,
     by: &[String],
 ) -> Result<Vec<(String, FrontResult)>, String> {
-    let header = read_header(input)?;
+    let header = crate::table::read_header_of(input)?;
     let mut cols = Vec::new();
     for b in by {
         match header.iter().position(|h| h == b) {
@@ -101,7 +100,7 @@ pub fn grouped_pareto_command(
     by: &[String],
     out: &Path,
 ) -> Result<String, String> {
-    let header = read_header(input)?;
+    let header = crate::table::read_header_of(input)?;
     let selection = Selection::for_csv(&header, objectives, wheres)?;
     let svg = svg_path_for(out);
     if svg == out {

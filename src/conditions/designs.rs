@@ -89,12 +89,7 @@ pub fn write_designs(dir: &Path, c: &Conditions) -> Result<DesignsSummary, Strin
     let points = crate::points_file::points_file(dir);
     let name = points.display().to_string();
     let mut r = crate::table::csv_reader(&points)?;
-    let header: Vec<String> = r
-        .headers()
-        .map_err(|e| format!("{name}: {e}"))?
-        .iter()
-        .map(str::to_string)
-        .collect();
+    let header = crate::table::header_of(&mut r, &name)?;
     let layout = Layout::of(&header);
     let axis_names: Vec<&str> = layout.axes.iter().map(|&i| header[i].as_str()).collect();
     let expected: Vec<&str> = c.grid.iter().map(|a| a.key.as_str()).collect();

@@ -1,7 +1,7 @@
 //! Writing fronts: `regenopt pareto`, the front of a run directory and
 //! the selection that shards share.
 
-use super::front_csv::{read_header, FrontOptions, FrontResult};
+use super::front_csv::{FrontOptions, FrontResult};
 use super::objective::Sense;
 use super::parallel_csv::front_of_file;
 use super::refine::{apply_refinements, refine_front};
@@ -57,7 +57,7 @@ pub fn pareto_command(
     wheres: &[String],
     out: &Path,
 ) -> Result<FrontSummary, String> {
-    let header = read_header(input)?;
+    let header = crate::table::read_header_of(input)?;
     let selection = Selection::for_csv(&header, objectives, wheres)?;
     if svg_path_for(out) == out {
         return Err(format!(

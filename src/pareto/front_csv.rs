@@ -5,7 +5,6 @@ use super::objective::Sense;
 use super::selection::Selection;
 
 use std::collections::HashMap;
-use std::path::Path;
 
 /// Row counts of a front computation.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -82,15 +81,6 @@ pub(super) fn parse_number(field: &[u8]) -> Option<f64> {
     text.trim().parse().ok()
 }
 
-/// Reads the header of a CSV file.
-pub fn read_header(path: &Path) -> Result<Vec<String>, String> {
-    let mut r = crate::table::csv_reader(path)?;
-    let h = r
-        .headers()
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    Ok(h.iter().map(str::to_string).collect())
-}
-
 /// The front of CSV text read from `reader` (`name` names it in errors),
 /// streamed record by record. [`front_of_bytes`](super::front_of_bytes)
 /// gives the same result for text in memory, parsed in parallel.
@@ -100,15 +90,8 @@ pub fn front_of_reader(
     selection: &Selection,
     options: &FrontOptions,
 ) -> Result<FrontResult, String> {
-    let mut r = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .from_reader(reader);
-    let header: Vec<String> = r
-        .headers()
-        .map_err(|e| format!("{name}: {e}"))?
-        .iter()
-        .map(str::to_string)
-        .collect();
+    let mut r = crate::table::reader_of(reader);
+    let header = crate::table::header_of(&mut r, name)?;
     let plan = RowPlan::new(&header, name, selection)?;
     let k = plan.objectives();
     let mut builder: FrontBuilder<FrontRow> = FrontBuilder::new(k, options.chunk_rows);

@@ -28,9 +28,26 @@ pub fn open_text(path: &Path) -> Result<Box<dyn std::io::Read + Send>, String> {
 
 /// A CSV reader (header expected) over [`open_text`].
 pub fn csv_reader(path: &Path) -> Result<csv::Reader<Box<dyn std::io::Read + Send>>, String> {
-    Ok(csv::ReaderBuilder::new()
+    Ok(reader_of(open_text(path)?))
+}
+
+/// A CSV reader of `text` whose first record is the header.
+pub fn reader_of<R: std::io::Read>(text: R) -> csv::Reader<R> {
+    csv::ReaderBuilder::new()
         .has_headers(true)
-        .from_reader(open_text(path)?))
+        .from_reader(text)
+}
+
+/// The header of `r` (`name` names the text in errors).
+pub fn header_of<R: std::io::Read>(
+    r: &mut csv::Reader<R>,
+    name: &str,
+) -> Result<Vec<String>, String> {
+    Ok(r.headers()
+        .map_err(|e| format!("{name}: {e}"))?
+        .iter()
+        .map(str::to_string)
+        .collect())
 }
 
 /// Roles of a results file's columns, from its header.
@@ -89,15 +106,8 @@ impl Table {
 
     /// Reads CSV text from `reader` (`name` names it in errors).
     pub fn from_reader(reader: impl std::io::Read, name: &str) -> Result<Table, String> {
-        let mut r = csv::ReaderBuilder::new()
-            .has_headers(true)
-            .from_reader(reader);
-        let header: Vec<String> = r
-            .headers()
-            .map_err(|e| format!("{name}: {e}"))?
-            .iter()
-            .map(str::to_string)
-            .collect();
+        let mut r = reader_of(reader);
+        let header = header_of(&mut r, name)?;
         let mut cells = Vec::new();
         let mut values = Vec::new();
         for rec in r.records() {
@@ -174,12 +184,7 @@ impl Table {
 
 /// The header of the CSV at `path`.
 pub fn read_header_of(path: &Path) -> Result<Vec<String>, String> {
-    let mut r = csv_reader(path)?;
-    Ok(r.headers()
-        .map_err(|e| format!("{}: {e}", path.display()))?
-        .iter()
-        .map(str::to_string)
-        .collect())
+    header_of(&mut csv_reader(path)?, &path.display().to_string())
 }
 
 /// A cell as a number: NaN if empty or not a number.

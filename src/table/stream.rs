@@ -118,10 +118,7 @@ pub fn stream(
         },
         None => 0,
     };
-    let reader = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .from_reader(bytes);
-    stream_records(reader, &name, given, &mut f)
+    stream_records(super::reader_of(bytes), &name, given, &mut f)
 }
 
 /// The rows of a `csv` reader, the first `skip` not given to `f`.
@@ -131,12 +128,7 @@ fn stream_records<R: std::io::Read>(
     skip: usize,
     f: &mut impl FnMut(&Row<'_>),
 ) -> Result<Vec<String>, String> {
-    let header: Vec<String> = r
-        .headers()
-        .map_err(|e| format!("{name}: {e}"))?
-        .iter()
-        .map(str::to_string)
-        .collect();
+    let header = super::header_of(&mut r, name)?;
     let mut record = csv::ByteRecord::new();
     let mut values = Vec::with_capacity(header.len());
     let mut row = 0usize;
@@ -372,14 +364,11 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("t.csv");
         std::fs::write(&path, text).unwrap();
+        // Every row is as wide as the header line (else an error ends it).
+        let line = text.split(|&b| b == b'\n').next().unwrap();
+        let n = line.split(|&b| b == b',').count();
         let mut rows = Vec::new();
         let header = stream(&path, wanted, |row| {
-            let n = text
-                .split(|&b| b == b'\n')
-                .next()
-                .unwrap()
-                .split(|&b| b == b',')
-                .count();
             rows.push((
                 (0..n).map(|c| row.value(c).to_bits()).collect(),
                 (0..n).map(|c| row.text(c).into_owned()).collect(),
@@ -388,22 +377,28 @@ mod tests {
         Ok((header, rows))
     }
 
-    /// The same rows read by the `csv` crate alone.
+    /// The same rows read by the `csv` crate alone, each cell's number by
+    /// [`parse_cell`] of its text (none of this module's code).
     fn reference(text: &[u8]) -> Result<Read, String> {
-        let mut rows = Vec::new();
-        let r = csv::ReaderBuilder::new()
+        let mut r = csv::ReaderBuilder::new()
             .has_headers(true)
             .from_reader(text);
-        let header = stream_records(r, "t", 0, &mut |row: &Row<'_>| {
-            let Source::Record { record, .. } = &row.0 else {
-                unreachable!()
-            };
-            let n = record.len();
+        let err = |e: csv::Error| format!("t: {e}");
+        let header = r
+            .headers()
+            .map_err(err)?
+            .iter()
+            .map(str::to_string)
+            .collect();
+        let mut rows = Vec::new();
+        for record in r.byte_records() {
+            let record = record.map_err(err)?;
+            let number = |c: &[u8]| std::str::from_utf8(c).map_or(f64::NAN, parse_cell);
             rows.push((
-                (0..n).map(|c| row.value(c).to_bits()).collect(),
-                (0..n).map(|c| row.text(c).into_owned()).collect(),
+                record.iter().map(|c| number(c).to_bits()).collect(),
+                record.iter().map(<[u8]>::to_vec).collect(),
             ));
-        })?;
+        }
         Ok((header, rows))
     }
 
