@@ -253,9 +253,25 @@ impl ContentHash {
     pub fn hex(&self) -> String {
         format!("{:016x}", self.0)
     }
+}
 
-    /// The hash state after, byte length and line count of the first `len`
-    /// bytes of `path` (all of it if `len` is None).
+/// A [`ContentHash`] being computed over a stream of bytes.
+#[derive(Clone, Default)]
+pub struct DataHasher(Box<xxhash_rust::xxh3::Xxh3Default>);
+
+impl DataHasher {
+    /// Continues the hash over `bytes`.
+    pub fn update(&mut self, bytes: &[u8]) {
+        self.0.update(bytes);
+    }
+
+    /// The hash of every byte so far.
+    pub fn digest(&self) -> ContentHash {
+        ContentHash(self.0.digest())
+    }
+
+    /// The hasher after the first `len` bytes of `path` (all of it if
+    /// `len` is None), with their byte length and line count.
     pub fn of_file(path: &Path, len: Option<u64>) -> io::Result<(DataHasher, u64, u64)> {
         let file = open_no_follow(path, false)?;
         let mut reader = BufReader::with_capacity(1 << 20, file.take(len.unwrap_or(u64::MAX)));
@@ -272,22 +288,6 @@ impl ContentHash {
             reader.consume(n);
         }
         Ok((hash, bytes, lines))
-    }
-}
-
-/// A [`ContentHash`] being computed over a stream of bytes.
-#[derive(Clone, Default)]
-pub struct DataHasher(Box<xxhash_rust::xxh3::Xxh3Default>);
-
-impl DataHasher {
-    /// Continues the hash over `bytes`.
-    pub fn update(&mut self, bytes: &[u8]) {
-        self.0.update(bytes);
-    }
-
-    /// The hash of every byte so far.
-    pub fn digest(&self) -> ContentHash {
-        ContentHash(self.0.digest())
     }
 }
 
@@ -336,7 +336,7 @@ impl AppendFile {
                 ),
             ));
         }
-        let (hash, _, _) = ContentHash::of_file(path, Some(len))?;
+        let (hash, _, _) = DataHasher::of_file(path, Some(len))?;
         if hash.digest() != expected {
             return Err(io::Error::new(
                 io::ErrorKind::InvalidData,

@@ -7,6 +7,7 @@ use crate::engine::shard_range;
 use crate::lock::DirLock;
 use crate::output::{
     copy_rows, partial_path, remove_stale_temporaries, sync_parent, AppendFile, ContentHash,
+    DataHasher,
 };
 use crate::pareto::{run_front, shard_selection, FrontSummary};
 use crate::points_file::PointsFormat;
@@ -170,7 +171,7 @@ fn verify_shard(m: &Manifest, dir: &Path, header: &mut Option<Vec<u8>>) -> Resul
     let name = m.format.file_name();
     let points = dir.join(name);
     let (hasher, bytes, lines) =
-        ContentHash::of_file(&points, None).map_err(|e| RunError::io(&points, e))?;
+        DataHasher::of_file(&points, None).map_err(|e| RunError::io(&points, e))?;
     let hash = hasher.digest();
     if bytes != m.bytes_done {
         return Err(bad(format!(
