@@ -151,6 +151,14 @@ fn tick_format(r: &std::ops::Range<f64>) -> impl Fn(f64) -> String {
 /// every difference of two axis values is finite).
 const AXIS_LIMIT: f64 = f64::MAX / 4.0;
 
+/// Where a panel reads a plotted column of a front row.
+enum Plotted {
+    /// Objective `j`: the row's parsed value.
+    Objective(usize),
+    /// Any other column: parsed from the row's text.
+    Column(String),
+}
+
 fn panels(result: &FrontResult, selection: &Selection) -> Vec<Panel> {
     let objs: Vec<&str> = selection
         .objectives
@@ -183,30 +191,26 @@ fn panels(result: &FrontResult, selection: &Selection) -> Vec<Panel> {
         pairs.push((usize::MAX, y, None));
     }
     let stride = result.rows.len().div_ceil(MAX_FRONT_POINTS).max(1);
-    let value = |row: &FrontRow, c: &str| result.value(row, c).unwrap_or(f64::NAN);
+    let source = |c: &str| match objs.iter().position(|o| *o == c) {
+        Some(j) => Plotted::Objective(j),
+        None => Plotted::Column(c.to_string()),
+    };
+    let read = |r: &FrontRow, from: &Plotted| match from {
+        Plotted::Objective(j) => r.objectives[*j],
+        Plotted::Column(c) => result.value(r, c).unwrap_or(f64::NAN),
+    };
     pairs
         .into_iter()
         .map(|(yj, y, colour)| {
-            // An objective colours the points from the row's parsed values,
-            // any other column from its text.
-            let colour_objective = colour
-                .as_deref()
-                .and_then(|c| objs.iter().position(|o| *o == c));
+            let y_from = source(&y);
+            let colour_from = colour.as_deref().map(source);
             let front = result
                 .rows
                 .iter()
                 .step_by(stride)
                 .map(|r| {
-                    let yv = if yj == usize::MAX {
-                        value(r, &y)
-                    } else {
-                        r.objectives[yj]
-                    };
-                    let c = match colour_objective {
-                        Some(j) => r.objectives[j],
-                        None => colour.as_deref().map_or(f64::NAN, |c| value(r, c)),
-                    };
-                    (r.objectives[0], yv, c, r.refined)
+                    let c = colour_from.as_ref().map_or(f64::NAN, |from| read(r, from));
+                    (r.objectives[0], read(r, &y_from), c, r.refined)
                 })
                 .collect();
             let background = match (&result.background, yj) {
