@@ -338,9 +338,16 @@ fn a_damaged_footer_file_stops_the_resume_with_its_name() {
 /// A Parquet file written by another tool (pyarrow: integer and float32
 /// columns, nulls, a nullable `stable`, text that needs quoting) gives the
 /// front that the same table as CSV gives: the same rows, every cell the
-/// same number (or the same text).
+/// same number (or the same text). Dictionary pages are decoded; plain
+/// pages (v1 uncompressed, v2 Snappy) without nulls are read in place.
 #[test]
 fn a_foreign_parquet_file_has_the_front_of_its_csv() {
+    for layout in ["dictionary", "plain-v1", "plain-v2"] {
+        foreign_front_is_the_csv_front(layout);
+    }
+}
+
+fn foreign_front_is_the_csv_front(layout: &str) {
     let tmp = tempfile::tempdir().unwrap();
     let (parquet, csv) = (tmp.path().join("t.parquet"), tmp.path().join("t.csv"));
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/python/foreign_parquet.py");
@@ -348,6 +355,7 @@ fn a_foreign_parquet_file_has_the_front_of_its_csv() {
         .arg(script)
         .arg(&parquet)
         .arg(&csv)
+        .arg(layout)
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -382,8 +390,8 @@ fn a_foreign_parquet_file_has_the_front_of_its_csv() {
     for (a, b) in from_parquet.iter().zip(&from_csv) {
         for (x, y) in a.iter().zip(b) {
             match (x.parse::<f64>(), y.parse::<f64>()) {
-                (Ok(u), Ok(v)) => assert_eq!(u.to_bits(), v.to_bits(), "{a:?} vs {b:?}"),
-                _ => assert_eq!(x, y, "{a:?} vs {b:?}"),
+                (Ok(u), Ok(v)) => assert_eq!(u.to_bits(), v.to_bits(), "{layout}: {a:?} vs {b:?}"),
+                _ => assert_eq!(x, y, "{layout}: {a:?} vs {b:?}"),
             }
         }
     }

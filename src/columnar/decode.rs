@@ -10,6 +10,7 @@
 //! `points.csv`.
 
 use super::encode::{Column, Columns};
+use super::plain::PlainChunk;
 use crate::mapped::MappedFile;
 use crate::output::push_f64;
 use parquet::column::reader::{ColumnReader, ColumnReaderImpl};
@@ -91,14 +92,6 @@ impl ParquetTable {
         self.block(i, Rows::All(self.group_rows(i) as usize))
     }
 
-    /// The rows `rows` (ascending, within the group) of row group `i`,
-    /// every column, as a block of `rows.len()` rows: the other rows are
-    /// never kept, and stretches of the chunk without a listed row are
-    /// skipped undecoded.
-    pub fn group_rows_listed(&self, i: usize, rows: &[usize]) -> Result<Columns, String> {
-        self.block(i, Rows::Listed(rows))
-    }
-
     /// Every column of row group `i`, the rows `rows` of each.
     fn block(&self, i: usize, rows: Rows<'_>) -> Result<Columns, String> {
         let all = vec![true; self.header.len()];
@@ -108,11 +101,45 @@ impl ParquetTable {
         })
     }
 
-    /// The columns `wanted` (a mask over the header) of row group `i`,
-    /// decoded; None for the others.
-    pub fn group_columns(&self, i: usize, wanted: &[bool]) -> Result<Vec<Option<Column>>, String> {
-        let rows = self.group_rows(i) as usize;
-        self.read_group(i, wanted, Rows::All(rows))
+    /// The cells of the columns `wanted` of row group `i`: in place where
+    /// the chunk allows it ([`PlainChunk`]), else the rows `rows` decoded
+    /// (all of them if `rows` is None); None for the columns not wanted.
+    pub fn group_cells(
+        &self,
+        i: usize,
+        wanted: &[bool],
+        rows: Option<&[usize]>,
+    ) -> Result<Vec<Option<ChunkCells>>, String> {
+        let group = self.reader.get_row_group(i).map_err(|e| self.error(i, e))?;
+        let selected = match rows {
+            Some(list) => Rows::Listed(list),
+            None => Rows::All(self.group_rows(i) as usize),
+        };
+        let cells = |k: usize| -> parquet::errors::Result<ChunkCells> {
+            Ok(match PlainChunk::of(group.as_ref(), k)? {
+                Some(chunk) => ChunkCells::InPlace(chunk),
+                None => ChunkCells::Decoded(read_column(group.as_ref(), k, selected)?),
+            })
+        };
+        (0..self.header.len())
+            .map(|k| {
+                wanted[k]
+                    .then(|| cells(k).map_err(|e| self.error(i, e)))
+                    .transpose()
+            })
+            .collect()
+    }
+
+    /// An error of row group `i`, naming the file (with a hint where a
+    /// codec is not built in).
+    fn error(&self, i: usize, e: parquet::errors::ParquetError) -> String {
+        let hint = match e {
+            parquet::errors::ParquetError::General(ref m) if m.contains("Disabled feature") => {
+                " (regenopt reads uncompressed and Snappy-compressed Parquet: write the file with one of those)"
+            }
+            _ => "",
+        };
+        format!("{}: row group {i}: {e}{hint}", self.name)
     }
 
     /// The columns `wanted` of row group `i`, the rows `rows` of each.
@@ -122,15 +149,7 @@ impl ParquetTable {
         wanted: &[bool],
         rows: Rows<'_>,
     ) -> Result<Vec<Option<Column>>, String> {
-        let err = |e: parquet::errors::ParquetError| {
-            let hint = match e {
-                parquet::errors::ParquetError::General(ref m) if m.contains("Disabled feature") => {
-                    " (regenopt reads uncompressed and Snappy-compressed Parquet: write the file with one of those)"
-                }
-                _ => "",
-            };
-            format!("{}: row group {i}: {e}{hint}", self.name)
-        };
+        let err = |e| self.error(i, e);
         let group = self.reader.get_row_group(i).map_err(err)?;
         (0..self.header.len())
             .map(|k| {
@@ -161,7 +180,7 @@ pub fn csv_rows(block: &Columns, out: &mut Vec<u8>) {
 /// The number a cell's CSV text parses to ([`crate::table::parse_cell`]):
 /// the value of a number (NaN for a null), NaN for a flag, the parsed
 /// text of a text cell (NaN if it is not a number).
-pub fn cell_number(column: &Column, row: usize) -> f64 {
+pub(super) fn cell_number(column: &Column, row: usize) -> f64 {
     match column {
         Column::Number(v) => v[row],
         Column::Flag(_) => f64::NAN,
@@ -173,7 +192,7 @@ pub fn cell_number(column: &Column, row: usize) -> f64 {
 
 /// The text of a cell as its CSV field has it, unquoted (numbers as
 /// [`push_f64`] renders them).
-pub fn cell_text(column: &Column, row: usize) -> std::borrow::Cow<'_, [u8]> {
+fn cell_text(column: &Column, row: usize) -> std::borrow::Cow<'_, [u8]> {
     use std::borrow::Cow;
     match column {
         Column::Number(v) => {
@@ -195,14 +214,78 @@ fn push_cell(out: &mut Vec<u8>, column: &Column, row: usize) {
     }
 }
 
-/// Row `row` of `block` as the record a CSV reader gives for its line in
-/// `points.csv` (fields unquoted).
-pub fn row_record(block: &Columns, row: usize) -> csv::ByteRecord {
-    let mut record = csv::ByteRecord::new();
+/// The cells of a column chunk: read in place, or decoded into a column
+/// (all the group's rows, or the rows a reader listed).
+pub enum ChunkCells {
+    InPlace(PlainChunk),
+    Decoded(Column),
+}
+
+impl ChunkCells {
+    /// The number a cell's CSV text parses to, as [`cell_number`] gives
+    /// it; `row` is the row in the group, `at` its place among the rows
+    /// decoded (the same when all were).
+    pub fn number(&self, row: usize, at: usize) -> f64 {
+        match self {
+            ChunkCells::InPlace(chunk) => chunk.number(row),
+            ChunkCells::Decoded(column) => cell_number(column, at),
+        }
+    }
+
+    /// Whether the cell's CSV text is `false` (`row`, `at` as for
+    /// [`ChunkCells::number`]).
+    pub fn is_false(&self, row: usize, at: usize) -> bool {
+        match self {
+            ChunkCells::InPlace(chunk) => match chunk.text(row) {
+                Some(text) => text == b"false",
+                None => chunk.flag(row) == Some(false),
+            },
+            ChunkCells::Decoded(Column::Flag(v)) => !v[at],
+            ChunkCells::Decoded(Column::Text(v)) => v[at].data() == b"false",
+            ChunkCells::Decoded(Column::Number(_)) => false,
+        }
+    }
+
+    /// The cell's text as its CSV field has it, unquoted, as [`cell_text`]
+    /// gives it (`row`, `at` as for [`ChunkCells::number`]).
+    pub fn text(&self, row: usize, at: usize) -> std::borrow::Cow<'_, [u8]> {
+        use std::borrow::Cow;
+        match self {
+            ChunkCells::InPlace(chunk) => match (chunk.text(row), chunk.flag(row)) {
+                (Some(text), _) => Cow::Borrowed(text),
+                (_, Some(flag)) => Cow::Borrowed(if flag { b"true" } else { b"false" }),
+                _ => {
+                    let mut out = Vec::with_capacity(24);
+                    push_f64(&mut out, chunk.number(row));
+                    Cow::Owned(out)
+                }
+            },
+            ChunkCells::Decoded(column) => cell_text(column, at),
+        }
+    }
+
+    /// Appends the cell's CSV text, unquoted.
+    fn push_text(&self, out: &mut Vec<u8>, row: usize, at: usize) {
+        match self {
+            ChunkCells::InPlace(chunk) => match (chunk.text(row), chunk.flag(row)) {
+                (Some(text), _) => out.extend_from_slice(text),
+                (_, Some(flag)) => out.extend_from_slice(if flag { b"true" } else { b"false" }),
+                _ => push_f64(out, chunk.number(row)),
+            },
+            ChunkCells::Decoded(column) => push_cell(out, column, at),
+        }
+    }
+}
+
+/// A row of a group's `cells` (every column) as the record a CSV reader
+/// gives for its line in `points.csv` (fields unquoted); `row`, `at` as
+/// for [`ChunkCells::number`].
+pub fn cells_record(cells: &[ChunkCells], row: usize, at: usize) -> csv::ByteRecord {
+    let mut record = csv::ByteRecord::with_capacity(24 * cells.len(), cells.len());
     let mut text = Vec::with_capacity(32);
-    for column in &block.data {
+    for column in cells {
         text.clear();
-        push_cell(&mut text, column, row);
+        column.push_text(&mut text, row, at);
         record.push_field(&text);
     }
     record

@@ -6,10 +6,12 @@
 //!   their own, placeable anywhere in a file;
 //! - [`writer`]: the append-only, resumable file of a run;
 //! - [`decode`]: row groups read back, and rendered as the CSV text the same
-//!   rows have in `points.csv`.
+//!   rows have in `points.csv`;
+//! - [`plain`]: column chunks read in place, where their pages allow it.
 
 pub mod decode;
 pub mod encode;
+pub mod plain;
 pub mod writer;
 
 pub use decode::{is_parquet, ParquetTable};
@@ -108,5 +110,69 @@ mod tests {
         })
         .unwrap();
         assert_eq!(rows, 171_000);
+    }
+
+    /// Chunks without nulls are read in place (numbers, flags and text),
+    /// chunks with nulls decoded; either way every cell is the decoded
+    /// group's, and a listed row renders as its line of the CSV text.
+    #[test]
+    fn chunks_without_nulls_are_read_in_place_as_decoded() {
+        use decode::{cell_number, cells_record, ChunkCells};
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.parquet");
+        let mut b = block(GROUP_ROWS + 5_000, 4);
+        // x without nulls: every value finite.
+        if let Column::Number(x) = &mut b.data[0] {
+            for (i, v) in x.iter_mut().enumerate() {
+                *v = if v.is_finite() { *v } else { i as f64 * -0.5 };
+            }
+        }
+        let mut w = ParquetWriter::create(&path, &header()).unwrap();
+        w.push(b.clone()).unwrap();
+        w.finish().unwrap();
+        let mut lines = Vec::new();
+        csv_rows(&b, &mut lines);
+        let lines: Vec<&[u8]> = lines.split(|&c| c == b'\n').collect();
+        let t = ParquetTable::open(&path).unwrap();
+        let mut first = 0;
+        for g in 0..t.groups() {
+            let n = t.group_rows(g) as usize;
+            let decoded = t.group(g).unwrap();
+            let cells: Vec<ChunkCells> = t
+                .group_cells(g, &[true; 4], None)
+                .unwrap()
+                .into_iter()
+                .flatten()
+                .collect();
+            let in_place: Vec<bool> = cells
+                .iter()
+                .map(|c| matches!(c, ChunkCells::InPlace(_)))
+                .collect();
+            assert_eq!(in_place, [true, true, true, false], "group {g}");
+            for row in 0..n {
+                for (c, column) in decoded.data.iter().enumerate() {
+                    let (a, e) = (cells[c].number(row, row), cell_number(column, row));
+                    assert_eq!(a.to_bits(), e.to_bits(), "group {g} row {row} column {c}");
+                }
+                assert_eq!(cells[1].is_false(row, row), (first + row) % 5 == 0);
+            }
+            let listed: Vec<usize> = (0..n).step_by(997).collect();
+            let cells: Vec<ChunkCells> = t
+                .group_cells(g, &[true; 4], Some(&listed))
+                .unwrap()
+                .into_iter()
+                .flatten()
+                .collect();
+            for (at, &row) in listed.iter().enumerate() {
+                let record = cells_record(&cells, row, at);
+                let text: Vec<&[u8]> = record.iter().collect();
+                assert_eq!(
+                    text.join(&b","[..]),
+                    lines[first + row],
+                    "group {g} row {row}"
+                );
+            }
+            first += n;
+        }
     }
 }

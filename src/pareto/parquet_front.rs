@@ -4,7 +4,9 @@
 //! front is built per group and the groups' fronts are merged (the front
 //! of a union is the front of the parts' fronts). Then only the front rows
 //! are read again, every column (picked out of the groups that hold them),
-//! and rendered as the records the CSV readers would give.
+//! and rendered as the records the CSV readers would give. Chunks of plain
+//! numbers and flags are read in place ([`crate::columnar::plain`]): a
+//! front row's cell is read where it lies, no column is copied.
 //!
 //! The same front, counts and background as the CSV readers give for the
 //! `points.csv` of the same rows: an empty CSV cell is a null here (a
@@ -15,8 +17,7 @@ use super::front_csv::{Counts, FrontOptions, FrontResult, FrontRow, RowPlan};
 use super::nondominated::{FrontBuilder, FrontSet};
 use super::parallel_csv::add_counts;
 use super::selection::Selection;
-use crate::columnar::decode::{cell_number, row_record, ParquetTable};
-use crate::columnar::Column;
+use crate::columnar::decode::{cells_record, ChunkCells, ParquetTable};
 use rayon::prelude::*;
 use std::path::Path;
 
@@ -63,22 +64,17 @@ pub fn front_of_parquet(
         }
     }
     front.reduce();
-    let mut records = front_records(&table, &first_row, front.ids())?;
-    records.sort_unstable_by_key(|(id, _)| *id);
+    let mut rows: Vec<(u64, Option<FrontRow>)> =
+        front_rows(&table, &plan, &first_row, front.ids())?
+            .into_iter()
+            .map(|row| (row.id, Some(row)))
+            .collect();
+    rows.sort_unstable_by_key(|(id, _)| *id);
     let front = front.map(|id, _| {
-        let at = records
+        let at = rows
             .binary_search_by_key(&id, |(i, _)| *i)
             .expect("every front row rendered");
-        let record = std::mem::take(&mut records[at].1);
-        // As the CSV readers take them: parsed from the row's text.
-        let objectives = plan.user_values(|c| record.get(c));
-        let row = FrontRow {
-            id,
-            record,
-            objectives,
-            refined: false,
-        };
-        (id, row)
+        (id, rows[at].1.take().expect("each front row taken once"))
     });
     Ok(FrontResult {
         header: table.header.clone(),
@@ -98,18 +94,18 @@ fn group_front(
     options: &FrontOptions,
     keep_background: bool,
 ) -> Result<Part, String> {
-    let columns = table.group_columns(g, &plan.columns(table.header.len()))?;
+    let cells = table.group_cells(g, &plan.columns(table.header.len()), None)?;
     let k = plan.objectives();
     let mut builder = FrontBuilder::new(k, options.chunk_rows);
     let mut counts = Counts::default();
     let mut background = Vec::new();
     let (mut user, mut minform) = (vec![0.0; k], vec![0.0; k]);
     for row in 0..table.group_rows(g) as usize {
-        let cells = (
-            |c: usize| is_false(columns[c].as_ref(), row),
-            |c: usize| number(columns[c].as_ref(), row),
+        let row_cells = (
+            |c: usize| cells[c].as_ref().is_some_and(|x| x.is_false(row, row)),
+            |c: usize| number(cells[c].as_ref(), row),
         );
-        if !plan.classify_cells(cells, &mut user, &mut minform, &mut counts) {
+        if !plan.classify_cells(row_cells, &mut user, &mut minform, &mut counts) {
             continue;
         }
         if keep_background {
@@ -125,33 +121,26 @@ fn group_front(
     })
 }
 
-/// Whether the cell reads `false` in CSV.
-fn is_false(column: Option<&Column>, row: usize) -> bool {
-    match column {
-        Some(Column::Flag(v)) => !v[row],
-        Some(Column::Text(v)) => v[row].data() == b"false",
-        _ => false,
-    }
-}
-
 /// The cell's number as the CSV readers parse its text: None for a null
 /// (an empty cell) and for text that is not a number.
-fn number(column: Option<&Column>, row: usize) -> Option<f64> {
-    column.map(|c| cell_number(c, row)).filter(|x| !x.is_nan())
+fn number(cells: Option<&ChunkCells>, row: usize) -> Option<f64> {
+    cells.map(|c| c.number(row, row)).filter(|x| !x.is_nan())
 }
 
-/// The records of rows `ids`, from the row groups that hold them (in
-/// parallel; only those rows picked out and rendered).
-fn front_records(
+/// The front rows `ids`, from the row groups that hold them (in parallel;
+/// only those rows picked out and rendered).
+fn front_rows(
     table: &ParquetTable,
+    plan: &RowPlan,
     first_row: &[u64],
     ids: &[u64],
-) -> Result<Vec<(u64, csv::ByteRecord)>, String> {
+) -> Result<Vec<FrontRow>, String> {
     let group_of = |id: u64| first_row.partition_point(|&s| s <= id) - 1;
     let mut by_group: Vec<Vec<u64>> = vec![Vec::new(); first_row.len()];
     for &id in ids {
         by_group[group_of(id)].push(id);
     }
+    let all = vec![true; table.header.len()];
     let parts = by_group
         .par_iter()
         .enumerate()
@@ -159,11 +148,22 @@ fn front_records(
         .map(|(g, ids)| {
             let mut rows: Vec<usize> = ids.iter().map(|&id| (id - first_row[g]) as usize).collect();
             rows.sort_unstable();
-            let block = table.group_rows_listed(g, &rows)?;
+            let cells = table.group_cells(g, &all, Some(&rows))?;
+            let cells: Vec<ChunkCells> = cells.into_iter().flatten().collect();
             Ok(rows
                 .iter()
                 .enumerate()
-                .map(|(i, &row)| (first_row[g] + row as u64, row_record(&block, i)))
+                .map(|(at, &row)| {
+                    let record = cells_record(&cells, row, at);
+                    FrontRow {
+                        id: first_row[g] + row as u64,
+                        // As the CSV readers take them: parsed from the
+                        // row's text.
+                        objectives: plan.user_values(|c| record.get(c)),
+                        record,
+                        refined: false,
+                    }
+                })
                 .collect::<Vec<_>>())
         })
         .collect::<Result<Vec<_>, String>>()?;

@@ -10,12 +10,12 @@
 //! caller asks for it. Text that is not plain goes through the `csv` crate
 //! from its first row that is not: the rows before it were given already,
 //! and the crate reads them alike, so the rows, values and errors are the
-//! crate's either way. A `.parquet` file's row groups are decoded and its
-//! cells given as the numbers and text its CSV rendering would parse to.
+//! crate's either way. A `.parquet` file's cells are given as the numbers
+//! and text its CSV rendering would parse to: read in place from chunks
+//! of plain values without nulls, decoded from the others.
 
 use super::parse_cell;
-use crate::columnar::decode::{cell_number, cell_text};
-use crate::columnar::encode::Column;
+use crate::columnar::decode::ChunkCells;
 use crate::columnar::ParquetTable;
 use crate::mapped::MappedFile;
 use rayon::prelude::*;
@@ -41,8 +41,8 @@ enum Source<'a> {
         record: &'a csv::ByteRecord,
         values: &'a [f64],
     },
-    /// Row `row` of a decoded Parquet row group.
-    Parquet { columns: &'a [Column], row: usize },
+    /// Row `row` of a Parquet row group.
+    Parquet { cells: &'a [ChunkCells], row: usize },
 }
 
 /// `slots` entry of a column parsed only when asked for.
@@ -64,7 +64,7 @@ impl<'a> Row<'a> {
                 s => eager[s],
             },
             Source::Record { values, .. } => values[c],
-            Source::Parquet { columns, row } => cell_number(&columns[c], *row),
+            Source::Parquet { cells, row } => cells[c].number(*row, *row),
         }
     }
 
@@ -73,7 +73,7 @@ impl<'a> Row<'a> {
         match &self.0 {
             Source::Line { line, fields, .. } => Cow::Borrowed(field(line, fields, c)),
             Source::Record { record, .. } => Cow::Borrowed(&record[c]),
-            Source::Parquet { columns, row } => cell_text(&columns[c], *row),
+            Source::Parquet { cells, row } => cells[c].text(*row, *row),
         }
     }
 
@@ -153,13 +153,15 @@ fn stream_records<R: std::io::Read>(
 /// The rows of a Parquet file, a row group at a time.
 fn stream_parquet(path: &Path, f: &mut impl FnMut(&Row<'_>)) -> Result<Vec<String>, String> {
     let table = ParquetTable::open(path)?;
+    let every = vec![true; table.header.len()];
     for g in 0..table.groups() {
-        let block = table.group(g)?;
-        for row in 0..block.rows() {
-            f(&Row(Source::Parquet {
-                columns: &block.data,
-                row,
-            }));
+        let cells: Vec<ChunkCells> = table
+            .group_cells(g, &every, None)?
+            .into_iter()
+            .flatten()
+            .collect();
+        for row in 0..table.group_rows(g) as usize {
+            f(&Row(Source::Parquet { cells: &cells, row }));
         }
     }
     Ok(table.header)

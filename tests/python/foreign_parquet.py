@@ -2,9 +2,13 @@
 float64 columns, nulls, a nullable boolean `stable`, strings that need CSV
 quoting; dictionary pages, Snappy, several data pages per column chunk, so
 that a reader skipping to the front rows skips within and across pages)
-and the same table as CSV, for tests/parquet_output.rs.
+and the same table as CSV, for tests/parquet_output.rs. The pages are
+dictionary-encoded (pyarrow's default), or with LAYOUT `plain-v1` plain
+and uncompressed in v1 data pages, or with `plain-v2` plain and Snappy in
+v2 data pages: then the columns without nulls (`gain`, `note`) are read in
+place and the others decoded.
 
-usage: python3 foreign_parquet.py OUT.parquet OUT.csv
+usage: python3 foreign_parquet.py OUT.parquet OUT.csv [dictionary|plain-v1|plain-v2]
 """
 import csv
 import math
@@ -15,7 +19,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 
-def main(parquet_path, csv_path):
+def main(parquet_path, csv_path, layout="dictionary"):
     rng = random.Random(20261224)
     n = 20000
     cols = {
@@ -36,8 +40,13 @@ def main(parquet_path, csv_path):
     })
     # Row groups of 8192 rows in pages of about 64: the few front rows lie
     # thousands of rows apart, so a reader picking them out skips pages.
+    options = {
+        "dictionary": {},
+        "plain-v1": {"use_dictionary": False, "compression": "none", "data_page_version": "1.0"},
+        "plain-v2": {"use_dictionary": False, "compression": "snappy", "data_page_version": "2.0"},
+    }[layout]
     pq.write_table(table, parquet_path, row_group_size=8192,
-                   data_page_size=256, write_batch_size=64)
+                   data_page_size=256, write_batch_size=64, **options)
 
     def text(v):
         if v is None:
@@ -56,4 +65,4 @@ def main(parquet_path, csv_path):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], sys.argv[2])
+    main(*sys.argv[1:])

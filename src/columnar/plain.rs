@@ -1,0 +1,268 @@
+//! Column chunks read where they lie: a chunk of doubles, booleans or
+//! strings whose data pages are all PLAIN with every value present is its
+//! pages' value bytes, and row `i` is read straight from them (a string
+//! chunk through the offsets of its values, found once). Nothing is copied into a
+//! column (a mapped file's pages are slices of the mapping), so a reader
+//! that wants a few rows, or a few cells of every row, pays only for
+//! those. Other chunks (dictionary pages, nulls, other types) are decoded
+//! as before.
+//!
+//! Page layouts (Parquet format): a v1 data page is the repetition levels
+//! (none here: tables are flat), the definition levels (only for an
+//! optional column: a 4-byte little-endian length, then the RLE /
+//! bit-packed hybrid of bit width 1), then the values; a v2 page gives the
+//! level lengths and its null count in its header. PLAIN doubles are 8
+//! bytes little-endian each; PLAIN booleans one bit each, the first value
+//! in the least significant bit; PLAIN strings a 4-byte little-endian
+//! length and the bytes, one after another.
+
+use bytes::Bytes;
+use parquet::basic::{Encoding, Type as Physical};
+use parquet::column::page::Page;
+use parquet::errors::Result;
+use parquet::file::reader::RowGroupReader;
+
+/// The value type of an in-place chunk.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Kind {
+    Double,
+    Boolean,
+    Text,
+}
+
+/// A column chunk read in place: its data pages' value bytes.
+#[derive(Debug, Clone)]
+pub struct PlainChunk {
+    kind: Kind,
+    /// The first row of each page (ascending, from 0).
+    starts: Vec<usize>,
+    /// Each page's values.
+    pages: Vec<Bytes>,
+    /// Text chunks: where each row's string begins in its page (after its
+    /// length), and its length.
+    texts: Vec<(u32, u32)>,
+}
+
+impl PlainChunk {
+    /// Column `k` of `group` in place, or None if it cannot be read so (a
+    /// type other than double, boolean or string, a page that is not PLAIN or has
+    /// a null, a dictionary page); errors are the file's (a page that
+    /// cannot be read).
+    pub fn of(group: &dyn RowGroupReader, k: usize) -> Result<Option<PlainChunk>> {
+        let descr = group.metadata().column(k).column_descr();
+        let kind = match descr.physical_type() {
+            Physical::DOUBLE => Kind::Double,
+            Physical::BOOLEAN => Kind::Boolean,
+            Physical::BYTE_ARRAY => Kind::Text,
+            _ => return Ok(None),
+        };
+        let optional = descr.max_def_level() > 0;
+        let mut reader = group.get_column_page_reader(k)?;
+        let (mut starts, mut pages, mut texts, mut rows) = (Vec::new(), Vec::new(), Vec::new(), 0);
+        while let Some(page) = reader.get_next_page()? {
+            let Some((values, count)) = page_values(page, optional) else {
+                return Ok(None);
+            };
+            let fits = match kind {
+                Kind::Double => values.len() >= count * 8,
+                Kind::Boolean => values.len() >= count.div_ceil(8),
+                Kind::Text => string_offsets(&values, count, &mut texts),
+            };
+            if !fits {
+                return Ok(None);
+            }
+            starts.push(rows);
+            pages.push(values);
+            rows += count;
+        }
+        if rows != group.metadata().num_rows() as usize {
+            return Ok(None);
+        }
+        Ok(Some(PlainChunk {
+            kind,
+            starts,
+            pages,
+            texts,
+        }))
+    }
+
+    /// The page holding `row`, and the row's place in it.
+    fn locate(&self, row: usize) -> (&[u8], usize) {
+        let p = if self.starts.len() == 1 {
+            0
+        } else {
+            self.starts.partition_point(|&s| s <= row) - 1
+        };
+        (&self.pages[p], row - self.starts[p])
+    }
+
+    /// The number in `row` as the CSV readers parse its text (NaN for a
+    /// boolean, and for a string that is not a number).
+    pub fn number(&self, row: usize) -> f64 {
+        match self.kind {
+            Kind::Boolean => return f64::NAN,
+            Kind::Text => {
+                let text = std::str::from_utf8(self.text(row).unwrap_or_default());
+                return text.map_or(f64::NAN, crate::table::parse_cell);
+            }
+            Kind::Double => {}
+        }
+        let (page, i) = self.locate(row);
+        let bytes: [u8; 8] = page[8 * i..8 * i + 8].try_into().expect("8 bytes");
+        f64::from_le_bytes(bytes)
+    }
+
+    /// The flag in `row`, if the chunk is of booleans.
+    pub fn flag(&self, row: usize) -> Option<bool> {
+        if self.kind != Kind::Boolean {
+            return None;
+        }
+        let (page, i) = self.locate(row);
+        Some(page[i / 8] >> (i % 8) & 1 == 1)
+    }
+
+    /// The string in `row`, if the chunk is of strings.
+    pub fn text(&self, row: usize) -> Option<&[u8]> {
+        if self.kind != Kind::Text {
+            return None;
+        }
+        let (page, _) = self.locate(row);
+        let (at, len) = self.texts[row];
+        Some(&page[at as usize..(at + len) as usize])
+    }
+}
+
+/// Appends to `offsets` where each of the `count` PLAIN strings of `values`
+/// begins and its length; false if they do not fit in `values` (or a page
+/// is past 4 GiB).
+fn string_offsets(values: &[u8], count: usize, offsets: &mut Vec<(u32, u32)>) -> bool {
+    if values.len() > u32::MAX as usize {
+        return false;
+    }
+    offsets.reserve(count);
+    let mut at = 0usize;
+    for _ in 0..count {
+        let Some(len) = values.get(at..at + 4) else {
+            return false;
+        };
+        let len = u32::from_le_bytes(len.try_into().expect("4 bytes")) as usize;
+        at += 4;
+        if values.len() - at < len {
+            return false;
+        }
+        offsets.push((at as u32, len as u32));
+        at += len;
+    }
+    true
+}
+
+/// The value bytes and value count of a data page that is PLAIN with every
+/// value present; None for any other page.
+fn page_values(page: Page, optional: bool) -> Option<(Bytes, usize)> {
+    match page {
+        Page::DataPage {
+            buf,
+            num_values,
+            encoding: Encoding::PLAIN,
+            def_level_encoding,
+            ..
+        } => {
+            let count = num_values as usize;
+            if !optional {
+                return Some((buf, count));
+            }
+            if def_level_encoding != Encoding::RLE || buf.len() < 4 {
+                return None;
+            }
+            let length = u32::from_le_bytes(buf[..4].try_into().ok()?) as usize;
+            let levels = buf.get(4..4 + length)?;
+            all_ones(levels, count).then(|| (buf.slice(4 + length..), count))
+        }
+        Page::DataPageV2 {
+            buf,
+            num_values,
+            encoding: Encoding::PLAIN,
+            num_nulls: 0,
+            def_levels_byte_len,
+            rep_levels_byte_len,
+            ..
+        } => {
+            let skip = (def_levels_byte_len + rep_levels_byte_len) as usize;
+            (buf.len() >= skip).then(|| (buf.slice(skip..), num_values as usize))
+        }
+        _ => None,
+    }
+}
+
+/// Whether the RLE / bit-packed hybrid `levels` (bit width 1) begins with
+/// `count` ones: every value of the page present.
+fn all_ones(mut levels: &[u8], count: usize) -> bool {
+    let mut seen = 0;
+    while seen < count {
+        let Some((header, used)) = uleb128(levels) else {
+            return false;
+        };
+        levels = &levels[used..];
+        let n = (header >> 1) as usize;
+        if header & 1 == 0 {
+            // A run of n copies of one value, in one byte (bit width 1).
+            match levels.split_first() {
+                Some((&1, rest)) if n > 0 => {
+                    levels = rest;
+                    seen += n;
+                }
+                _ => return false,
+            }
+        } else {
+            // n groups of eight values, a byte each; the values past
+            // `count` are padding.
+            let Some(bytes) = levels.get(..n) else {
+                return false;
+            };
+            for (g, &b) in bytes.iter().enumerate() {
+                let valid = count.saturating_sub(seen + 8 * g).min(8);
+                let mask = ((1u16 << valid) - 1) as u8;
+                if b & mask != mask {
+                    return false;
+                }
+            }
+            levels = &levels[n..];
+            seen += 8 * n;
+        }
+    }
+    true
+}
+
+/// An unsigned LEB128 varint at the start of `bytes`: its value and length.
+fn uleb128(bytes: &[u8]) -> Option<(u64, usize)> {
+    let mut value = 0u64;
+    for (i, &b) in bytes.iter().enumerate().take(10) {
+        value |= u64::from(b & 0x7f) << (7 * i);
+        if b & 0x80 == 0 {
+            return Some((value, i + 1));
+        }
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn runs_of_ones_are_all_present() {
+        // One RLE run of 20 000 ones: header 40 000 as LEB128, value 1.
+        assert!(all_ones(&[0xc0, 0xb8, 0x02, 1], 20_000));
+        assert!(!all_ones(&[0xc0, 0xb8, 0x02, 1], 20_001));
+        assert!(!all_ones(&[0xc0, 0xb8, 0x02, 0], 20_000));
+        // Two RLE runs, 8 and 3.
+        assert!(all_ones(&[16, 1, 6, 1], 11));
+        // Bit-packed: two groups, the last with 3 values and padding.
+        assert!(all_ones(&[0b101, 0xff, 0b0000_0111], 11));
+        assert!(!all_ones(&[0b101, 0xff, 0b0000_0101], 11));
+        assert!(!all_ones(&[0b101, 0xfe, 0b0000_0111], 11));
+        // Truncated.
+        assert!(!all_ones(&[0b101, 0xff], 11));
+        assert!(!all_ones(&[0x80], 1));
+    }
+}
