@@ -71,6 +71,9 @@ impl PlainChunk {
             if !fits {
                 return Ok(None);
             }
+            if count == 0 {
+                continue;
+            }
             starts.push(rows);
             pages.push(values);
             rows += count;
