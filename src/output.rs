@@ -39,6 +39,27 @@ pub fn csv_header_line(names: &[String]) -> Vec<u8> {
     w.into_inner().expect("in-memory write")
 }
 
+/// Appends a CSV field, quoted (quotes doubled) only where the `csv`
+/// crate's writer quotes it (a comma, a quote or a line break in it), so
+/// that the bytes are that writer's.
+pub fn push_csv_field(out: &mut Vec<u8>, text: &[u8]) {
+    if !text
+        .iter()
+        .any(|b| matches!(b, b',' | b'"' | b'\n' | b'\r'))
+    {
+        out.extend_from_slice(text);
+        return;
+    }
+    out.push(b'"');
+    for &b in text {
+        if b == b'"' {
+            out.push(b'"');
+        }
+        out.push(b);
+    }
+    out.push(b'"');
+}
+
 /// Appends the shortest round-trip text of `v` (nothing if non-finite).
 pub fn push_f64(out: &mut Vec<u8>, v: f64) {
     if v.is_finite() {

@@ -12,7 +12,7 @@
 use super::encode::{Column, Columns};
 use super::plain::PlainChunk;
 use crate::mapped::MappedFile;
-use crate::output::push_f64;
+use crate::output::{push_csv_field, push_f64};
 use parquet::column::reader::{ColumnReader, ColumnReaderImpl};
 use parquet::data_type::{ByteArray, DataType};
 use parquet::file::reader::{FileReader, RowGroupReader};
@@ -169,7 +169,7 @@ pub fn csv_rows(block: &Columns, out: &mut Vec<u8>) {
                 out.push(b',');
             }
             match column {
-                Column::Text(v) => push_text(out, v[row].data()),
+                Column::Text(v) => push_csv_field(out, v[row].data()),
                 other => push_cell(out, other, row),
             }
         }
@@ -225,6 +225,7 @@ impl ChunkCells {
     /// The number a cell's CSV text parses to, as [`cell_number`] gives
     /// it; `row` is the row in the group, `at` its place among the rows
     /// decoded (the same when all were).
+    #[inline]
     pub fn number(&self, row: usize, at: usize) -> f64 {
         match self {
             ChunkCells::InPlace(chunk) => chunk.number(row),
@@ -234,6 +235,7 @@ impl ChunkCells {
 
     /// Whether the cell's CSV text is `false` (`row`, `at` as for
     /// [`ChunkCells::number`]).
+    #[inline]
     pub fn is_false(&self, row: usize, at: usize) -> bool {
         match self {
             ChunkCells::InPlace(chunk) => match chunk.text(row) {
@@ -243,6 +245,24 @@ impl ChunkCells {
             ChunkCells::Decoded(Column::Flag(v)) => !v[at],
             ChunkCells::Decoded(Column::Text(v)) => v[at].data() == b"false",
             ChunkCells::Decoded(Column::Number(_)) => false,
+        }
+    }
+
+    /// Appends [`ChunkCells::number`] of each of the group's `rows` rows,
+    /// in order (cells decoded for all rows).
+    pub fn numbers_into(&self, rows: usize, out: &mut Vec<f64>) {
+        match self {
+            ChunkCells::InPlace(chunk) => chunk.numbers_into(rows, out),
+            ChunkCells::Decoded(column) => out.extend((0..rows).map(|r| cell_number(column, r))),
+        }
+    }
+
+    /// Appends [`ChunkCells::is_false`] of each of the group's `rows` rows,
+    /// in order (cells decoded for all rows).
+    pub fn falses_into(&self, rows: usize, out: &mut Vec<bool>) {
+        match self {
+            ChunkCells::InPlace(chunk) => chunk.falses_into(rows, out),
+            ChunkCells::Decoded(_) => out.extend((0..rows).map(|r| self.is_false(r, r))),
         }
     }
 
@@ -289,25 +309,6 @@ pub fn cells_record(cells: &[ChunkCells], row: usize, at: usize) -> csv::ByteRec
         record.push_field(&text);
     }
     record
-}
-
-/// A text cell, quoted (quotes doubled) only if CSV needs it.
-fn push_text(out: &mut Vec<u8>, text: &[u8]) {
-    if !text
-        .iter()
-        .any(|b| matches!(b, b',' | b'"' | b'\n' | b'\r'))
-    {
-        out.extend_from_slice(text);
-        return;
-    }
-    out.push(b'"');
-    for &b in text {
-        if b == b'"' {
-            out.push(b'"');
-        }
-        out.push(b);
-    }
-    out.push(b'"');
 }
 
 /// Which rows of a column chunk to read.

@@ -90,6 +90,7 @@ impl PlainChunk {
     }
 
     /// The page holding `row`, and the row's place in it.
+    #[inline]
     fn locate(&self, row: usize) -> (&[u8], usize) {
         let p = if self.starts.len() == 1 {
             0
@@ -101,6 +102,7 @@ impl PlainChunk {
 
     /// The number in `row` as the CSV readers parse its text (NaN for a
     /// boolean, and for a string that is not a number).
+    #[inline]
     pub fn number(&self, row: usize) -> f64 {
         match self.kind {
             Kind::Boolean => return f64::NAN,
@@ -116,6 +118,7 @@ impl PlainChunk {
     }
 
     /// The flag in `row`, if the chunk is of booleans.
+    #[inline]
     pub fn flag(&self, row: usize) -> Option<bool> {
         if self.kind != Kind::Boolean {
             return None;
@@ -124,7 +127,42 @@ impl PlainChunk {
         Some(page[i / 8] >> (i % 8) & 1 == 1)
     }
 
+    /// Appends the number of every row, in order, as [`PlainChunk::number`]
+    /// gives them (doubles a page at a time).
+    pub fn numbers_into(&self, rows: usize, out: &mut Vec<f64>) {
+        match self.kind {
+            Kind::Boolean => return out.resize(out.len() + rows, f64::NAN),
+            Kind::Text => return out.extend((0..rows).map(|r| self.number(r))),
+            Kind::Double => {}
+        }
+        for (p, page) in self.pages.iter().enumerate() {
+            let end = self.starts.get(p + 1).copied().unwrap_or(rows);
+            let count = end - self.starts[p];
+            out.extend(
+                page[..8 * count]
+                    .chunks_exact(8)
+                    .map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes"))),
+            );
+        }
+    }
+
+    /// Appends, for every row in order, whether its CSV text is `false`
+    /// (a boolean `false`, or the string `false`).
+    pub fn falses_into(&self, rows: usize, out: &mut Vec<bool>) {
+        match self.kind {
+            Kind::Double => out.resize(out.len() + rows, false),
+            Kind::Text => out.extend((0..rows).map(|r| self.text(r) == Some(b"false"))),
+            Kind::Boolean => {
+                for (p, page) in self.pages.iter().enumerate() {
+                    let end = self.starts.get(p + 1).copied().unwrap_or(rows);
+                    out.extend((0..end - self.starts[p]).map(|i| page[i / 8] >> (i % 8) & 1 == 0));
+                }
+            }
+        }
+    }
+
     /// The string in `row`, if the chunk is of strings.
+    #[inline]
     pub fn text(&self, row: usize) -> Option<&[u8]> {
         if self.kind != Kind::Text {
             return None;

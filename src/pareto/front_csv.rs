@@ -311,27 +311,41 @@ impl RowPlan {
 
 impl FrontResult {
     /// The front as CSV text: the input header (plus `refined` if the front
-    /// was refined), then the rows in order.
+    /// was refined), then the rows in order; the bytes the `csv` crate's
+    /// writer gives for the same records, assembled directly (its
+    /// per-field state machine took as long as making the picture).
     pub fn to_csv(&self) -> Vec<u8> {
-        let mut w = csv::WriterBuilder::new().from_writer(Vec::new());
-        let mut header = csv::ByteRecord::new();
-        for h in &self.header {
-            header.push_field(h.as_bytes());
-        }
+        let mut header = self.header.clone();
         if self.refined_column {
-            header.push_field(b"refined");
+            header.push("refined".to_string());
         }
-        w.write_byte_record(&header).expect("in-memory write");
+        let mut out = crate::output::csv_header_line(&header);
+        let row_bytes = self
+            .rows
+            .first()
+            .map_or(0, |r| r.record.as_slice().len() + 32);
+        out.reserve(row_bytes * self.rows.len());
         for row in &self.rows {
-            if self.refined_column {
-                let mut rec = row.record.clone();
-                rec.push_field(if row.refined { b"true" } else { b"false" });
-                w.write_byte_record(&rec).expect("in-memory write");
-            } else {
+            if !self.refined_column && row.record.as_slice().is_empty() {
+                // Only empty fields: the writer's own rules (a lone empty
+                // field is written quoted).
+                let mut w = csv::Writer::from_writer(std::mem::take(&mut out));
                 w.write_byte_record(&row.record).expect("in-memory write");
+                out = w.into_inner().expect("in-memory write");
+                continue;
             }
+            for (i, field) in row.record.iter().enumerate() {
+                if i > 0 {
+                    out.push(b',');
+                }
+                crate::output::push_csv_field(&mut out, field);
+            }
+            if self.refined_column {
+                out.extend_from_slice(if row.refined { b",true" } else { b",false" });
+            }
+            out.push(b'\n');
         }
-        w.into_inner().expect("in-memory write")
+        out
     }
 
     /// Index of column `name` in the header.
@@ -342,5 +356,95 @@ impl FrontResult {
     /// The number in column `name` of `row` (None if empty or absent).
     pub fn value(&self, row: &FrontRow, name: &str) -> Option<f64> {
         row.record.get(self.column(name)?).and_then(parse_number)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The bytes the `csv` crate's writer gives for the same header and
+    /// records (the reference `to_csv` used to be).
+    fn written_by_the_csv_crate(result: &FrontResult) -> Vec<u8> {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        let mut header = csv::ByteRecord::new();
+        for h in &result.header {
+            header.push_field(h.as_bytes());
+        }
+        if result.refined_column {
+            header.push_field(b"refined");
+        }
+        w.write_byte_record(&header).unwrap();
+        for row in &result.rows {
+            let mut rec = row.record.clone();
+            if result.refined_column {
+                rec.push_field(if row.refined { b"true" } else { b"false" });
+            }
+            w.write_byte_record(&rec).unwrap();
+        }
+        w.into_inner().unwrap()
+    }
+
+    #[test]
+    fn to_csv_is_what_the_csv_crate_writes() {
+        let fields: [&[u8]; 10] = [
+            b"1.5",
+            b"",
+            b"a,b",
+            b"say \"hi\"",
+            b"line\nbreak",
+            b"cr\rhere",
+            b" spaced ",
+            b"#hash",
+            b"\"",
+            b"-0",
+        ];
+        let rows: Vec<FrontRow> = (0..40)
+            .map(|i| FrontRow {
+                id: i as u64,
+                record: csv::ByteRecord::from(vec![fields[i % 10], fields[(i * 7 + 3) % 10]]),
+                objectives: vec![1.0],
+                refined: i % 3 == 0,
+            })
+            .chain([FrontRow {
+                id: 99,
+                record: csv::ByteRecord::from(vec![&b""[..], &b""[..]]),
+                objectives: vec![1.0],
+                refined: false,
+            }])
+            .collect();
+        for refined_column in [false, true] {
+            let result = FrontResult {
+                header: vec!["x, y".to_string(), "status".to_string()],
+                rows: rows.clone(),
+                counts: Counts::default(),
+                background: None,
+                refined_column,
+            };
+            assert_eq!(
+                String::from_utf8_lossy(&result.to_csv()),
+                String::from_utf8_lossy(&written_by_the_csv_crate(&result)),
+                "refined column: {refined_column}"
+            );
+        }
+        // One column: a lone empty field is written quoted.
+        let result = FrontResult {
+            header: vec!["only".to_string()],
+            rows: [&b""[..], b"a", b""]
+                .iter()
+                .enumerate()
+                .map(|(i, f)| FrontRow {
+                    id: i as u64,
+                    record: csv::ByteRecord::from(vec![*f]),
+                    objectives: vec![1.0],
+                    refined: false,
+                })
+                .collect(),
+            counts: Counts::default(),
+            background: None,
+            refined_column: false,
+        };
+        assert_eq!(result.to_csv(), written_by_the_csv_crate(&result));
+        assert_eq!(result.to_csv(), b"only\n\"\"\na\n\"\"\n");
     }
 }

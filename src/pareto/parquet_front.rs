@@ -48,7 +48,17 @@ pub fn front_of_parquet(
     }
     let parts = (0..table.groups())
         .into_par_iter()
-        .map(|g| group_front(&table, &plan, g, first_row[g], options, keep_background))
+        .map_init(Dense::default, |dense, g| {
+            group_front(
+                &table,
+                &plan,
+                g,
+                first_row[g],
+                options,
+                keep_background,
+                dense,
+            )
+        })
         .collect::<Result<Vec<Part>, String>>()?;
     let k = plan.objectives();
     let mut front = FrontSet::new(k);
@@ -85,6 +95,32 @@ pub fn front_of_parquet(
     })
 }
 
+/// The cells a row's classification reads, one column after another: the
+/// numbers the CSV readers parse (NaN for none) and whether the text is
+/// `false`, per wanted column (empty for the others). Kept per thread, so
+/// that a group's columns are laid out in memory already touched.
+#[derive(Default)]
+struct Dense {
+    numbers: Vec<Vec<f64>>,
+    falses: Vec<Vec<bool>>,
+}
+
+impl Dense {
+    /// The wanted `cells` of a group of `rows` rows.
+    fn fill(&mut self, cells: &[Option<ChunkCells>], rows: usize) {
+        self.numbers.resize_with(cells.len(), Vec::new);
+        self.falses.resize_with(cells.len(), Vec::new);
+        for (c, cell) in cells.iter().enumerate() {
+            self.numbers[c].clear();
+            self.falses[c].clear();
+            if let Some(cell) = cell {
+                cell.numbers_into(rows, &mut self.numbers[c]);
+                cell.falses_into(rows, &mut self.falses[c]);
+            }
+        }
+    }
+}
+
 /// The front, counts and background of row group `g`.
 fn group_front(
     table: &ParquetTable,
@@ -93,17 +129,22 @@ fn group_front(
     first_row: u64,
     options: &FrontOptions,
     keep_background: bool,
+    dense: &mut Dense,
 ) -> Result<Part, String> {
     let cells = table.group_cells(g, &plan.columns(table.header.len()), None)?;
+    let rows = table.group_rows(g) as usize;
+    dense.fill(&cells, rows);
     let k = plan.objectives();
     let mut builder = FrontBuilder::new(k, options.chunk_rows);
     let mut counts = Counts::default();
     let mut background = Vec::new();
     let (mut user, mut minform) = (vec![0.0; k], vec![0.0; k]);
-    for row in 0..table.group_rows(g) as usize {
+    for row in 0..rows {
+        // A column not wanted is never asked for; reading it as empty
+        // (not `false`, no number) is what a missing cell reads as.
         let row_cells = (
-            |c: usize| cells[c].as_ref().is_some_and(|x| x.is_false(row, row)),
-            |c: usize| number(cells[c].as_ref(), row),
+            |c: usize| dense.falses[c].get(row).copied().unwrap_or(false),
+            |c: usize| dense.numbers[c].get(row).copied().filter(|x| !x.is_nan()),
         );
         if !plan.classify_cells(row_cells, &mut user, &mut minform, &mut counts) {
             continue;
@@ -119,12 +160,6 @@ fn group_front(
         counts,
         background,
     })
-}
-
-/// The cell's number as the CSV readers parse its text: None for a null
-/// (an empty cell) and for text that is not a number.
-fn number(cells: Option<&ChunkCells>, row: usize) -> Option<f64> {
-    cells.map(|c| c.number(row, row)).filter(|x| !x.is_nan())
 }
 
 /// The front rows `ids`, from the row groups that hold them (in parallel;
