@@ -116,7 +116,7 @@ impl ParquetTable {
             None => Rows::All(self.group_rows(i) as usize),
         };
         let cells = |k: usize| -> parquet::errors::Result<ChunkCells> {
-            Ok(match PlainChunk::of(group.as_ref(), k)? {
+            Ok(match PlainChunk::of(group.as_ref(), k) {
                 Some(chunk) => ChunkCells::InPlace(chunk),
                 None => ChunkCells::Decoded(read_column(group.as_ref(), k, selected)?),
             })

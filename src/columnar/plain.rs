@@ -19,7 +19,6 @@
 use bytes::Bytes;
 use parquet::basic::{Encoding, Type as Physical};
 use parquet::column::page::Page;
-use parquet::errors::Result;
 use parquet::file::reader::RowGroupReader;
 
 /// The value type of an in-place chunk.
@@ -45,31 +44,30 @@ pub struct PlainChunk {
 
 impl PlainChunk {
     /// Column `k` of `group` in place, or None if it cannot be read so (a
-    /// type other than double, boolean or string, a page that is not PLAIN or has
-    /// a null, a dictionary page); errors are the file's (a page that
-    /// cannot be read).
-    pub fn of(group: &dyn RowGroupReader, k: usize) -> Result<Option<PlainChunk>> {
+    /// type other than double, boolean or string, a page that is not PLAIN
+    /// or has a null, a dictionary page, or a page that cannot be read:
+    /// the decoder, which the caller falls back to, reports that error
+    /// if and where it reads the page).
+    pub fn of(group: &dyn RowGroupReader, k: usize) -> Option<PlainChunk> {
         let descr = group.metadata().column(k).column_descr();
         let kind = match descr.physical_type() {
             Physical::DOUBLE => Kind::Double,
             Physical::BOOLEAN => Kind::Boolean,
             Physical::BYTE_ARRAY => Kind::Text,
-            _ => return Ok(None),
+            _ => return None,
         };
         let optional = descr.max_def_level() > 0;
-        let mut reader = group.get_column_page_reader(k)?;
+        let mut reader = group.get_column_page_reader(k).ok()?;
         let (mut starts, mut pages, mut texts, mut rows) = (Vec::new(), Vec::new(), Vec::new(), 0);
-        while let Some(page) = reader.get_next_page()? {
-            let Some((values, count)) = page_values(page, optional) else {
-                return Ok(None);
-            };
+        while let Some(page) = reader.get_next_page().ok()? {
+            let (values, count) = page_values(page, optional)?;
             let fits = match kind {
                 Kind::Double => values.len() >= count * 8,
                 Kind::Boolean => values.len() >= count.div_ceil(8),
                 Kind::Text => string_offsets(&values, count, &mut texts),
             };
             if !fits {
-                return Ok(None);
+                return None;
             }
             if count == 0 {
                 continue;
@@ -79,14 +77,14 @@ impl PlainChunk {
             rows += count;
         }
         if rows != group.metadata().num_rows() as usize {
-            return Ok(None);
+            return None;
         }
-        Ok(Some(PlainChunk {
+        Some(PlainChunk {
             kind,
             starts,
             pages,
             texts,
-        }))
+        })
     }
 
     /// The page holding `row`, and the row's place in it.
@@ -216,8 +214,9 @@ fn page_values(page: Page, optional: bool) -> Option<(Bytes, usize)> {
                 return None;
             }
             let length = u32::from_le_bytes(buf[..4].try_into().ok()?) as usize;
-            let levels = buf.get(4..4 + length)?;
-            all_ones(levels, count).then(|| (buf.slice(4 + length..), count))
+            let end = length.checked_add(4)?;
+            let levels = buf.get(4..end)?;
+            all_ones(levels, count).then(|| (buf.slice(end..), count))
         }
         Page::DataPageV2 {
             buf,
@@ -228,8 +227,14 @@ fn page_values(page: Page, optional: bool) -> Option<(Bytes, usize)> {
             rep_levels_byte_len,
             ..
         } => {
-            let skip = (def_levels_byte_len + rep_levels_byte_len) as usize;
-            (buf.len() >= skip).then(|| (buf.slice(skip..), num_values as usize))
+            // The levels are checked as well as the header's null count,
+            // as the decoder places values by the levels.
+            let (rep, def) = (rep_levels_byte_len as usize, def_levels_byte_len as usize);
+            let skip = rep.checked_add(def)?;
+            let count = num_values as usize;
+            let levels = buf.get(rep..skip)?;
+            let present = !optional || all_ones(levels, count);
+            present.then(|| (buf.slice(skip..), count))
         }
         _ => None,
     }
@@ -305,5 +310,42 @@ mod tests {
         // Truncated.
         assert!(!all_ones(&[0b101, 0xff], 11));
         assert!(!all_ones(&[0x80], 1));
+    }
+
+    fn v2_page(levels: &[u8], values: &[u8], num_nulls: u32) -> Page {
+        Page::DataPageV2 {
+            buf: Bytes::from([levels, values].concat()),
+            num_values: 3,
+            encoding: Encoding::PLAIN,
+            num_nulls,
+            num_rows: 3,
+            def_levels_byte_len: levels.len() as u32,
+            rep_levels_byte_len: 0,
+            is_compressed: false,
+            statistics: None,
+        }
+    }
+
+    /// A v2 page is read in place only if its levels, not just its null
+    /// count, say every value is present; its values follow the levels.
+    #[test]
+    fn v2_pages_are_read_by_their_levels() {
+        let values = [1u8, 2, 3];
+        // Levels: one RLE run of three ones; then a bit-packed group 1, 0, 1.
+        let (ones, hole) = ([6u8, 1], [3u8, 0b101]);
+        let page = page_values(v2_page(&ones, &values, 0), true).expect("in place");
+        assert_eq!((&page.0[..], page.1), (&values[..], 3));
+        assert!(page_values(v2_page(&hole, &values, 0), true).is_none());
+        assert!(page_values(v2_page(&ones, &values, 1), true).is_none());
+        // Levels longer than the page.
+        let mut short = v2_page(&ones, &[], 0);
+        if let Page::DataPageV2 {
+            def_levels_byte_len,
+            ..
+        } = &mut short
+        {
+            *def_levels_byte_len = 9;
+        }
+        assert!(page_values(short, true).is_none());
     }
 }

@@ -74,17 +74,17 @@ pub fn front_of_parquet(
         }
     }
     front.reduce();
-    let mut rows: Vec<(u64, Option<FrontRow>)> =
+    let mut by_id: Vec<(u64, Option<FrontRow>)> =
         front_rows(&table, &plan, &first_row, front.ids())?
             .into_iter()
             .map(|row| (row.id, Some(row)))
             .collect();
-    rows.sort_unstable_by_key(|(id, _)| *id);
+    by_id.sort_unstable_by_key(|(id, _)| *id);
     let front = front.map(|id, _| {
-        let at = rows
+        let at = by_id
             .binary_search_by_key(&id, |(i, _)| *i)
             .expect("every front row rendered");
-        (id, rows[at].1.take().expect("each front row taken once"))
+        (id, by_id[at].1.take().expect("each front row taken once"))
     });
     Ok(FrontResult {
         header: table.header.clone(),
