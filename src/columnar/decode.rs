@@ -168,49 +168,77 @@ pub fn csv_rows(block: &Columns, out: &mut Vec<u8>) {
             if k > 0 {
                 out.push(b',');
             }
-            match column {
-                Column::Text(v) => push_csv_field(out, v[row].data()),
-                other => push_cell(out, other, row),
+            match Cell::of(column, row) {
+                Cell::Text(t) => push_csv_field(out, t),
+                cell => cell.push_text(out),
             }
         }
         out.push(b'\n');
     }
 }
 
-/// The number a cell's CSV text parses to ([`crate::table::parse_cell`]):
-/// the value of a number (NaN for a null), NaN for a flag, the parsed
-/// text of a text cell (NaN if it is not a number).
-pub(super) fn cell_number(column: &Column, row: usize) -> f64 {
-    match column {
-        Column::Number(v) => v[row],
-        Column::Flag(_) => f64::NAN,
-        Column::Text(v) => {
-            std::str::from_utf8(v[row].data()).map_or(f64::NAN, crate::table::parse_cell)
-        }
-    }
+/// One cell of a results table, as its CSV field reads: a number (NaN for
+/// a null, which CSV leaves empty), a flag, or text. Every reading of a
+/// cell (its number, its text, whether it is `false`) is derived here, for
+/// decoded columns and in-place chunks alike.
+#[derive(Debug, Clone, Copy)]
+pub enum Cell<'a> {
+    Number(f64),
+    Flag(bool),
+    Text(&'a [u8]),
 }
 
-/// The text of a cell as its CSV field has it, unquoted (numbers as
-/// [`push_f64`] renders them).
-fn cell_text(column: &Column, row: usize) -> std::borrow::Cow<'_, [u8]> {
-    use std::borrow::Cow;
-    match column {
-        Column::Number(v) => {
-            let mut out = Vec::with_capacity(24);
-            push_f64(&mut out, v[row]);
-            Cow::Owned(out)
+impl<'a> Cell<'a> {
+    /// Row `row` of a decoded column.
+    #[inline]
+    pub fn of(column: &'a Column, row: usize) -> Cell<'a> {
+        match column {
+            Column::Number(v) => Cell::Number(v[row]),
+            Column::Flag(v) => Cell::Flag(v[row]),
+            Column::Text(v) => Cell::Text(v[row].data()),
         }
-        Column::Flag(v) => Cow::Borrowed(if v[row] { b"true" } else { b"false" }),
-        Column::Text(v) => Cow::Borrowed(v[row].data()),
     }
-}
 
-/// Appends the text of a number or flag cell (text cells are their bytes).
-fn push_cell(out: &mut Vec<u8>, column: &Column, row: usize) {
-    match column {
-        Column::Number(v) => push_f64(out, v[row]),
-        Column::Flag(v) => out.extend_from_slice(if v[row] { b"true" } else { b"false" }),
-        Column::Text(v) => out.extend_from_slice(v[row].data()),
+    /// The number the cell's CSV text parses to
+    /// ([`crate::table::parse_cell`]): NaN for a null, for a flag and for
+    /// text that is not a number.
+    #[inline]
+    pub fn number(self) -> f64 {
+        match self {
+            Cell::Number(v) => v,
+            Cell::Flag(_) => f64::NAN,
+            Cell::Text(t) => std::str::from_utf8(t).map_or(f64::NAN, crate::table::parse_cell),
+        }
+    }
+
+    /// Whether the cell's CSV text is `false`.
+    #[inline]
+    pub fn is_false(self) -> bool {
+        matches!(self, Cell::Flag(false) | Cell::Text(b"false"))
+    }
+
+    /// Appends the cell's CSV text, unquoted (numbers as [`push_f64`]
+    /// renders them).
+    pub fn push_text(self, out: &mut Vec<u8>) {
+        match self {
+            Cell::Number(v) => push_f64(out, v),
+            Cell::Flag(f) => out.extend_from_slice(if f { b"true" } else { b"false" }),
+            Cell::Text(t) => out.extend_from_slice(t),
+        }
+    }
+
+    /// The cell's CSV text, unquoted; borrowed but for a number.
+    pub fn text(self) -> std::borrow::Cow<'a, [u8]> {
+        use std::borrow::Cow;
+        match self {
+            Cell::Number(_) => {
+                let mut out = Vec::with_capacity(24);
+                self.push_text(&mut out);
+                Cow::Owned(out)
+            }
+            Cell::Flag(f) => Cow::Borrowed(if f { b"true" } else { b"false" }),
+            Cell::Text(t) => Cow::Borrowed(t),
+        }
     }
 }
 
@@ -222,90 +250,48 @@ pub enum ChunkCells {
 }
 
 impl ChunkCells {
-    /// The number a cell's CSV text parses to, as [`cell_number`] gives
-    /// it; `row` is the row in the group, `at` its place among the rows
-    /// decoded (the same when all were).
+    /// A cell: `row` is its row in the group, `at` its place among the
+    /// rows decoded (the same when all were).
     #[inline]
-    pub fn number(&self, row: usize, at: usize) -> f64 {
+    pub fn cell(&self, row: usize, at: usize) -> Cell<'_> {
         match self {
-            ChunkCells::InPlace(chunk) => chunk.number(row),
-            ChunkCells::Decoded(column) => cell_number(column, at),
+            ChunkCells::InPlace(chunk) => chunk.cell(row),
+            ChunkCells::Decoded(column) => Cell::of(column, at),
         }
     }
 
-    /// Whether the cell's CSV text is `false` (`row`, `at` as for
-    /// [`ChunkCells::number`]).
-    #[inline]
-    pub fn is_false(&self, row: usize, at: usize) -> bool {
+    /// Appends [`Cell::number`] of every cell in order (all the group's
+    /// rows: cells read in place, or decoded for all rows).
+    pub fn numbers_into(&self, out: &mut Vec<f64>) {
         match self {
-            ChunkCells::InPlace(chunk) => match chunk.text(row) {
-                Some(text) => text == b"false",
-                None => chunk.flag(row) == Some(false),
-            },
-            ChunkCells::Decoded(Column::Flag(v)) => !v[at],
-            ChunkCells::Decoded(Column::Text(v)) => v[at].data() == b"false",
-            ChunkCells::Decoded(Column::Number(_)) => false,
+            ChunkCells::InPlace(chunk) => chunk.numbers_into(out),
+            ChunkCells::Decoded(column) => {
+                out.extend((0..column.len()).map(|r| Cell::of(column, r).number()))
+            }
         }
     }
 
-    /// Appends [`ChunkCells::number`] of each of the group's `rows` rows,
-    /// in order (cells decoded for all rows).
-    pub fn numbers_into(&self, rows: usize, out: &mut Vec<f64>) {
+    /// Appends [`Cell::is_false`] of every cell in order (as
+    /// [`ChunkCells::numbers_into`]).
+    pub fn falses_into(&self, out: &mut Vec<bool>) {
         match self {
-            ChunkCells::InPlace(chunk) => chunk.numbers_into(rows, out),
-            ChunkCells::Decoded(column) => out.extend((0..rows).map(|r| cell_number(column, r))),
-        }
-    }
-
-    /// Appends [`ChunkCells::is_false`] of each of the group's `rows` rows,
-    /// in order (cells decoded for all rows).
-    pub fn falses_into(&self, rows: usize, out: &mut Vec<bool>) {
-        match self {
-            ChunkCells::InPlace(chunk) => chunk.falses_into(rows, out),
-            ChunkCells::Decoded(_) => out.extend((0..rows).map(|r| self.is_false(r, r))),
-        }
-    }
-
-    /// The cell's text as its CSV field has it, unquoted, as [`cell_text`]
-    /// gives it (`row`, `at` as for [`ChunkCells::number`]).
-    pub fn text(&self, row: usize, at: usize) -> std::borrow::Cow<'_, [u8]> {
-        use std::borrow::Cow;
-        match self {
-            ChunkCells::InPlace(chunk) => match (chunk.text(row), chunk.flag(row)) {
-                (Some(text), _) => Cow::Borrowed(text),
-                (_, Some(flag)) => Cow::Borrowed(if flag { b"true" } else { b"false" }),
-                _ => {
-                    let mut out = Vec::with_capacity(24);
-                    push_f64(&mut out, chunk.number(row));
-                    Cow::Owned(out)
-                }
-            },
-            ChunkCells::Decoded(column) => cell_text(column, at),
-        }
-    }
-
-    /// Appends the cell's CSV text, unquoted.
-    fn push_text(&self, out: &mut Vec<u8>, row: usize, at: usize) {
-        match self {
-            ChunkCells::InPlace(chunk) => match (chunk.text(row), chunk.flag(row)) {
-                (Some(text), _) => out.extend_from_slice(text),
-                (_, Some(flag)) => out.extend_from_slice(if flag { b"true" } else { b"false" }),
-                _ => push_f64(out, chunk.number(row)),
-            },
-            ChunkCells::Decoded(column) => push_cell(out, column, at),
+            ChunkCells::InPlace(chunk) => chunk.falses_into(out),
+            ChunkCells::Decoded(column) => {
+                out.extend((0..column.len()).map(|r| Cell::of(column, r).is_false()))
+            }
         }
     }
 }
 
 /// A row of a group's `cells` (every column) as the record a CSV reader
 /// gives for its line in `points.csv` (fields unquoted); `row`, `at` as
-/// for [`ChunkCells::number`].
+/// for [`ChunkCells::cell`].
 pub fn cells_record(cells: &[ChunkCells], row: usize, at: usize) -> csv::ByteRecord {
     let mut record = csv::ByteRecord::with_capacity(24 * cells.len(), cells.len());
     let mut text = Vec::with_capacity(32);
     for column in cells {
         text.clear();
-        column.push_text(&mut text, row, at);
+        column.cell(row, at).push_text(&mut text);
         record.push_field(&text);
     }
     record

@@ -37,7 +37,8 @@ pub enum Column {
 }
 
 impl Column {
-    fn len(&self) -> usize {
+    /// Number of rows.
+    pub(crate) fn len(&self) -> usize {
         match self {
             Column::Number(v) => v.len(),
             Column::Flag(v) => v.len(),

@@ -117,7 +117,7 @@ mod tests {
     /// group's, and a listed row renders as its line of the CSV text.
     #[test]
     fn chunks_without_nulls_are_read_in_place_as_decoded() {
-        use decode::{cell_number, cells_record, ChunkCells};
+        use decode::{cells_record, Cell, ChunkCells};
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("t.parquet");
         let mut b = block(GROUP_ROWS + 5_000, 4);
@@ -151,10 +151,13 @@ mod tests {
             assert_eq!(in_place, [true, true, true, false], "group {g}");
             for row in 0..n {
                 for (c, column) in decoded.data.iter().enumerate() {
-                    let (a, e) = (cells[c].number(row, row), cell_number(column, row));
+                    let (a, e) = (
+                        cells[c].cell(row, row).number(),
+                        Cell::of(column, row).number(),
+                    );
                     assert_eq!(a.to_bits(), e.to_bits(), "group {g} row {row} column {c}");
                 }
-                assert_eq!(cells[1].is_false(row, row), (first + row) % 5 == 0);
+                assert_eq!(cells[1].cell(row, row).is_false(), (first + row) % 5 == 0);
             }
             let listed: Vec<usize> = (0..n).step_by(997).collect();
             let cells: Vec<ChunkCells> = t

@@ -16,6 +16,7 @@
 //! in the least significant bit; PLAIN strings a 4-byte little-endian
 //! length and the bytes, one after another.
 
+use super::decode::Cell;
 use bytes::Bytes;
 use parquet::basic::{Encoding, Type as Physical};
 use parquet::column::page::Page;
@@ -40,6 +41,8 @@ pub struct PlainChunk {
     /// Text chunks: where each row's string begins in its page (after its
     /// length), and its length.
     texts: Vec<(u32, u32)>,
+    /// Rows of the chunk (the row group's).
+    rows: usize,
 }
 
 impl PlainChunk {
@@ -84,6 +87,7 @@ impl PlainChunk {
             starts,
             pages,
             texts,
+            rows,
         })
     }
 
@@ -98,76 +102,59 @@ impl PlainChunk {
         (&self.pages[p], row - self.starts[p])
     }
 
-    /// The number in `row` as the CSV readers parse its text (NaN for a
-    /// boolean, and for a string that is not a number).
+    /// Each page's values and its number of rows.
+    fn pages_and_rows(&self) -> impl Iterator<Item = (&[u8], usize)> {
+        let ends = self.starts.iter().skip(1).copied().chain([self.rows]);
+        self.pages
+            .iter()
+            .zip(self.starts.iter().zip(ends))
+            .map(|(page, (start, end))| (&page[..], end - start))
+    }
+
+    /// The cell in `row`.
     #[inline]
-    pub fn number(&self, row: usize) -> f64 {
+    pub fn cell(&self, row: usize) -> Cell<'_> {
+        let (page, i) = self.locate(row);
         match self.kind {
-            Kind::Boolean => return f64::NAN,
+            Kind::Double => Cell::Number(f64::from_le_bytes(
+                page[8 * i..8 * i + 8].try_into().expect("8 bytes"),
+            )),
+            Kind::Boolean => Cell::Flag(page[i / 8] >> (i % 8) & 1 == 1),
             Kind::Text => {
-                let text = std::str::from_utf8(self.text(row).unwrap_or_default());
-                return text.map_or(f64::NAN, crate::table::parse_cell);
+                let (at, len) = self.texts[row];
+                Cell::Text(&page[at as usize..(at + len) as usize])
             }
-            Kind::Double => {}
         }
-        let (page, i) = self.locate(row);
-        let bytes: [u8; 8] = page[8 * i..8 * i + 8].try_into().expect("8 bytes");
-        f64::from_le_bytes(bytes)
     }
 
-    /// The flag in `row`, if the chunk is of booleans.
-    #[inline]
-    pub fn flag(&self, row: usize) -> Option<bool> {
-        if self.kind != Kind::Boolean {
-            return None;
-        }
-        let (page, i) = self.locate(row);
-        Some(page[i / 8] >> (i % 8) & 1 == 1)
-    }
-
-    /// Appends the number of every row, in order, as [`PlainChunk::number`]
-    /// gives them (doubles a page at a time).
-    pub fn numbers_into(&self, rows: usize, out: &mut Vec<f64>) {
+    /// Appends [`Cell::number`] of every row, in order (doubles a page at a
+    /// time).
+    pub fn numbers_into(&self, out: &mut Vec<f64>) {
         match self.kind {
-            Kind::Boolean => return out.resize(out.len() + rows, f64::NAN),
-            Kind::Text => return out.extend((0..rows).map(|r| self.number(r))),
-            Kind::Double => {}
-        }
-        for (p, page) in self.pages.iter().enumerate() {
-            let end = self.starts.get(p + 1).copied().unwrap_or(rows);
-            let count = end - self.starts[p];
-            out.extend(
-                page[..8 * count]
-                    .chunks_exact(8)
-                    .map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes"))),
-            );
-        }
-    }
-
-    /// Appends, for every row in order, whether its CSV text is `false`
-    /// (a boolean `false`, or the string `false`).
-    pub fn falses_into(&self, rows: usize, out: &mut Vec<bool>) {
-        match self.kind {
-            Kind::Double => out.resize(out.len() + rows, false),
-            Kind::Text => out.extend((0..rows).map(|r| self.text(r) == Some(b"false"))),
-            Kind::Boolean => {
-                for (p, page) in self.pages.iter().enumerate() {
-                    let end = self.starts.get(p + 1).copied().unwrap_or(rows);
-                    out.extend((0..end - self.starts[p]).map(|i| page[i / 8] >> (i % 8) & 1 == 0));
+            Kind::Double => {
+                for (page, rows) in self.pages_and_rows() {
+                    out.extend(
+                        page[..8 * rows]
+                            .chunks_exact(8)
+                            .map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes"))),
+                    );
                 }
             }
+            _ => out.extend((0..self.rows).map(|r| self.cell(r).number())),
         }
     }
 
-    /// The string in `row`, if the chunk is of strings.
-    #[inline]
-    pub fn text(&self, row: usize) -> Option<&[u8]> {
-        if self.kind != Kind::Text {
-            return None;
+    /// Appends [`Cell::is_false`] of every row, in order (flags a page at
+    /// a time).
+    pub fn falses_into(&self, out: &mut Vec<bool>) {
+        match self.kind {
+            Kind::Boolean => {
+                for (page, rows) in self.pages_and_rows() {
+                    out.extend((0..rows).map(|i| page[i / 8] >> (i % 8) & 1 == 0));
+                }
+            }
+            _ => out.extend((0..self.rows).map(|r| self.cell(r).is_false())),
         }
-        let (page, _) = self.locate(row);
-        let (at, len) = self.texts[row];
-        Some(&page[at as usize..(at + len) as usize])
     }
 }
 

@@ -106,16 +106,16 @@ struct Dense {
 }
 
 impl Dense {
-    /// The wanted `cells` of a group of `rows` rows.
-    fn fill(&mut self, cells: &[Option<ChunkCells>], rows: usize) {
+    /// The wanted `cells` of a group (decoded for all its rows).
+    fn fill(&mut self, cells: &[Option<ChunkCells>]) {
         self.numbers.resize_with(cells.len(), Vec::new);
         self.falses.resize_with(cells.len(), Vec::new);
         for (c, cell) in cells.iter().enumerate() {
             self.numbers[c].clear();
             self.falses[c].clear();
             if let Some(cell) = cell {
-                cell.numbers_into(rows, &mut self.numbers[c]);
-                cell.falses_into(rows, &mut self.falses[c]);
+                cell.numbers_into(&mut self.numbers[c]);
+                cell.falses_into(&mut self.falses[c]);
             }
         }
     }
@@ -133,7 +133,7 @@ fn group_front(
 ) -> Result<Part, String> {
     let cells = table.group_cells(g, &plan.columns(table.header.len()), None)?;
     let rows = table.group_rows(g) as usize;
-    dense.fill(&cells, rows);
+    dense.fill(&cells);
     let k = plan.objectives();
     let mut builder = FrontBuilder::new(k, options.chunk_rows);
     let mut counts = Counts::default();

@@ -64,7 +64,7 @@ impl<'a> Row<'a> {
                 s => eager[s],
             },
             Source::Record { values, .. } => values[c],
-            Source::Parquet { cells, row } => cells[c].number(*row, *row),
+            Source::Parquet { cells, row } => cells[c].cell(*row, *row).number(),
         }
     }
 
@@ -73,7 +73,7 @@ impl<'a> Row<'a> {
         match &self.0 {
             Source::Line { line, fields, .. } => Cow::Borrowed(field(line, fields, c)),
             Source::Record { record, .. } => Cow::Borrowed(&record[c]),
-            Source::Parquet { cells, row } => cells[c].text(*row, *row),
+            Source::Parquet { cells, row } => cells[c].cell(*row, *row).text(),
         }
     }
 
