@@ -139,24 +139,8 @@ impl<'a> PlainScan<'a> {
         selection: &Selection,
         options: &'a FrontOptions,
     ) -> Result<Option<PlainScan<'a>>, String> {
-        let Some(header_end) = memchr::memchr(b'\n', head) else {
+        let Some((header, header_len)) = crate::table::plain_header(head) else {
             return Ok(None);
-        };
-        let line = &head[..header_end];
-        // The reader skips empty lines, and a byte-order mark.
-        if line.is_empty()
-            || head.starts_with(b"\xef\xbb\xbf")
-            || memchr::memchr2(b'"', b'\r', line).is_some()
-        {
-            return Ok(None);
-        }
-        let header: Vec<String> = match csv::ReaderBuilder::new()
-            .has_headers(true)
-            .from_reader(line)
-            .headers()
-        {
-            Ok(h) => h.iter().map(str::to_string).collect(),
-            Err(_) => return Ok(None),
         };
         let plan = RowPlan::new(&header, name, selection)?;
         Ok(Some(PlainScan {
@@ -164,7 +148,7 @@ impl<'a> PlainScan<'a> {
             front: FrontSet::new(plan.objectives()),
             plan,
             header,
-            header_len: header_end + 1,
+            header_len,
             counts: Counts::default(),
             background: Some(Vec::new()),
         }))
@@ -311,8 +295,7 @@ fn pieces(text: &[u8], size: usize) -> Vec<Range<usize>> {
     let mut out = Vec::new();
     let mut from = 0;
     while from < text.len() {
-        let target = from.saturating_add(size.max(1)).min(text.len());
-        let to = memchr::memchr(b'\n', &text[target - 1..]).map_or(text.len(), |i| target + i);
+        let to = crate::table::piece_end(text, from, size);
         out.push(from..to);
         from = to;
     }
@@ -332,7 +315,7 @@ fn scan_piece(
     part: &mut Part,
 ) {
     let text = &window[range.clone()];
-    if memchr::memchr2(b'"', b'\r', text).is_some() {
+    if crate::table::has_quote_or_cr(text) {
         part.general = true;
         return;
     }

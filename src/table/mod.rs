@@ -11,7 +11,9 @@
 
 use std::path::Path;
 
+mod plain;
 mod stream;
+pub(crate) use plain::{has_quote_or_cr, piece_end, plain_header};
 pub use stream::{stream, Row};
 
 /// The text of the results file at `path` (errors name it): the file's

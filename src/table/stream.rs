@@ -208,16 +208,7 @@ impl<'a> PlainText<'a> {
     /// The text after a plain header line, or None when the header is not
     /// plain (quoted, with a carriage return or byte-order mark, not UTF-8).
     fn start(bytes: &'a [u8], wanted: &[usize]) -> Option<PlainText<'a>> {
-        let end = memchr::memchr(b'\n', bytes).unwrap_or(bytes.len());
-        let line = &bytes[..end];
-        if line.is_empty() || line.starts_with(b"\xef\xbb\xbf") || has_quote_or_cr(line) {
-            return None;
-        }
-        let header: Vec<String> = std::str::from_utf8(line)
-            .ok()?
-            .split(',')
-            .map(str::to_string)
-            .collect();
+        let (header, body) = super::plain_header(bytes)?;
         let mut slots = vec![NOT_EAGER; header.len()];
         let mut kept = Vec::new();
         for &c in wanted.iter().filter(|&&c| c < header.len()) {
@@ -228,7 +219,7 @@ impl<'a> PlainText<'a> {
         }
         Some(PlainText {
             header,
-            body: &bytes[(end + 1).min(bytes.len())..],
+            body: &bytes[body..],
             slots,
             wanted: kept,
         })
@@ -245,7 +236,7 @@ impl<'a> PlainText<'a> {
         while start < self.body.len() {
             cuts.clear();
             while cuts.len() < WINDOW_PIECES && start < self.body.len() {
-                let end = piece_end(self.body, start);
+                let end = super::piece_end(self.body, start, PIECE_BYTES);
                 cuts.push(start..end);
                 start = end;
             }
@@ -337,20 +328,6 @@ impl<'a> PlainText<'a> {
         }
         piece.lines.len()
     }
-}
-
-/// The end of the piece that starts at `start`: past the line end at or
-/// after `start + PIECE_BYTES`, or the end of the text.
-fn piece_end(body: &[u8], start: usize) -> usize {
-    let target = start + PIECE_BYTES;
-    if target >= body.len() {
-        return body.len();
-    }
-    memchr::memchr(b'\n', &body[target..]).map_or(body.len(), |i| target + i + 1)
-}
-
-fn has_quote_or_cr(line: &[u8]) -> bool {
-    memchr::memchr2(b'"', b'\r', line).is_some()
 }
 
 #[cfg(test)]
