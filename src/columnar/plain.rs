@@ -140,7 +140,9 @@ impl PlainChunk {
                     );
                 }
             }
-            _ => out.extend((0..self.rows).map(|r| self.cell(r).number())),
+            // A flag's number is NaN, whatever the flag.
+            Kind::Boolean => out.resize(out.len() + self.rows, f64::NAN),
+            Kind::Text => out.extend((0..self.rows).map(|r| self.cell(r).number())),
         }
     }
 
@@ -153,7 +155,9 @@ impl PlainChunk {
                     out.extend((0..rows).map(|i| page[i / 8] >> (i % 8) & 1 == 0));
                 }
             }
-            _ => out.extend((0..self.rows).map(|r| self.cell(r).is_false())),
+            // A number is never `false`.
+            Kind::Double => out.resize(out.len() + self.rows, false),
+            Kind::Text => out.extend((0..self.rows).map(|r| self.cell(r).is_false())),
         }
     }
 }
