@@ -15,6 +15,7 @@ pub mod columnar;
 pub mod conditions;
 pub mod covariance;
 pub mod design;
+pub mod dispose;
 pub mod engine;
 pub mod expr;
 pub mod figures;

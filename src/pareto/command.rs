@@ -43,6 +43,7 @@ pub fn write_front(
         || write_atomic(csv, &table).map_err(|e| format!("{}: {e}", csv.display())),
         || write_atomic(&svg, picture.as_bytes()).map_err(|e| format!("{}: {e}", svg.display())),
     );
+    crate::dispose::drop_in_background((picture, table));
     wrote_table?;
     wrote_picture?;
     Ok(vec![csv.to_path_buf(), svg])
@@ -69,6 +70,7 @@ pub fn pareto_command(
     let title = format!("Pareto front of {}", input.display());
     let files = write_front(&result, &selection, out, &title)?;
     let mut summary = FrontSummary::new(&result, &selection);
+    crate::dispose::drop_in_background(result);
     summary.files = files;
     Ok(summary)
 }
@@ -92,6 +94,7 @@ pub fn run_front(
     write_selection(dir, selection)?;
     let files = write_front(&result, selection, &dir.join("pareto.csv"), title)?;
     let mut summary = FrontSummary::new(&result, selection);
+    crate::dispose::drop_in_background(result);
     summary.files = files;
     summary.refine = stats;
     Ok(summary)

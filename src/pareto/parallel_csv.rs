@@ -56,7 +56,10 @@ pub fn front_of_file(
     let io_error = |e: io::Error| format!("{name}: {e}");
     let file = std::fs::File::open(path).map_err(io_error)?;
     if let Some(map) = MappedFile::of(&file) {
-        return front_of_bytes(map.bytes(), &name, selection, options);
+        let result = front_of_bytes(map.bytes(), &name, selection, options);
+        // Unmapping a file read whole takes a while.
+        crate::dispose::drop_in_background(map);
+        return result;
     }
     front_of_reader(
         io::BufReader::with_capacity(1 << 20, file),

@@ -79,8 +79,11 @@ pub fn front_of_parquet(
             .expect("every front row rendered");
         (id, by_id[at].1.take().expect("each front row taken once"))
     });
+    let header = table.header.clone();
+    // Unmapping the file (most of its pages were read) takes a while.
+    crate::dispose::drop_in_background(table);
     Ok(FrontResult {
-        header: table.header.clone(),
+        header,
         rows: front.into_items(),
         counts,
         background,
