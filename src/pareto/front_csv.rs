@@ -1,6 +1,6 @@
 //! Fronts of CSV files: streamed in chunks, under constraints.
 
-use super::front_set::FrontBuilder;
+use super::nondominated::FrontBuilder;
 use super::objective::Sense;
 use super::selection::Selection;
 

@@ -41,7 +41,6 @@
 mod bench;
 mod command;
 mod front_csv;
-mod front_set;
 mod limits;
 mod nondominated;
 mod objective;
@@ -55,7 +54,6 @@ mod summary;
 pub use self::bench::*;
 pub use self::command::*;
 pub use self::front_csv::*;
-pub use self::front_set::*;
 pub use self::limits::*;
 pub use self::nondominated::*;
 pub use self::objective::*;

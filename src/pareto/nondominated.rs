@@ -14,25 +14,11 @@ fn order_key(v: f64) -> u64 {
     }
 }
 
-/// Scratch of [`sort_positions`]: the packed keys, the radix sort's
-/// second buffer and its digit histograms.
-#[derive(Debug, Default)]
-struct SortScratch {
-    a: Vec<u64>,
-    t: Vec<u64>,
-    hist: Vec<[u32; BUCKETS]>,
-}
-
-/// Radix digit width of [`sort_positions`].
-const BITS: u32 = 11;
-const BUCKETS: usize = 1 << BITS;
-const MASK: u64 = (BUCKETS - 1) as u64;
-
 /// Positions `0..n` sorted by `value(i)` (finite, no `-0.0`), ties broken
 /// by `tie(a, b)`, which must compare the exact values first; it is called
-/// only within runs of positions whose cut keys (below) agree. Writes the
-/// order to `order` and, for each sorted place, whether its cut key equals
-/// the previous one's to `same` (false means the values differ).
+/// only within runs of positions whose cut keys (below) agree. Also returns
+/// for each sorted place whether its cut key equals the previous one's
+/// (false means the values differ).
 ///
 /// The cut key is the order-preserving bit pattern of the value, offset by
 /// the smallest and cut to its `64 - b` most significant varying bits,
@@ -44,35 +30,34 @@ fn sort_positions(
     n: usize,
     value: impl Fn(usize) -> f64,
     tie: impl Fn(usize, usize) -> Ordering,
-    scratch: &mut SortScratch,
-    order: &mut Vec<u32>,
-    same: &mut Vec<bool>,
-) {
+) -> (Vec<u32>, Vec<bool>) {
     assert!(n <= u32::MAX as usize, "too many points for one sort");
     let idx_bits = (usize::BITS - n.saturating_sub(1).leading_zeros()).max(1);
     let key_bits = 64 - idx_bits;
     let idx_mask = (1u64 << idx_bits) - 1;
-    let SortScratch { a, t, hist } = scratch;
-    a.clear();
-    a.extend((0..n).map(|i| order_key(value(i))));
-    let (lo, hi) = a
+    let keys: Vec<u64> = (0..n).map(|i| order_key(value(i))).collect();
+    let (lo, hi) = keys
         .iter()
         .fold((u64::MAX, 0u64), |(a, b), &k| (a.min(k), b.max(k)));
     let shift = (64 - (lo ^ hi).leading_zeros()).saturating_sub(key_bits);
-    for (e, i) in a.iter_mut().zip(0u64..) {
-        *e = (((*e - lo) >> shift) << idx_bits) | i;
-    }
+    let mut a: Vec<u64> = keys
+        .iter()
+        .zip(0u64..)
+        .map(|(&k, i)| (((k - lo) >> shift) << idx_bits) | i)
+        .collect();
+    drop(keys);
+    const BITS: u32 = 11;
+    const BUCKETS: usize = 1 << BITS;
+    const MASK: u64 = (BUCKETS - 1) as u64;
     if n >= 512 {
         let passes = key_bits.div_ceil(BITS) as usize;
-        hist.clear();
-        hist.resize(passes, [0u32; BUCKETS]);
-        for &e in a.iter() {
+        let mut hist = vec![[0u32; BUCKETS]; passes];
+        for &e in &a {
             for (p, h) in hist.iter_mut().enumerate() {
                 h[((e >> (idx_bits as usize + p * BITS as usize)) & MASK) as usize] += 1;
             }
         }
-        // Every entry of `t` is written before it is read.
-        t.resize(n, 0);
+        let mut t = vec![0u64; n];
         for (p, h) in hist.iter_mut().enumerate() {
             if h.iter().any(|&c| c as usize == n) {
                 continue; // every key has the same digit here
@@ -84,20 +69,18 @@ fn sort_positions(
                 sum += x;
             }
             let shift = idx_bits as usize + p * BITS as usize;
-            for &e in a.iter() {
+            for &e in &a {
                 let d = ((e >> shift) & MASK) as usize;
                 t[h[d] as usize] = e;
                 h[d] += 1;
             }
-            std::mem::swap(a, t);
+            std::mem::swap(&mut a, &mut t);
         }
     } else {
         a.sort_unstable();
     }
-    order.clear();
-    order.extend(a.iter().map(|&e| (e & idx_mask) as u32));
-    same.clear();
-    same.resize(n, false);
+    let mut order: Vec<u32> = a.iter().map(|&e| (e & idx_mask) as u32).collect();
+    let mut same = vec![false; n];
     let mut s = 0;
     while s < n {
         let mut e = s + 1;
@@ -110,12 +93,12 @@ fn sort_positions(
         }
         s = e;
     }
+    (order, same)
 }
 
-/// Positions of the points in lexicographic order (objectives, then id),
-/// into `ws.order`.
-fn lex_order<I: Fn(usize) -> u64>(values: &[f64], k: usize, id: &I, ws: &mut Scratch) {
-    sort_positions(
+/// Positions of the points in lexicographic order (objectives, then id).
+fn lex_order<I: Fn(usize) -> u64>(values: &[f64], k: usize, id: &I) -> Vec<u32> {
+    let (order, _) = sort_positions(
         values.len() / k,
         |i| values[i * k],
         |a, b| {
@@ -126,46 +109,29 @@ fn lex_order<I: Fn(usize) -> u64>(values: &[f64], k: usize, id: &I, ws: &mut Scr
                 .find(|o| o.is_ne())
                 .unwrap_or_else(|| id(a).cmp(&id(b)))
         },
-        &mut ws.sort,
-        &mut ws.order,
-        &mut ws.same,
     );
+    order
 }
 
 /// An ordered set of integers in `0..m`: a 64-ary hierarchical bitset with
 /// predecessor and successor queries in `O(log₆₄ m)`.
-#[derive(Debug, Default)]
 struct RankSet {
     levels: Vec<Vec<u64>>,
 }
 
 impl RankSet {
-    #[cfg(test)]
     fn new(m: usize) -> RankSet {
-        let mut s = RankSet::default();
-        s.reset(m);
-        s
-    }
-
-    /// Empties the set and sizes it for `0..m`, keeping its allocations.
-    fn reset(&mut self, m: usize) {
+        let mut levels = Vec::new();
         let mut size = m.max(1);
-        let mut lvl = 0;
         loop {
             let words = size.div_ceil(64);
-            if lvl == self.levels.len() {
-                self.levels.push(Vec::new());
-            }
-            let level = &mut self.levels[lvl];
-            level.clear();
-            level.resize(words, 0);
-            lvl += 1;
+            levels.push(vec![0u64; words]);
             if words == 1 {
                 break;
             }
             size = words;
         }
-        self.levels.truncate(lvl);
+        RankSet { levels }
     }
 
     #[inline]
@@ -248,7 +214,8 @@ impl RankSet {
     }
 }
 
-fn front_2(values: &[f64], order: &[u32], out: &mut Vec<usize>) {
+fn front_2(values: &[f64], order: &[u32]) -> Vec<usize> {
+    let mut out = Vec::new();
     let mut best = f64::INFINITY;
     for &i in order {
         let i = i as usize;
@@ -258,34 +225,18 @@ fn front_2(values: &[f64], order: &[u32], out: &mut Vec<usize>) {
             out.push(i);
         }
     }
+    out
 }
 
-fn front_3(values: &[f64], ws: &mut Scratch, out: &mut Vec<usize>) {
-    let Scratch {
-        sort,
-        order,
-        same,
-        by_second,
-        rank,
-        ranks,
-        thirds,
-        stair,
-        third,
-        ..
-    } = ws;
+fn front_3(values: &[f64], order: &[u32]) -> Vec<usize> {
     let n = order.len();
     // Dense ranks of the second objective.
-    sort_positions(
+    let (by_second, same) = sort_positions(
         n,
         |i| values[3 * i + 1],
         |a, b| values[3 * a + 1].total_cmp(&values[3 * b + 1]),
-        sort,
-        by_second,
-        same,
     );
-    // Every entry of `rank` is written before it is read.
-    rank.resize(n, 0);
-    rank[by_second[0] as usize] = 0;
+    let mut rank = vec![0u32; n];
     let mut r = 0u32;
     for j in 1..n {
         let (prev, this) = (by_second[j - 1] as usize, by_second[j] as usize);
@@ -295,17 +246,18 @@ fn front_3(values: &[f64], ws: &mut Scratch, out: &mut Vec<usize>) {
         }
         rank[this] = r;
     }
+    drop(by_second);
+    drop(same);
     // The sweep reads ranks and third objectives in sweep order: gather
     // them first (independent loads) so the loop itself reads sequentially.
-    ranks.clear();
-    ranks.extend(order.iter().map(|&i| rank[i as usize]));
-    thirds.clear();
-    thirds.extend(order.iter().map(|&i| values[3 * i as usize + 2]));
+    let ranks: Vec<u32> = order.iter().map(|&i| rank[i as usize]).collect();
+    drop(rank);
+    let thirds: Vec<f64> = order.iter().map(|&i| values[3 * i as usize + 2]).collect();
     let m = r as usize + 1;
-    stair.reset(m);
-    // Read only where `stair` holds a rank, which is written first.
-    third.resize(m, 0.0);
-    for (j, (&r, &z)) in ranks.iter().zip(thirds.iter()).enumerate() {
+    let mut stair = RankSet::new(m);
+    let mut third = vec![0.0f64; m];
+    let mut out = Vec::new();
+    for (j, (&r, &z)) in ranks.iter().zip(&thirds).enumerate() {
         let r = r as usize;
         if let Some(p) = stair.pred(r) {
             if third[p] <= z {
@@ -324,16 +276,18 @@ fn front_3(values: &[f64], ws: &mut Scratch, out: &mut Vec<usize>) {
         third[r] = z;
         out.push(order[j] as usize);
     }
+    out
 }
 
-fn front_k(values: &[f64], k: usize, order: &[u32], out: &mut Vec<usize>) {
+fn front_k(values: &[f64], k: usize, order: &[u32]) -> Vec<usize> {
+    let mut out: Vec<usize> = Vec::new();
     let mut front: Vec<f64> = Vec::new();
     let mut last_hit = 0usize;
     for &i in order {
         let i = i as usize;
         let p = &values[i * k..(i + 1) * k];
         let covers = |f: &[f64]| f.iter().zip(p).all(|(a, b)| a <= b);
-        let m = front.len() / k;
+        let m = out.len();
         let dominated = (last_hit < m && covers(&front[last_hit * k..(last_hit + 1) * k]))
             || (0..m).any(|j| {
                 let hit = covers(&front[j * k..(j + 1) * k]);
@@ -347,47 +301,7 @@ fn front_k(values: &[f64], k: usize, order: &[u32], out: &mut Vec<usize>) {
             out.push(i);
         }
     }
-}
-
-/// The buffers of one front computation, kept between computations (by a
-/// [`FrontBuilder`], or a caller reducing many sets) so that sorting and
-/// sweeping large sets again and again does not allocate and fault in
-/// fresh memory each time.
-#[derive(Debug, Default)]
-pub struct FrontWorkspace {
-    scratch: Scratch,
-    /// The positions kept by the last front computation.
-    pub(super) kept: Vec<usize>,
-    /// Position → place on the front (`u32::MAX`: not on it).
-    pub(super) place: Vec<u32>,
-    /// Destination of each kept point while a set is put in order.
-    pub(super) destination: Vec<usize>,
-}
-
-/// The sorts', sweep's and pre-filter's buffers.
-#[derive(Debug, Default)]
-struct Scratch {
-    sort: SortScratch,
-    /// Lexicographic order of the points.
-    order: Vec<u32>,
-    same: Vec<bool>,
-    /// The 3-objective sweep's order by the second objective, its dense
-    /// ranks (by position and in sweep order), third objectives in sweep
-    /// order, staircase and the staircase's third objectives.
-    by_second: Vec<u32>,
-    rank: Vec<u32>,
-    ranks: Vec<u32>,
-    thirds: Vec<f64>,
-    stair: RankSet,
-    third: Vec<f64>,
-    /// The pre-filter's sample, its values, its front (the pivots), their
-    /// values, the positions it keeps and their values.
-    sample: Vec<usize>,
-    sample_values: Vec<f64>,
-    pivots: Vec<usize>,
-    pivot_values: Vec<f64>,
-    keep: Vec<usize>,
-    kept_values: Vec<f64>,
+    out
 }
 
 /// Positions of the non-dominated points (all objectives minimised) of
@@ -395,22 +309,8 @@ struct Scratch {
 /// objectives then ids; `id(i)` breaks ties between exact duplicates (the
 /// smallest is kept). Points with a non-finite value are never on the front.
 pub fn front_positions<I: Fn(usize) -> u64>(values: &[f64], k: usize, id: I) -> Vec<usize> {
-    let mut out = Vec::new();
-    front_positions_with(values, k, id, &mut FrontWorkspace::default(), &mut out);
-    out
-}
-
-/// [`front_positions`] into `out` (cleared first), with the buffers of `ws`.
-pub fn front_positions_with<I: Fn(usize) -> u64>(
-    values: &[f64],
-    k: usize,
-    id: I,
-    ws: &mut FrontWorkspace,
-    out: &mut Vec<usize>,
-) {
     assert!(k >= 1, "at least one objective");
     assert_eq!(values.len() % k, 0, "values hold k per point");
-    out.clear();
     let n = values.len() / k;
     if values
         .iter()
@@ -424,41 +324,30 @@ pub fn front_positions_with<I: Fn(usize) -> u64>(
             .iter()
             .flat_map(|&i| values[i * k..(i + 1) * k].iter().map(|v| v + 0.0))
             .collect();
-        front_clean(&sub, k, &|j| id(keep[j]), &mut ws.scratch, out);
-        for j in out.iter_mut() {
-            *j = keep[*j];
-        }
-        return;
+        return front_clean(&sub, k, &|j| id(keep[j]))
+            .into_iter()
+            .map(|j| keep[j])
+            .collect();
     }
-    front_clean(values, k, &id, &mut ws.scratch, out);
+    front_clean(values, k, &id)
 }
 
 /// [`front_positions`] of finite values without `-0.0`.
-fn front_clean<I: Fn(usize) -> u64>(
-    values: &[f64],
-    k: usize,
-    id: &I,
-    ws: &mut Scratch,
-    out: &mut Vec<usize>,
-) {
+fn front_clean<I: Fn(usize) -> u64>(values: &[f64], k: usize, id: &I) -> Vec<usize> {
     let n = values.len() / k;
-    if k >= 2 && n >= PREFILTER_MIN_POINTS && prefilter(values, k, id, ws) {
-        let keep = std::mem::take(&mut ws.keep);
-        let mut sub = std::mem::take(&mut ws.kept_values);
-        sub.clear();
-        sub.extend(
-            keep.iter()
-                .flat_map(|&i| values[i * k..(i + 1) * k].iter().copied()),
-        );
-        front_sorted(&sub, k, &|j| id(keep[j]), ws, out);
-        for j in out.iter_mut() {
-            *j = keep[*j];
+    if k >= 2 && n >= PREFILTER_MIN_POINTS {
+        if let Some(keep) = prefilter(values, k, id) {
+            let sub: Vec<f64> = keep
+                .iter()
+                .flat_map(|&i| values[i * k..(i + 1) * k].iter().copied())
+                .collect();
+            return front_sorted(&sub, k, &|j| id(keep[j]))
+                .into_iter()
+                .map(|j| keep[j])
+                .collect();
         }
-        ws.keep = keep;
-        ws.kept_values = sub;
-        return;
     }
-    front_sorted(values, k, id, ws, out);
+    front_sorted(values, k, id)
 }
 
 /// Sets at least this large are pre-filtered.
@@ -472,45 +361,31 @@ const PREFILTER_MAX_PIVOTS: usize = 128;
 /// An exact pre-filter: the front of an evenly spaced sample serves as
 /// pivots, and every point that a pivot precedes (dominates, or duplicates
 /// with a smaller id) is dropped. Dropping such points never changes the
-/// front: whatever they precede, their pivot precedes too. Leaves the
-/// positions kept in `ws.keep` and returns true, or returns false if the
-/// sample says the filter would not pay.
-fn prefilter<I: Fn(usize) -> u64>(values: &[f64], k: usize, id: &I, ws: &mut Scratch) -> bool {
+/// front: whatever they precede, their pivot precedes too. Returns the
+/// positions kept, or None if the sample says the filter would not pay.
+fn prefilter<I: Fn(usize) -> u64>(values: &[f64], k: usize, id: &I) -> Option<Vec<usize>> {
     let n = values.len() / k;
     let stride = n / PREFILTER_SAMPLE;
-    let mut sample = std::mem::take(&mut ws.sample);
-    let mut sample_values = std::mem::take(&mut ws.sample_values);
-    let mut pivots = std::mem::take(&mut ws.pivots);
-    sample.clear();
-    sample.extend((0..PREFILTER_SAMPLE).map(|s| s * stride));
-    sample_values.clear();
-    sample_values.extend(
-        sample
-            .iter()
-            .flat_map(|&i| values[i * k..(i + 1) * k].iter().copied()),
-    );
-    front_sorted(&sample_values, k, &|j| id(sample[j]), ws, &mut pivots);
-    for j in pivots.iter_mut() {
-        *j = sample[*j];
-    }
-    ws.sample = sample;
-    ws.sample_values = sample_values;
+    let sample: Vec<usize> = (0..PREFILTER_SAMPLE).map(|s| s * stride).collect();
+    let sample_values: Vec<f64> = sample
+        .iter()
+        .flat_map(|&i| values[i * k..(i + 1) * k].iter().copied())
+        .collect();
+    let mut pivots: Vec<usize> = front_sorted(&sample_values, k, &|j| id(sample[j]))
+        .into_iter()
+        .map(|j| sample[j])
+        .collect();
     if pivots.len() > PREFILTER_MAX_PIVOTS {
-        ws.pivots = pivots;
-        return false;
+        return None;
     }
     // Most dominating first: smallest coordinate sum.
     let sum = |i: usize| values[i * k..(i + 1) * k].iter().sum::<f64>();
     pivots.sort_by(|&a, &b| sum(a).total_cmp(&sum(b)));
-    let pivot_values = &mut ws.pivot_values;
-    pivot_values.clear();
-    pivot_values.extend(
-        pivots
-            .iter()
-            .flat_map(|&i| values[i * k..(i + 1) * k].iter().copied()),
-    );
-    let keep = &mut ws.keep;
-    keep.clear();
+    let pivot_values: Vec<f64> = pivots
+        .iter()
+        .flat_map(|&i| values[i * k..(i + 1) * k].iter().copied())
+        .collect();
+    let mut keep = Vec::with_capacity(n / 16);
     let mut last = 0usize;
     for i in 0..n {
         let p = &values[i * k..(i + 1) * k];
@@ -528,28 +403,21 @@ fn prefilter<I: Fn(usize) -> u64>(values: &[f64], k: usize, id: &I, ws: &mut Scr
             None => keep.push(i),
         }
     }
-    ws.pivots = pivots;
-    true
+    Some(keep)
 }
 
-/// The front by a lexicographic sort and one sweep, into `out`.
-fn front_sorted<I: Fn(usize) -> u64>(
-    values: &[f64],
-    k: usize,
-    id: &I,
-    ws: &mut Scratch,
-    out: &mut Vec<usize>,
-) {
-    out.clear();
-    if values.is_empty() {
-        return;
+/// The front by a lexicographic sort and one sweep.
+fn front_sorted<I: Fn(usize) -> u64>(values: &[f64], k: usize, id: &I) -> Vec<usize> {
+    let n = values.len() / k;
+    if n == 0 {
+        return Vec::new();
     }
-    lex_order(values, k, id, ws);
+    let order = lex_order(values, k, id);
     match k {
-        1 => out.push(ws.order[0] as usize),
-        2 => front_2(values, &ws.order, out),
-        3 => front_3(values, ws, out),
-        _ => front_k(values, k, &ws.order, out),
+        1 => vec![order[0] as usize],
+        2 => front_2(values, &order),
+        3 => front_3(values, &order),
+        _ => front_k(values, k, &order),
     }
 }
 
@@ -564,9 +432,199 @@ pub fn nondominated_mask(points: &[f64], k: usize) -> Vec<bool> {
     mask
 }
 
+/// A set of points (minimisation form) with ids and payloads, reduced to
+/// its front on demand.
+#[derive(Debug, Clone)]
+pub struct FrontSet<T> {
+    k: usize,
+    values: Vec<f64>,
+    ids: Vec<u64>,
+    items: Vec<T>,
+}
+
+impl<T> FrontSet<T> {
+    /// An empty set of `k`-objective points.
+    pub fn new(k: usize) -> FrontSet<T> {
+        assert!(k >= 1, "at least one objective");
+        FrontSet {
+            k,
+            values: Vec::new(),
+            ids: Vec::new(),
+            items: Vec::new(),
+        }
+    }
+
+    /// The front of the given points (`values` row-major, minimisation form).
+    pub fn from_points(k: usize, values: Vec<f64>, ids: Vec<u64>, items: Vec<T>) -> FrontSet<T> {
+        assert_eq!(values.len(), ids.len() * k);
+        assert_eq!(ids.len(), items.len());
+        let mut s = FrontSet {
+            k,
+            values,
+            ids,
+            items,
+        };
+        s.reduce();
+        s
+    }
+
+    pub fn objectives(&self) -> usize {
+        self.k
+    }
+
+    pub fn len(&self) -> usize {
+        self.ids.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.ids.is_empty()
+    }
+
+    /// Adds a point without filtering; false (and nothing added) if a value
+    /// is not finite.
+    pub fn push(&mut self, values: &[f64], id: u64, item: T) -> bool {
+        assert_eq!(values.len(), self.k);
+        if !values.iter().all(|v| v.is_finite()) {
+            return false;
+        }
+        self.values.extend(values.iter().map(|v| v + 0.0));
+        self.ids.push(id);
+        self.items.push(item);
+        true
+    }
+
+    /// Moves all points of `other` into this set, without filtering.
+    pub fn append(&mut self, other: &mut FrontSet<T>) {
+        assert_eq!(self.k, other.k);
+        self.values.append(&mut other.values);
+        self.ids.append(&mut other.ids);
+        self.items.append(&mut other.items);
+    }
+
+    /// Keeps only the non-dominated points, in lexicographic order.
+    pub fn reduce(&mut self) {
+        let ids = &self.ids;
+        let keep = front_positions(&self.values, self.k, |i| ids[i]);
+        let k = self.k;
+        let values: Vec<f64> = keep
+            .iter()
+            .flat_map(|&i| self.values[i * k..(i + 1) * k].iter().copied())
+            .collect();
+        let new_ids: Vec<u64> = keep.iter().map(|&i| self.ids[i]).collect();
+        let mut slots: Vec<Option<T>> = std::mem::take(&mut self.items)
+            .into_iter()
+            .map(Some)
+            .collect();
+        self.items = keep
+            .iter()
+            .map(|&i| slots[i].take().expect("each point kept once"))
+            .collect();
+        self.values = values;
+        self.ids = new_ids;
+    }
+
+    /// The front of the union of two sets.
+    pub fn merge(mut self, mut other: FrontSet<T>) -> FrontSet<T> {
+        self.append(&mut other);
+        self.reduce();
+        self
+    }
+
+    /// Points in order: (objective values in minimisation form, id, item).
+    pub fn iter(&self) -> impl Iterator<Item = (&[f64], u64, &T)> {
+        self.values
+            .chunks_exact(self.k)
+            .zip(&self.ids)
+            .zip(&self.items)
+            .map(|((v, &id), t)| (v, id, t))
+    }
+
+    /// The same points with new ids and payloads, `f(id, item)` for each:
+    /// `f`'s ids must be in the same order as the old ones (the set stays
+    /// reduced and in order only then).
+    pub fn map<U>(self, mut f: impl FnMut(u64, T) -> (u64, U)) -> FrontSet<U> {
+        let (ids, items) = self
+            .ids
+            .into_iter()
+            .zip(self.items)
+            .map(|(id, item)| f(id, item))
+            .unzip();
+        FrontSet {
+            k: self.k,
+            values: self.values,
+            ids,
+            items,
+        }
+    }
+
+    /// The ids in order.
+    pub fn ids(&self) -> &[u64] {
+        &self.ids
+    }
+
+    /// The payloads in order.
+    pub fn into_items(self) -> Vec<T> {
+        self.items
+    }
+}
+
+/// Streams points into a front with memory proportional to the front plus
+/// one chunk: each chunk is reduced to its front, and chunk fronts are
+/// merged into the running front whenever they outnumber it (so the total
+/// work stays `O(n log n)` for 2 and 3 objectives).
+#[derive(Debug)]
+pub struct FrontBuilder<T> {
+    chunk: usize,
+    front: FrontSet<T>,
+    pending: FrontSet<T>,
+    buffer: FrontSet<T>,
+}
+
+impl<T> FrontBuilder<T> {
+    pub fn new(k: usize, chunk: usize) -> FrontBuilder<T> {
+        FrontBuilder {
+            chunk: chunk.max(1),
+            front: FrontSet::new(k),
+            pending: FrontSet::new(k),
+            buffer: FrontSet::new(k),
+        }
+    }
+
+    /// Adds a point (minimisation form); false if a value is not finite.
+    pub fn push(&mut self, values: &[f64], id: u64, item: T) -> bool {
+        let added = self.buffer.push(values, id, item);
+        if self.buffer.len() >= self.chunk {
+            self.flush();
+        }
+        added
+    }
+
+    fn flush(&mut self) {
+        self.buffer.reduce();
+        self.pending.append(&mut self.buffer);
+        if self.pending.len() >= self.front.len().max(self.chunk) {
+            self.pending.reduce();
+            self.front.append(&mut self.pending);
+            self.front.reduce();
+        }
+    }
+
+    /// Points currently held (front, pending chunk fronts and buffer).
+    pub fn held(&self) -> usize {
+        self.front.len() + self.pending.len() + self.buffer.len()
+    }
+
+    pub fn finish(mut self) -> FrontSet<T> {
+        self.buffer.reduce();
+        self.pending.append(&mut self.buffer);
+        self.front.append(&mut self.pending);
+        self.front.reduce();
+        self.front
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::super::front_set::FrontBuilder;
     use super::*;
 
     #[test]
@@ -611,14 +669,10 @@ mod tests {
                     }
                 })
                 .collect();
-            let (mut got, mut same) = (Vec::new(), Vec::new());
-            sort_positions(
+            let (got, same) = sort_positions(
                 vals.len(),
                 |i| vals[i],
                 |a, b| vals[a].total_cmp(&vals[b]).then(a.cmp(&b)),
-                &mut SortScratch::default(),
-                &mut got,
-                &mut same,
             );
             for j in 1..got.len() {
                 if !same[j] {
@@ -632,72 +686,6 @@ mod tests {
                     .then(a.cmp(&b))
             });
             assert_eq!(got, want, "case {case}");
-        }
-    }
-
-    /// The front by definition: the points no other point precedes
-    /// (dominates, or duplicates with a smaller id), in lexicographic order.
-    fn brute_front(values: &[f64], k: usize) -> Vec<usize> {
-        let n = values.len() / k;
-        let p = |i: usize| &values[i * k..(i + 1) * k];
-        let precedes = |a: usize, b: usize| {
-            let le = p(a).iter().zip(p(b)).all(|(x, y)| x <= y);
-            le && (p(a) != p(b) || a < b)
-        };
-        let mut front: Vec<usize> = (0..n)
-            .filter(|&b| !(0..n).any(|a| a != b && precedes(a, b)))
-            .collect();
-        front.sort_by(|&a, &b| {
-            p(a).iter()
-                .zip(p(b))
-                .map(|(x, y)| x.total_cmp(y))
-                .find(|o| o.is_ne())
-                .unwrap_or(a.cmp(&b))
-        });
-        front
-    }
-
-    #[test]
-    fn a_reused_workspace_gives_every_front_by_definition() {
-        // One workspace and one builder through sets that grow and shrink,
-        // with 2, 3 and 4 objectives, coarse values (many ties and exact
-        // duplicates) and sets large enough for the pre-filter: stale
-        // buffers from a larger or differently shaped set must not leak
-        // into a later front.
-        let mut ws = FrontWorkspace::default();
-        let mut builder: FrontBuilder<usize> = FrontBuilder::new(3, 1000);
-        let mut out = Vec::new();
-        let mut h = 0x2545_f491_4f6c_dd1du64;
-        let mut next = |levels: u64| {
-            h ^= h << 13;
-            h ^= h >> 7;
-            h ^= h << 17;
-            (h % levels) as f64
-        };
-        for (case, &(n, k, levels)) in [
-            (20_000, 3, 400),
-            (300, 3, 7),
-            (17_000, 2, 1000),
-            (5_000, 4, 6),
-            (40, 3, 3),
-            (18_000, 3, 60),
-            (1, 3, 5),
-        ]
-        .iter()
-        .enumerate()
-        {
-            let values: Vec<f64> = (0..n * k).map(|_| next(levels)).collect();
-            let want = brute_front(&values, k);
-            front_positions_with(&values, k, |i| i as u64, &mut ws, &mut out);
-            assert_eq!(out, want, "case {case}: front_positions_with");
-            if k == 3 {
-                for i in 0..n {
-                    builder.push(&values[i * k..(i + 1) * k], i as u64, i);
-                }
-                let got: Vec<usize> = builder.take_front().into_items();
-                assert_eq!(got, want, "case {case}: FrontBuilder::take_front");
-                assert_eq!(builder.held(), 0);
-            }
         }
     }
 

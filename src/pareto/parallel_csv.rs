@@ -12,7 +12,7 @@
 //! give the same front, counts, background and errors.
 
 use super::front_csv::{front_of_reader, Counts, FrontOptions, FrontResult, FrontRow, RowPlan};
-use super::front_set::{FrontBuilder, FrontSet};
+use super::nondominated::{FrontBuilder, FrontSet};
 use super::selection::Selection;
 
 use crate::mapped::MappedFile;

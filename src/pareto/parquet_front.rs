@@ -14,7 +14,7 @@
 //! `stable` reads `false` where the CSV cell does.
 
 use super::front_csv::{Counts, FrontOptions, FrontResult, FrontRow, RowPlan};
-use super::front_set::{FrontBuilder, FrontSet};
+use super::nondominated::{FrontBuilder, FrontSet};
 use super::parallel_csv::add_counts;
 use super::selection::Selection;
 use crate::columnar::decode::{cells_record, ChunkCells, ParquetTable};
@@ -48,10 +48,17 @@ pub fn front_of_parquet(
     }
     let parts = (0..table.groups())
         .into_par_iter()
-        .map_init(
-            || Scratch::new(plan.objectives(), options.chunk_rows),
-            |scratch, g| group_front(&table, &plan, g, first_row[g], keep_background, scratch),
-        )
+        .map_init(Dense::default, |dense, g| {
+            group_front(
+                &table,
+                &plan,
+                g,
+                first_row[g],
+                options,
+                keep_background,
+                dense,
+            )
+        })
         .collect::<Result<Vec<Part>, String>>()?;
     let k = plan.objectives();
     let mut front = FrontSet::new(k);
@@ -117,37 +124,21 @@ impl Dense {
     }
 }
 
-/// A thread's buffers, kept from one row group to the next (already
-/// touched memory: a group's columns and its front's sorting buffers are
-/// each a few MB).
-struct Scratch {
-    dense: Dense,
-    builder: FrontBuilder<u64>,
-}
-
-impl Scratch {
-    fn new(objectives: usize, chunk_rows: usize) -> Scratch {
-        Scratch {
-            dense: Dense::default(),
-            builder: FrontBuilder::new(objectives, chunk_rows),
-        }
-    }
-}
-
 /// The front, counts and background of row group `g`.
 fn group_front(
     table: &ParquetTable,
     plan: &RowPlan,
     g: usize,
     first_row: u64,
+    options: &FrontOptions,
     keep_background: bool,
-    scratch: &mut Scratch,
+    dense: &mut Dense,
 ) -> Result<Part, String> {
     let cells = table.group_cells(g, &plan.columns(table.header.len()), None)?;
     let rows = table.group_rows(g) as usize;
-    let Scratch { dense, builder } = scratch;
     dense.fill(&cells);
     let k = plan.objectives();
+    let mut builder = FrontBuilder::new(k, options.chunk_rows);
     let mut counts = Counts::default();
     let mut background = Vec::new();
     let (mut user, mut minform) = (vec![0.0; k], vec![0.0; k]);
@@ -168,7 +159,7 @@ fn group_front(
         builder.push(&minform, id, id);
     }
     Ok(Part {
-        front: builder.take_front(),
+        front: builder.finish(),
         counts,
         background,
     })

@@ -2,7 +2,7 @@
 //! over the continuous design axes.
 
 use super::front_csv::{parse_number, FrontResult, FrontRow};
-use super::front_set::FrontSet;
+use super::nondominated::FrontSet;
 use super::objective::Sense;
 use super::selection::Selection;
 use super::summary::RefineStats;
