@@ -206,6 +206,30 @@ pub fn partial_path(path: &Path) -> PathBuf {
 /// is never followed) in `path`'s directory, then renamed over `path`. On
 /// failure the temporary is removed.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    stage(path, bytes)?.commit()
+}
+
+/// A file's new contents written and synced under a temporary name beside
+/// it, not yet in place: [`Staged::commit`] renames it over the file, and
+/// dropping it instead removes the temporary. Several files can be staged
+/// side by side and committed only once all of them were written, so that
+/// none is replaced if another fails.
+pub struct Staged {
+    tmp: tempfile::NamedTempFile,
+    path: PathBuf,
+}
+
+impl Staged {
+    /// Renames the temporary over the file and syncs the directory.
+    pub fn commit(self) -> io::Result<()> {
+        self.tmp.persist(&self.path).map_err(|e| e.error)?;
+        sync_parent(&self.path)
+    }
+}
+
+/// The first half of [`write_atomic`]: `bytes` written and synced to a
+/// temporary in `path`'s directory, to be committed.
+pub fn stage(path: &Path, bytes: &[u8]) -> io::Result<Staged> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
@@ -222,8 +246,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     let mut tmp = builder.tempfile_in(dir)?;
     tmp.write_all(bytes)?;
     tmp.as_file().sync_all()?;
-    tmp.persist(path).map_err(|e| e.error)?;
-    sync_parent(path)
+    Ok(Staged {
+        tmp,
+        path: path.to_path_buf(),
+    })
 }
 
 /// Prefix and suffix of [`write_atomic`]'s temporaries.

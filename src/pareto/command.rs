@@ -8,7 +8,7 @@ use super::refine::{apply_refinements, refine_front};
 use super::selection::{Selection, SELECTION_FILE};
 use super::summary::FrontSummary;
 
-use crate::output::write_atomic;
+use crate::output::{stage, write_atomic};
 use crate::study::Study;
 use std::path::{Path, PathBuf};
 
@@ -32,20 +32,32 @@ pub fn write_front(
             csv.display()
         ));
     }
-    // The picture and the table are independent: made, then written, side
-    // by side (the picture takes longer to make than the table).
-    let (picture, table) = rayon::join(
-        || super::plot::front_svg(result, selection, title),
-        || result.to_csv(),
+    // The picture and the table are independent: each made and written
+    // (synced, under a temporary name) side by side, the table while the
+    // picture is still being made; both put in place only once both are
+    // written, so an error leaves neither file replaced.
+    let staged = |path: &Path, bytes: &[u8]| {
+        stage(path, bytes).map_err(|e| format!("{}: {e}", path.display()))
+    };
+    let (table, picture) = rayon::join(
+        || {
+            let table = result.to_csv();
+            let staged = staged(csv, &table);
+            crate::dispose::drop_in_background(table);
+            staged
+        },
+        || {
+            let picture = super::plot::front_svg(result, selection, title)?;
+            let staged = staged(&svg, picture.as_bytes());
+            crate::dispose::drop_in_background(picture);
+            staged
+        },
     );
-    let picture = picture?;
-    let (wrote_table, wrote_picture) = rayon::join(
-        || write_atomic(csv, &table).map_err(|e| format!("{}: {e}", csv.display())),
-        || write_atomic(&svg, picture.as_bytes()).map_err(|e| format!("{}: {e}", svg.display())),
-    );
-    crate::dispose::drop_in_background((picture, table));
-    wrote_table?;
-    wrote_picture?;
+    let (table, picture) = (table?, picture?);
+    for (file, path) in [(table, csv), (picture, svg.as_path())] {
+        file.commit()
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+    }
     Ok(vec![csv.to_path_buf(), svg])
 }
 
