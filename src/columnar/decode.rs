@@ -283,18 +283,42 @@ impl ChunkCells {
     }
 }
 
-/// A row of a group's `cells` (every column) as the record a CSV reader
-/// gives for its line in `points.csv` (fields unquoted); `row`, `at` as
-/// for [`ChunkCells::cell`].
-pub fn cells_record(cells: &[ChunkCells], row: usize, at: usize) -> csv::ByteRecord {
-    let mut record = csv::ByteRecord::with_capacity(24 * cells.len(), cells.len());
+/// The listed `rows` (ascending, the rows `cells` were read for) of a
+/// group's `cells` (every column), each as the record a CSV reader gives
+/// for its line in `points.csv` (fields unquoted).
+///
+/// Read a block of rows at a time, one column after another: rows picked
+/// out of a group lie far apart (a front's rows are on every page of the
+/// file), so each cell is a cache miss; a column's cells of a block are
+/// independent loads, which the processor overlaps, where reading a row's
+/// cells and rendering them in turn waited for one miss after another.
+pub fn listed_records(cells: &[ChunkCells], rows: &[usize]) -> Vec<csv::ByteRecord> {
+    const BLOCK: usize = 256;
+    let mut records = Vec::with_capacity(rows.len());
+    let mut block: Vec<Vec<Cell>> = vec![Vec::with_capacity(BLOCK); cells.len()];
     let mut text = Vec::with_capacity(32);
-    for column in cells {
-        text.clear();
-        column.cell(row, at).push_text(&mut text);
-        record.push_field(&text);
+    for (b, block_rows) in rows.chunks(BLOCK).enumerate() {
+        for (column, out) in cells.iter().zip(&mut block) {
+            out.clear();
+            let at = b * BLOCK;
+            out.extend(
+                block_rows
+                    .iter()
+                    .enumerate()
+                    .map(|(j, &row)| column.cell(row, at + j)),
+            );
+        }
+        for j in 0..block_rows.len() {
+            let mut record = csv::ByteRecord::with_capacity(24 * cells.len(), cells.len());
+            for column in &block {
+                text.clear();
+                column[j].push_text(&mut text);
+                record.push_field(&text);
+            }
+            records.push(record);
+        }
     }
-    record
+    records
 }
 
 /// Which rows of a column chunk to read.

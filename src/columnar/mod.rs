@@ -117,7 +117,7 @@ mod tests {
     /// group's, and a listed row renders as its line of the CSV text.
     #[test]
     fn chunks_without_nulls_are_read_in_place_as_decoded() {
-        use decode::{cells_record, Cell, ChunkCells};
+        use decode::{listed_records, Cell, ChunkCells};
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("t.parquet");
         let mut b = block(GROUP_ROWS + 5_000, 4);
@@ -159,15 +159,17 @@ mod tests {
                 }
                 assert_eq!(cells[1].cell(row, row).is_false(), (first + row) % 5 == 0);
             }
-            let listed: Vec<usize> = (0..n).step_by(997).collect();
+            // Several blocks of listed rows, the last one partial.
+            let listed: Vec<usize> = (0..n).step_by(97).collect();
             let cells: Vec<ChunkCells> = t
                 .group_cells(g, &[true; 4], Some(&listed))
                 .unwrap()
                 .into_iter()
                 .flatten()
                 .collect();
-            for (at, &row) in listed.iter().enumerate() {
-                let record = cells_record(&cells, row, at);
+            let records = listed_records(&cells, &listed);
+            assert_eq!(records.len(), listed.len());
+            for (record, &row) in records.iter().zip(&listed) {
                 let text: Vec<&[u8]> = record.iter().collect();
                 assert_eq!(
                     text.join(&b","[..]),

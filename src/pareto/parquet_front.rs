@@ -17,7 +17,7 @@ use super::front_csv::{Counts, FrontOptions, FrontResult, FrontRow, RowPlan};
 use super::nondominated::{FrontBuilder, FrontSet};
 use super::parallel_csv::add_counts;
 use super::selection::Selection;
-use crate::columnar::decode::{cells_record, ChunkCells, ParquetTable};
+use crate::columnar::decode::{listed_records, ChunkCells, ParquetTable};
 use rayon::prelude::*;
 use std::path::Path;
 
@@ -190,9 +190,8 @@ fn front_rows(
             let cells: Vec<ChunkCells> = cells.into_iter().flatten().collect();
             Ok(rows
                 .iter()
-                .enumerate()
-                .map(|(at, &row)| {
-                    let record = cells_record(&cells, row, at);
+                .zip(listed_records(&cells, &rows))
+                .map(|(&row, record)| {
                     FrontRow {
                         id: first_row[g] + row as u64,
                         // As the CSV readers take them: parsed from the
