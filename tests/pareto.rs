@@ -126,6 +126,40 @@ fn exact_front_matches_brute_force_for_1_2_3_and_5_objectives() {
 }
 
 #[test]
+fn a_set_from_slices_is_the_front_by_definition() {
+    // Ids increasing with position (duplicates keep the first), items the
+    // positions; NaN rows never on it, -0.0 stored as 0.0, the points in
+    // lexicographic order.
+    let mut rng = StdRng::seed_from_u64(15);
+    for &k in &[2usize, 3, 4] {
+        for trial in 0..12 {
+            let n = [5usize, 300, 2500, 20_000][trial % 4];
+            let levels = [3u32, 40, 100_000][trial % 3];
+            let rows = random_rows(&mut rng, n, k, levels, None);
+            let maximise = vec![false; k];
+            let want = if n <= 2500 {
+                brute_force(&rows, &maximise)
+            } else {
+                library_front(&rows, &maximise)
+            };
+            let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+            let ids: Vec<u64> = (0..n as u64).map(|i| 3 * i + 7).collect();
+            let set = FrontSet::from_slices(k, &flat, &ids, |i| i);
+            let mut got: Vec<usize> = set.iter().map(|(_, _, &i)| i).collect();
+            let points: Vec<&[f64]> = set.iter().map(|(v, _, _)| v).collect();
+            for (p, &i) in points.iter().zip(&got) {
+                assert!(p.iter().all(|v| v.to_bits() != (-0.0f64).to_bits()));
+                assert_eq!(*p, &rows[i][..], "values travel with their point");
+            }
+            assert!(points.windows(2).all(|w| w[0] <= w[1]), "lexicographic");
+            assert!(set.iter().all(|(_, id, &i)| id == 3 * i as u64 + 7));
+            got.sort_unstable();
+            assert_eq!(got, want, "k = {k}, n = {n}, trial {trial}");
+        }
+    }
+}
+
+#[test]
 fn continuous_3d_fronts_are_verified_on_larger_sets() {
     // For sets too large for O(n²): F is the front iff no member of F is
     // dominated by (or a later duplicate of) another member, and every

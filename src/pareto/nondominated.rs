@@ -480,6 +480,30 @@ impl<T> FrontSet<T> {
         self.ids.is_empty()
     }
 
+    /// The front of the points `values` (row-major, `k` per point,
+    /// minimisation form) with ids `ids`, the point at position `i` carrying
+    /// `item(i)`: the set that pushing them all and reducing would give,
+    /// with only the front's points copied.
+    pub fn from_slices(
+        k: usize,
+        values: &[f64],
+        ids: &[u64],
+        item: impl Fn(usize) -> T,
+    ) -> FrontSet<T> {
+        assert_eq!(values.len(), ids.len() * k);
+        let keep = front_positions(values, k, |i| ids[i]);
+        FrontSet {
+            k,
+            // As `push` stores them: -0.0 as 0.0.
+            values: keep
+                .iter()
+                .flat_map(|&i| values[i * k..(i + 1) * k].iter().map(|v| v + 0.0))
+                .collect(),
+            ids: keep.iter().map(|&i| ids[i]).collect(),
+            items: keep.into_iter().map(item).collect(),
+        }
+    }
+
     /// Adds a point without filtering; false (and nothing added) if a value
     /// is not finite.
     pub fn push(&mut self, values: &[f64], id: u64, item: T) -> bool {

@@ -14,7 +14,7 @@
 //! `stable` reads `false` where the CSV cell does.
 
 use super::front_csv::{Counts, FrontOptions, FrontResult, FrontRow, RowPlan};
-use super::nondominated::{FrontBuilder, FrontSet};
+use super::nondominated::FrontSet;
 use super::parallel_csv::add_counts;
 use super::selection::Selection;
 use crate::columnar::decode::{listed_records, ChunkCells, ParquetTable};
@@ -48,16 +48,8 @@ pub fn front_of_parquet(
     }
     let parts = (0..table.groups())
         .into_par_iter()
-        .map_init(Dense::default, |dense, g| {
-            group_front(
-                &table,
-                &plan,
-                g,
-                first_row[g],
-                options,
-                keep_background,
-                dense,
-            )
+        .map_init(Scratch::default, |scratch, g| {
+            group_front(&table, &plan, g, first_row[g], keep_background, scratch)
         })
         .collect::<Result<Vec<Part>, String>>()?;
     let k = plan.objectives();
@@ -124,21 +116,38 @@ impl Dense {
     }
 }
 
-/// The front, counts and background of row group `g`.
+/// A thread's buffers, kept from one row group to the next (memory
+/// already touched): the group's cells laid out by column, and its
+/// feasible rows' objectives (minimisation form) and ids.
+#[derive(Default)]
+struct Scratch {
+    dense: Dense,
+    minforms: Vec<f64>,
+    ids: Vec<u64>,
+}
+
+/// The front, counts and background of row group `g`. The group is whole
+/// in memory already, so its front is taken at once from its feasible
+/// rows (a builder's bounded memory would buy nothing here).
 fn group_front(
     table: &ParquetTable,
     plan: &RowPlan,
     g: usize,
     first_row: u64,
-    options: &FrontOptions,
     keep_background: bool,
-    dense: &mut Dense,
+    scratch: &mut Scratch,
 ) -> Result<Part, String> {
     let cells = table.group_cells(g, &plan.columns(table.header.len()), None)?;
     let rows = table.group_rows(g) as usize;
+    let Scratch {
+        dense,
+        minforms,
+        ids,
+    } = scratch;
     dense.fill(&cells);
     let k = plan.objectives();
-    let mut builder = FrontBuilder::new(k, options.chunk_rows);
+    minforms.clear();
+    ids.clear();
     let mut counts = Counts::default();
     let mut background = Vec::new();
     let (mut user, mut minform) = (vec![0.0; k], vec![0.0; k]);
@@ -155,11 +164,11 @@ fn group_front(
         if keep_background {
             background.extend_from_slice(&user);
         }
-        let id = first_row + row as u64;
-        builder.push(&minform, id, id);
+        minforms.extend_from_slice(&minform);
+        ids.push(first_row + row as u64);
     }
     Ok(Part {
-        front: builder.finish(),
+        front: FrontSet::from_slices(k, minforms, ids, |i| ids[i]),
         counts,
         background,
     })
