@@ -228,9 +228,10 @@ fn front_2(values: &[f64], order: &[u32]) -> Vec<usize> {
     out
 }
 
-fn front_3(values: &[f64], order: &[u32]) -> Vec<usize> {
-    let n = order.len();
-    // Dense ranks of the second objective.
+/// Dense ranks of the second of three objectives (equal values, equal
+/// ranks), by position, and the number of distinct values.
+fn second_ranks(values: &[f64]) -> (Vec<u32>, usize) {
+    let n = values.len() / 3;
     let (by_second, same) = sort_positions(
         n,
         |i| values[3 * i + 1],
@@ -246,14 +247,17 @@ fn front_3(values: &[f64], order: &[u32]) -> Vec<usize> {
         }
         rank[this] = r;
     }
-    drop(by_second);
-    drop(same);
+    (rank, r as usize + 1)
+}
+
+/// The 3-objective sweep over the points in lexicographic `order`, with the
+/// second objective's dense ranks `rank` (of `m` distinct values).
+fn front_3(values: &[f64], order: &[u32], rank: Vec<u32>, m: usize) -> Vec<usize> {
     // The sweep reads ranks and third objectives in sweep order: gather
     // them first (independent loads) so the loop itself reads sequentially.
     let ranks: Vec<u32> = order.iter().map(|&i| rank[i as usize]).collect();
     drop(rank);
     let thirds: Vec<f64> = order.iter().map(|&i| values[3 * i as usize + 2]).collect();
-    let m = r as usize + 1;
     let mut stair = RankSet::new(m);
     let mut third = vec![0.0f64; m];
     let mut out = Vec::new();
@@ -308,7 +312,7 @@ fn front_k(values: &[f64], k: usize, order: &[u32]) -> Vec<usize> {
 /// `values` (row-major, `k` per point), in lexicographic order of their
 /// objectives then ids; `id(i)` breaks ties between exact duplicates (the
 /// smallest is kept). Points with a non-finite value are never on the front.
-pub fn front_positions<I: Fn(usize) -> u64>(values: &[f64], k: usize, id: I) -> Vec<usize> {
+pub fn front_positions<I: Fn(usize) -> u64 + Sync>(values: &[f64], k: usize, id: I) -> Vec<usize> {
     assert!(k >= 1, "at least one objective");
     assert_eq!(values.len() % k, 0, "values hold k per point");
     let n = values.len() / k;
@@ -333,7 +337,7 @@ pub fn front_positions<I: Fn(usize) -> u64>(values: &[f64], k: usize, id: I) -> 
 }
 
 /// [`front_positions`] of finite values without `-0.0`.
-fn front_clean<I: Fn(usize) -> u64>(values: &[f64], k: usize, id: &I) -> Vec<usize> {
+fn front_clean<I: Fn(usize) -> u64 + Sync>(values: &[f64], k: usize, id: &I) -> Vec<usize> {
     let n = values.len() / k;
     if k >= 2 && n >= PREFILTER_MIN_POINTS {
         if let Some(keep) = prefilter(values, k, id) {
@@ -363,7 +367,7 @@ const PREFILTER_MAX_PIVOTS: usize = 128;
 /// with a smaller id) is dropped. Dropping such points never changes the
 /// front: whatever they precede, their pivot precedes too. Returns the
 /// positions kept, or None if the sample says the filter would not pay.
-fn prefilter<I: Fn(usize) -> u64>(values: &[f64], k: usize, id: &I) -> Option<Vec<usize>> {
+fn prefilter<I: Fn(usize) -> u64 + Sync>(values: &[f64], k: usize, id: &I) -> Option<Vec<usize>> {
     let n = values.len() / k;
     let stride = n / PREFILTER_SAMPLE;
     let sample: Vec<usize> = (0..PREFILTER_SAMPLE).map(|s| s * stride).collect();
@@ -407,19 +411,32 @@ fn prefilter<I: Fn(usize) -> u64>(values: &[f64], k: usize, id: &I) -> Option<Ve
 }
 
 /// The front by a lexicographic sort and one sweep.
-fn front_sorted<I: Fn(usize) -> u64>(values: &[f64], k: usize, id: &I) -> Vec<usize> {
+fn front_sorted<I: Fn(usize) -> u64 + Sync>(values: &[f64], k: usize, id: &I) -> Vec<usize> {
     let n = values.len() / k;
     if n == 0 {
         return Vec::new();
+    }
+    if k == 3 {
+        // The two sorts are independent: side by side for a large set (a
+        // merge of fronts runs alone; elsewhere the other half is simply
+        // taken by the same thread).
+        let (order, (rank, m)) = if n >= PARALLEL_SORTS_MIN_POINTS {
+            rayon::join(|| lex_order(values, k, id), || second_ranks(values))
+        } else {
+            (lex_order(values, k, id), second_ranks(values))
+        };
+        return front_3(values, &order, rank, m);
     }
     let order = lex_order(values, k, id);
     match k {
         1 => vec![order[0] as usize],
         2 => front_2(values, &order),
-        3 => front_3(values, &order),
         _ => front_k(values, k, &order),
     }
 }
+
+/// Sets at least this large sort by both orders side by side.
+const PARALLEL_SORTS_MIN_POINTS: usize = 1 << 15;
 
 /// Which rows of `points` (row-major, `k` per row, all minimised) are
 /// non-dominated; of exact duplicates only the first is. The benchmark's

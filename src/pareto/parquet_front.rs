@@ -53,19 +53,25 @@ pub fn front_of_parquet(
         })
         .collect::<Result<Vec<Part>, String>>()?;
     let k = plan.objectives();
-    let mut front = FrontSet::new(k);
     let mut counts = Counts::default();
     let mut background = keep_background.then(Vec::new);
-    // One reduction of all the groups' fronts together: merging them one
-    // by one would sort the growing front again for every group.
-    for mut p in parts {
-        front.append(&mut p.front);
+    // One front of all the groups' fronts together (merging them one by
+    // one would sort the growing front again for every group), their
+    // points laid end to end in buffers sized once.
+    let points: usize = parts.iter().map(|p| p.front.len()).sum();
+    let (mut minforms, mut ids) = (Vec::with_capacity(points * k), Vec::with_capacity(points));
+    for p in &parts {
+        for (values, id, _) in p.front.iter() {
+            minforms.extend_from_slice(values);
+            ids.push(id);
+        }
         counts = add_counts(counts, p.counts);
         if let Some(b) = &mut background {
             b.extend_from_slice(&p.background);
         }
     }
-    front.reduce();
+    let front = FrontSet::from_slices(k, &minforms, &ids, |i| ids[i]);
+    crate::dispose::drop_in_background((parts, minforms, ids));
     let mut by_id: Vec<(u64, Option<FrontRow>)> =
         front_rows(&table, &plan, &first_row, front.ids())?
             .into_iter()
