@@ -164,15 +164,22 @@ fn continuous_3d_fronts_are_verified_on_larger_sets() {
     // For sets too large for O(n²): F is the front iff no member of F is
     // dominated by (or a later duplicate of) another member, and every
     // point outside F is dominated by (or a later duplicate of) one in F.
+    // The last case is large enough for the two sorts side by side, on a
+    // coarse grid (ties in every objective, exact duplicates).
     let mut rng = StdRng::seed_from_u64(7);
-    for case in 0..3 {
-        let n = 5_000;
+    for case in 0..4 {
+        let n = if case < 3 { 5_000 } else { 40_000 };
         let points: Vec<f64> = (0..n)
             .flat_map(|_| {
                 let e: [f64; 3] = std::array::from_fn(|_| -rng.random::<f64>().ln());
                 let s = e[0] + e[1] + e[2];
-                let noise = [0.0, 1e-3, 0.3][case];
-                e.map(|v| v / s + noise * (rng.random::<f64>() - 0.5))
+                let noise = [0.0, 1e-3, 0.3, 0.3][case];
+                let v = e.map(|v| v / s + noise * (rng.random::<f64>() - 0.5));
+                if case == 3 {
+                    v.map(|x| (x * 40.0).round() / 40.0)
+                } else {
+                    v
+                }
             })
             .collect();
         let mask = nondominated_mask(&points, 3);

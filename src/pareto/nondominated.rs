@@ -731,6 +731,53 @@ mod tests {
     }
 
     #[test]
+    fn a_large_3_objective_sweep_with_its_sorts_side_by_side_is_the_front() {
+        // Past PARALLEL_SORTS_MIN_POINTS, without the pre-filter: coarse
+        // values (ties in every objective, exact duplicates), checked from
+        // the definition in O(n |F|): no front point is preceded by another,
+        // and every other point is preceded by a front point.
+        let n = PARALLEL_SORTS_MIN_POINTS + 7_000;
+        // Near the plane x + y + z = 100 (a front of about a thousand).
+        let mut h = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = |m: u64| {
+            h ^= h << 13;
+            h ^= h >> 7;
+            h ^= h << 17;
+            (h % m) as f64
+        };
+        let values: Vec<f64> = (0..n)
+            .flat_map(|_| {
+                let (x, y) = (next(50), next(50));
+                [x, y, 100.0 - x - y + next(4)]
+            })
+            .collect();
+        let p = |i: usize| &values[3 * i..3 * i + 3];
+        let precedes = |a: usize, b: usize| {
+            p(a).iter().zip(p(b)).all(|(x, y)| x <= y) && (p(a) != p(b) || a < b)
+        };
+        let front = front_sorted(&values, 3, &|i| i as u64);
+        let mut on = vec![false; n];
+        for &i in &front {
+            on[i] = true;
+        }
+        assert!(front.len() > 10);
+        for &i in &front {
+            assert!(
+                !front.iter().any(|&j| j != i && precedes(j, i)),
+                "{i} preceded"
+            );
+        }
+        for i in (0..n).filter(|&i| !on[i]) {
+            assert!(front.iter().any(|&j| precedes(j, i)), "{i} not preceded");
+        }
+        let lex = |a: usize, b: usize| p(a).partial_cmp(p(b)).unwrap().then(a.cmp(&b));
+        assert!(
+            front.windows(2).all(|w| lex(w[0], w[1]).is_lt()),
+            "in order"
+        );
+    }
+
+    #[test]
     fn order_key_is_monotone() {
         let vs = [-1e300, -2.0, -1e-300, 0.0, 1e-310, 1.0, 3.5, 1e300];
         for w in vs.windows(2) {
