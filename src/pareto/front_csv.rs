@@ -334,11 +334,20 @@ impl FrontResult {
                 out = w.into_inner().expect("in-memory write");
                 continue;
             }
+            // One vectorised search of the whole record decides for all its
+            // fields whether any needs quotes (almost never: numbers).
+            let bytes = row.record.as_slice();
+            let plain = memchr::memchr3(b',', b'"', b'\n', bytes).is_none()
+                && memchr::memchr(b'\r', bytes).is_none();
             for (i, field) in row.record.iter().enumerate() {
                 if i > 0 {
                     out.push(b',');
                 }
-                crate::output::push_csv_field(&mut out, field);
+                if plain {
+                    out.extend_from_slice(field);
+                } else {
+                    crate::output::push_csv_field(&mut out, field);
+                }
             }
             if self.refined_column {
                 out.extend_from_slice(if row.refined { b",true" } else { b",false" });
