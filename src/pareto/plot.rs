@@ -16,6 +16,7 @@ use crate::design::PARAMETERS;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use rayon::iter::{IntoParallelIterator, ParallelIterator};
 
 /// Meaning and unit of every output column (the README's table).
 /// The unit of a column, as drawn: an output column's (from the model
@@ -477,25 +478,146 @@ pub fn front_svg(
     title: &str,
 ) -> Result<String, String> {
     let panels = panels(result, selection);
+    let heading = heading(result, title);
+    // The panels are drawn side by side, each on a picture of its own with
+    // the same background and title, and their elements put together
+    // after that common part: the bytes one picture with every panel
+    // gives (SVG elements are written one after another, each on its own).
+    let (common, drawn) = rayon::join(
+        || draw_picture(&panels, &heading, None),
+        || {
+            (0..panels.len())
+                .into_par_iter()
+                .map(|i| draw_picture(&panels, &heading, Some(i)))
+                .collect::<Result<Vec<_>, String>>()
+        },
+    );
+    match assemble(&common?, &drawn?) {
+        Some(svg) => Ok(svg),
+        // Not the layout assumed: the whole picture drawn at once.
+        None => draw_picture(&panels, &heading, ALL_PANELS),
+    }
+}
+
+/// The picture's title line.
+fn heading(result: &FrontResult, title: &str) -> String {
+    let c = &result.counts;
+    format!(
+        "{title}: {} front points of {} rows ({} unstable, {} infeasible)",
+        result.rows.len(),
+        c.rows,
+        c.unstable + c.missing,
+        c.infeasible
+    )
+}
+
+/// The picture made of the `common` part (background and title) and the
+/// pictures of one panel each, or None if they do not all begin with the
+/// common part and end as a picture ends.
+fn assemble(common: &str, drawn: &[String]) -> Option<String> {
+    let prefix = common.strip_suffix(SVG_END)?;
+    let mut svg = String::with_capacity(drawn.iter().map(String::len).sum());
+    svg.push_str(prefix);
+    for part in drawn {
+        svg.push_str(part.strip_prefix(prefix)?.strip_suffix(SVG_END)?);
+    }
+    svg.push_str(SVG_END);
+    Some(svg)
+}
+
+/// How the SVG backend ends a picture.
+const SVG_END: &str = "</svg>\n";
+/// [`draw_picture`]'s choice of every panel.
+const ALL_PANELS: Option<usize> = Some(usize::MAX);
+
+/// The picture's background and title, and `only` its panel of that index
+/// (`None`: no panel, [`ALL_PANELS`]: every panel).
+fn draw_picture(panels: &[Panel], heading: &str, only: Option<usize>) -> Result<String, String> {
     let width = 720 * panels.len() as u32;
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (width, 560)).into_drawing_area();
         let err = |e: DrawingAreaErrorKind<_>| format!("drawing pareto.svg: {e}");
         root.fill(&WHITE).map_err(err)?;
-        let c = &result.counts;
-        let heading = format!(
-            "{title}: {} front points of {} rows ({} unstable, {} infeasible)",
-            result.rows.len(),
-            c.rows,
-            c.unstable + c.missing,
-            c.infeasible
-        );
-        let root = root.titled(&heading, ("sans-serif", 18)).map_err(err)?;
-        for (area, panel) in root.split_evenly((1, panels.len())).iter().zip(&panels) {
-            draw_panel(area, panel)?;
+        let root = root.titled(heading, ("sans-serif", 18)).map_err(err)?;
+        let areas = root.split_evenly((1, panels.len()));
+        for (i, (area, panel)) in areas.iter().zip(panels).enumerate() {
+            if only == ALL_PANELS || only == Some(i) {
+                draw_panel(area, panel)?;
+            }
         }
         root.present().map_err(err)?;
     }
     Ok(svg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pareto::{Counts, Sense};
+
+    /// A front of `n` rows over columns a, b, c (c maximised) and x.
+    fn front(n: usize) -> FrontResult {
+        let rows = (0..n)
+            .map(|i| {
+                let t = i as f64 / n as f64;
+                let v = [t, 1.0 - t * t, 0.5 + t, 10.0 * t];
+                let mut record = csv::ByteRecord::new();
+                for x in v {
+                    record.push_field(x.to_string().as_bytes());
+                }
+                FrontRow {
+                    id: i as u64,
+                    record,
+                    objectives: v[..3].to_vec(),
+                    refined: i % 7 == 0,
+                }
+            })
+            .collect();
+        FrontResult {
+            header: ["a", "b", "c", "x"].map(String::from).to_vec(),
+            rows,
+            counts: Counts {
+                rows: 2 * n as u64,
+                feasible: n as u64,
+                ..Counts::default()
+            },
+            background: None,
+            refined_column: true,
+        }
+    }
+
+    #[test]
+    fn panels_drawn_apart_assemble_into_the_picture_drawn_at_once() {
+        let header: Vec<String> = ["a", "b", "c", "x"].map(String::from).to_vec();
+        let senses = [
+            vec![("a".to_string(), Sense::Minimize)],
+            vec![
+                ("a".to_string(), Sense::Minimize),
+                ("b".to_string(), Sense::Minimize),
+            ],
+            vec![
+                ("a".to_string(), Sense::Minimize),
+                ("b".to_string(), Sense::Minimize),
+                ("c".to_string(), Sense::Maximize),
+            ],
+        ];
+        for objectives in &senses {
+            let selection = Selection::for_csv(&header, objectives, &[]).unwrap();
+            let result = front(300);
+            let panels = panels(&result, &selection);
+            let heading = heading(&result, "t");
+            let whole = draw_picture(&panels, &heading, ALL_PANELS).unwrap();
+            let common = draw_picture(&panels, &heading, None).unwrap();
+            let drawn: Vec<String> = (0..panels.len())
+                .map(|i| draw_picture(&panels, &heading, Some(i)).unwrap())
+                .collect();
+            let assembled = assemble(&common, &drawn).expect("the layout assumed");
+            let k = objectives.len();
+            assert!(assembled == whole, "{k} objectives: assembled");
+            let svg = front_svg(&result, &selection, "t").unwrap();
+            assert!(svg == whole, "{k} objectives: front_svg");
+            assert!(whole.matches("<circle").count() >= 200, "{k} objectives");
+        }
+    }
 }
