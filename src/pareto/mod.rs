@@ -41,6 +41,7 @@
 mod bench;
 mod command;
 mod front_csv;
+mod grid;
 mod limits;
 mod nondominated;
 mod objective;
@@ -54,6 +55,7 @@ mod summary;
 pub use self::bench::*;
 pub use self::command::*;
 pub use self::front_csv::*;
+pub use self::grid::DominanceGrid;
 pub use self::limits::*;
 pub use self::nondominated::*;
 pub use self::objective::*;
