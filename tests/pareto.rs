@@ -129,19 +129,15 @@ fn exact_front_matches_brute_force_for_1_2_3_and_5_objectives() {
 fn a_set_from_slices_is_the_front_by_definition() {
     // Ids increasing with position (duplicates keep the first), items the
     // positions; NaN rows never on it, -0.0 stored as 0.0, the points in
-    // lexicographic order.
+    // lexicographic order. Against the brute-force definition only (the
+    // sets past the pre-filter's size are the other tests' business).
     let mut rng = StdRng::seed_from_u64(15);
     for &k in &[2usize, 3, 4] {
-        for trial in 0..12 {
-            let n = [5usize, 300, 2500, 20_000][trial % 4];
-            let levels = [3u32, 40, 100_000][trial % 3];
+        for trial in 0..9 {
+            let n = [5usize, 300, 2500][trial % 3];
+            let levels = [3u32, 40, 100_000][(trial / 3) % 3];
             let rows = random_rows(&mut rng, n, k, levels, None);
-            let maximise = vec![false; k];
-            let want = if n <= 2500 {
-                brute_force(&rows, &maximise)
-            } else {
-                library_front(&rows, &maximise)
-            };
+            let want = brute_force(&rows, &vec![false; k]);
             let flat: Vec<f64> = rows.iter().flatten().copied().collect();
             let ids: Vec<u64> = (0..n as u64).map(|i| 3 * i + 7).collect();
             let set = FrontSet::from_slices(k, &flat, &ids, |i| i);
@@ -164,8 +160,8 @@ fn continuous_3d_fronts_are_verified_on_larger_sets() {
     // For sets too large for O(n²): F is the front iff no member of F is
     // dominated by (or a later duplicate of) another member, and every
     // point outside F is dominated by (or a later duplicate of) one in F.
-    // The last case is large enough for the two sorts side by side, on a
-    // coarse grid (ties in every objective, exact duplicates).
+    // The last case is large enough for the pre-filter, on a coarse grid
+    // (ties in every objective, exact duplicates).
     let mut rng = StdRng::seed_from_u64(7);
     for case in 0..4 {
         let n = if case < 3 { 5_000 } else { 40_000 };
