@@ -185,13 +185,14 @@ fn sample_grid(table: &ParquetTable, plan: &RowPlan) -> Result<Option<DominanceG
             let mut counts = Counts::default();
             let mut sample = Vec::new();
             for row in (0..table.group_rows(g) as usize).step_by(SAMPLE_STRIDE) {
-                // Read as the group's classification reads it (Dense).
                 let cell = |c: usize| cells[c].as_ref().map(|x| x.cell(row, row));
-                let row_cells = (
-                    |c: usize| cell(c).is_some_and(|x| x.is_false()),
-                    |c: usize| cell(c).map(|x| x.number()).filter(|x| !x.is_nan()),
+                let feasible = classify(
+                    plan,
+                    |c| cell(c).map(|x| x.is_false()),
+                    |c| cell(c).map(|x| x.number()),
+                    (&mut user, &mut minform, &mut counts),
                 );
-                if plan.classify_cells(row_cells, &mut user, &mut minform, &mut counts) {
+                if feasible {
                     sample.extend_from_slice(&minform);
                 }
             }
@@ -207,6 +208,24 @@ fn sample_grid(table: &ParquetTable, plan: &RowPlan) -> Result<Option<DominanceG
         .flat_map(|i| sample[3 * i..3 * i + 3].iter().copied())
         .collect();
     Ok(DominanceGrid::new(&pivots, GRID_SIDE))
+}
+
+/// [`RowPlan::classify_cells`] of a row whose cell in column `c` is
+/// `is_false(c)` and `number(c)` ([`crate::columnar::decode::Cell`]'s
+/// readings; NaN: no number) and None for a column not read. A column
+/// not read is never asked for; it reads as an empty cell would (not
+/// `false`, no number).
+fn classify(
+    plan: &RowPlan,
+    is_false: impl Fn(usize) -> Option<bool>,
+    number: impl Fn(usize) -> Option<f64>,
+    (user, minform, counts): (&mut [f64], &mut [f64], &mut Counts),
+) -> bool {
+    let row_cells = (
+        |c: usize| is_false(c).unwrap_or(false),
+        |c: usize| number(c).filter(|x| !x.is_nan()),
+    );
+    plan.classify_cells(row_cells, user, minform, counts)
 }
 
 /// The front, counts and background of row group `g`. The group is whole
@@ -234,13 +253,13 @@ fn group_front(
     let mut background = Vec::new();
     let (mut user, mut minform) = (vec![0.0; k], vec![0.0; k]);
     for row in 0..rows {
-        // A column not wanted is never asked for; reading it as empty
-        // (not `false`, no number) is what a missing cell reads as.
-        let row_cells = (
-            |c: usize| dense.falses[c].get(row).copied().unwrap_or(false),
-            |c: usize| dense.numbers[c].get(row).copied().filter(|x| !x.is_nan()),
+        let feasible = classify(
+            plan,
+            |c| dense.falses[c].get(row).copied(),
+            |c| dense.numbers[c].get(row).copied(),
+            (&mut user, &mut minform, &mut counts),
         );
-        if !plan.classify_cells(row_cells, &mut user, &mut minform, &mut counts) {
+        if !feasible {
             continue;
         }
         if group.keep_background {
