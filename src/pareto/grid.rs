@@ -34,18 +34,14 @@ impl DominanceGrid {
                     (a.min(v), b.max(v))
                 })
         };
-        let (ranges, scales): (Vec<_>, Vec<_>) = (0..2)
-            .map(|axis| {
-                let (lo, hi) = range(axis);
-                (lo, side as f64 / (hi - lo))
-            })
-            .unzip();
-        if !scales.iter().all(|s| s.is_finite() && *s > 0.0) {
+        let [(lo0, hi0), (lo1, hi1)] = [range(0), range(1)];
+        let scale = [side as f64 / (hi0 - lo0), side as f64 / (hi1 - lo1)];
+        if !scale.iter().all(|s| s.is_finite() && *s > 0.0) {
             return None;
         }
         let mut grid = DominanceGrid {
-            lo: [ranges[0], ranges[1]],
-            scale: [scales[0], scales[1]],
+            lo: [lo0, lo1],
+            scale,
             side,
             min_third: vec![f64::INFINITY; side * side],
         };

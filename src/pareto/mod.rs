@@ -55,7 +55,6 @@ mod summary;
 pub use self::bench::*;
 pub use self::command::*;
 pub use self::front_csv::*;
-pub use self::grid::DominanceGrid;
 pub use self::limits::*;
 pub use self::nondominated::*;
 pub use self::objective::*;
