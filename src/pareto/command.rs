@@ -36,21 +36,18 @@ pub fn write_front(
     // (synced, under a temporary name) side by side, the table while the
     // picture is still being made; both put in place only once both are
     // written, so an error leaves neither file replaced.
-    let staged = |path: &Path, bytes: &[u8]| {
-        stage(path, bytes).map_err(|e| format!("{}: {e}", path.display()))
+    let stage_file = |path: &Path, bytes: Vec<u8>| {
+        let staged = stage(path, &bytes).map_err(|e| format!("{}: {e}", path.display()));
+        crate::dispose::drop_in_background(bytes);
+        staged
     };
     let (table, picture) = rayon::join(
+        || stage_file(csv, result.to_csv()),
         || {
-            let table = result.to_csv();
-            let staged = staged(csv, &table);
-            crate::dispose::drop_in_background(table);
-            staged
-        },
-        || {
-            let picture = super::plot::front_svg(result, selection, title)?;
-            let staged = staged(&svg, picture.as_bytes());
-            crate::dispose::drop_in_background(picture);
-            staged
+            stage_file(
+                &svg,
+                super::plot::front_svg(result, selection, title)?.into_bytes(),
+            )
         },
     );
     let (table, picture) = (table?, picture?);

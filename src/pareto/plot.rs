@@ -484,18 +484,18 @@ pub fn front_svg(
     // after that common part: the bytes one picture with every panel
     // gives (SVG elements are written one after another, each on its own).
     let (common, drawn) = rayon::join(
-        || draw_picture(&panels, &heading, None),
+        || draw_picture(&panels, &heading, Drawn::Common),
         || {
             (0..panels.len())
                 .into_par_iter()
-                .map(|i| draw_picture(&panels, &heading, Some(i)))
+                .map(|i| draw_picture(&panels, &heading, Drawn::Panel(i)))
                 .collect::<Result<Vec<_>, String>>()
         },
     );
     match assemble(&common?, &drawn?) {
         Some(svg) => Ok(svg),
         // Not the layout assumed: the whole picture drawn at once.
-        None => draw_picture(&panels, &heading, ALL_PANELS),
+        None => draw_picture(&panels, &heading, Drawn::All),
     }
 }
 
@@ -527,12 +527,20 @@ fn assemble(common: &str, drawn: &[String]) -> Option<String> {
 
 /// How the SVG backend ends a picture.
 const SVG_END: &str = "</svg>\n";
-/// [`draw_picture`]'s choice of every panel.
-const ALL_PANELS: Option<usize> = Some(usize::MAX);
 
-/// The picture's background and title, and `only` its panel of that index
-/// (`None`: no panel, [`ALL_PANELS`]: every panel).
-fn draw_picture(panels: &[Panel], heading: &str, only: Option<usize>) -> Result<String, String> {
+/// Which panels [`draw_picture`] draws.
+#[derive(Clone, Copy, PartialEq)]
+enum Drawn {
+    /// None: the background and the title only.
+    Common,
+    /// The one of this index.
+    Panel(usize),
+    /// Every one.
+    All,
+}
+
+/// The picture's background and title, and the panels `drawn`.
+fn draw_picture(panels: &[Panel], heading: &str, drawn: Drawn) -> Result<String, String> {
     let width = 720 * panels.len() as u32;
     let mut svg = String::new();
     {
@@ -542,7 +550,7 @@ fn draw_picture(panels: &[Panel], heading: &str, only: Option<usize>) -> Result<
         let root = root.titled(heading, ("sans-serif", 18)).map_err(err)?;
         let areas = root.split_evenly((1, panels.len()));
         for (i, (area, panel)) in areas.iter().zip(panels).enumerate() {
-            if only == ALL_PANELS || only == Some(i) {
+            if drawn == Drawn::All || drawn == Drawn::Panel(i) {
                 draw_panel(area, panel)?;
             }
         }
@@ -607,10 +615,10 @@ mod tests {
             let result = front(300);
             let panels = panels(&result, &selection);
             let heading = heading(&result, "t");
-            let whole = draw_picture(&panels, &heading, ALL_PANELS).unwrap();
-            let common = draw_picture(&panels, &heading, None).unwrap();
+            let whole = draw_picture(&panels, &heading, Drawn::All).unwrap();
+            let common = draw_picture(&panels, &heading, Drawn::Common).unwrap();
             let drawn: Vec<String> = (0..panels.len())
-                .map(|i| draw_picture(&panels, &heading, Some(i)).unwrap())
+                .map(|i| draw_picture(&panels, &heading, Drawn::Panel(i)).unwrap())
                 .collect();
             let assembled = assemble(&common, &drawn).expect("the layout assumed");
             let k = objectives.len();
