@@ -238,6 +238,7 @@ fn via_array<const N: usize>(m: &mut [f64], rhs: &mut [f64]) {
 /// solve (N = 4, several per design point): through the slice form it cost
 /// about 250 instructions more per point (callgrind), a tenth of the point.
 #[allow(clippy::needless_range_loop)] // m[i][c] against m[k][c]: two rows at once
+#[inline]
 pub fn solve_array<const N: usize>(mut m: [[f64; N]; N], mut r: [f64; N]) -> [f64; N] {
     for k in 0..N {
         let mut p = k;
@@ -246,8 +247,23 @@ pub fn solve_array<const N: usize>(mut m: [[f64; N]; N], mut r: [f64; N]) -> [f6
                 p = i;
             }
         }
-        m.swap(k, p);
-        r.swap(k, p);
+        if N <= 4 {
+            // The swap as selections on indices known after unrolling, so
+            // that `m` and `r` can stay in registers: a swap at the
+            // run-time index `p` kept them in memory, where the next loads
+            // waited on the stores (a quarter of a white-road point).
+            for i in k + 1..N {
+                let take = i == p;
+                let (row_k, row_i, r_k, r_i) = (m[k], m[i], r[k], r[i]);
+                m[k] = if take { row_i } else { row_k };
+                m[i] = if take { row_k } else { row_i };
+                r[k] = if take { r_i } else { r_k };
+                r[i] = if take { r_k } else { r_i };
+            }
+        } else {
+            m.swap(k, p);
+            r.swap(k, p);
+        }
         let inv = 1.0 / m[k][k];
         for i in k + 1..N {
             let f = m[i][k] * inv;
@@ -316,29 +332,41 @@ mod tests {
         }
     }
 
-    /// The array form is the slice form bit for bit (pivot ties included).
+    /// The array form is the slice form bit for bit, for the sizes that
+    /// swap rows by selection (2, 3, 4) and one that swaps in memory (6):
+    /// pivot ties, exact zeros (a column with no pivot) and NaN included.
     #[test]
     fn solve_array_is_eliminate_on_arrays() {
-        let mut unit = centred_uniform(0x2545_f491_4f6c_dd1d);
-        for case in 0..500 {
-            let mut m = [[0.0; 4]; 4];
-            for row in m.iter_mut() {
-                for v in row.iter_mut() {
-                    // Every tenth case with repeated magnitudes (pivot ties).
-                    *v = if case % 10 == 0 {
-                        unit().signum()
-                    } else {
-                        unit()
-                    };
+        fn check<const N: usize>(seed: u64) {
+            let mut unit = centred_uniform(seed);
+            for case in 0..500 {
+                let mut m = [[0.0; N]; N];
+                for row in m.iter_mut() {
+                    for v in row.iter_mut() {
+                        *v = match case % 10 {
+                            // Repeated magnitudes (pivot ties).
+                            0 => unit().signum(),
+                            // Exact zeros, a quarter of the entries.
+                            1 if unit() < -0.25 => 0.0,
+                            _ => unit(),
+                        };
+                    }
                 }
+                if case % 50 == 7 {
+                    m[case % N][(case / 3) % N] = f64::NAN;
+                }
+                let r: [f64; N] = std::array::from_fn(|_| unit());
+                let fast = solve_array(m, r);
+                let (mut flat, mut rhs) = (m.concat(), r);
+                eliminate(&mut flat, N, &mut rhs, Pivoting::PLAIN);
+                let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&fast), bits(&rhs), "N = {N}, case {case}");
             }
-            let r = [unit(), unit(), unit(), unit()];
-            let fast = solve_array(m, r);
-            let (mut flat, mut rhs) = (m.concat(), r);
-            eliminate(&mut flat, 4, &mut rhs, Pivoting::PLAIN);
-            let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-            assert_eq!(bits(&fast), bits(&rhs), "case {case}");
         }
+        check::<2>(0x2545_f491_4f6c_dd1d);
+        check::<3>(0x9e37_79b9_7f4a_7c15);
+        check::<4>(0xd1b5_4a32_d192_ed03);
+        check::<6>(0x8cb9_2ba7_2f3d_8dd7);
     }
 
     /// A fixed 5×5 system with a known solution, stored with spare columns.
