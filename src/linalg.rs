@@ -219,6 +219,8 @@ pub fn solve_dense_in_place(m: &mut [f64], rhs: &mut [f64], n: usize) {
     }
 }
 
+/// One out-of-line copy per size (solve_array is always inlined).
+#[inline(never)]
 fn via_array<const N: usize>(m: &mut [f64], rhs: &mut [f64]) {
     let mut a = [[0.0; N]; N];
     for (i, row) in a.iter_mut().enumerate() {
@@ -237,8 +239,13 @@ fn via_array<const N: usize>(m: &mut [f64], rhs: &mut [f64]) {
 /// Written out on arrays because it is the quarter-car kernel's innermost
 /// solve (N = 4, several per design point): through the slice form it cost
 /// about 250 instructions more per point (callgrind), a tenth of the point.
+///
+/// Always inlined: called, its matrix went to the callee and its solution
+/// came back through memory, and in the quarter-car kernel each of those
+/// loads waited on stores (the solves are a point's longest chains). The
+/// larger sizes of [`solve_dense_in_place`] stay out of line in `via_array`.
 #[allow(clippy::needless_range_loop)] // m[i][c] against m[k][c]: two rows at once
-#[inline]
+#[inline(always)]
 pub fn solve_array<const N: usize>(mut m: [[f64; N]; N], mut r: [f64; N]) -> [f64; N] {
     for k in 0..N {
         let mut p = k;

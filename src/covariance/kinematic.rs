@@ -95,6 +95,11 @@ impl KinematicQuarter {
     /// for λ = 0); for a larger shift they are solved for `x0`, `x1` instead
     /// (dividing by λ), so that no unknown is obtained as a small difference
     /// of large terms.
+    ///
+    /// Always inlined: a fitted road's cascade solves one shift per filter
+    /// section, each from the last one's solution, and called, that chain
+    /// ran through memory (stored by the callee, loaded by the caller).
+    #[inline(always)]
     pub fn shifted_solve(&self, lambda: f64, r: [f64; 4]) -> [f64; 4] {
         let [a20, a22, a23, a30, a31, a32, a33] = self.entries();
         let (d2, d3) = (a22 + lambda, a33 + lambda);
