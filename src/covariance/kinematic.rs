@@ -97,8 +97,8 @@ impl KinematicQuarter {
     /// of large terms.
     ///
     /// Always inlined: a fitted road's cascade solves one shift per filter
-    /// section, each from the last one's solution, and called, that chain
-    /// ran through memory (stored by the callee, loaded by the caller).
+    /// section, each from the last one's solution, and as a call that
+    /// chain went through memory (the callee's stores, the caller's loads).
     #[inline(always)]
     pub fn shifted_solve(&self, lambda: f64, r: [f64; 4]) -> [f64; 4] {
         let [a20, a22, a23, a30, a31, a32, a33] = self.entries();
