@@ -10,7 +10,7 @@
 //! `wheel_cases`). With `REPS=K` in the environment the loop runs K times
 //! and the fastest pass's seconds go to stderr (`best 0.1917`).
 use regenopt::bench::{cases, wheel_cases, Case};
-use regenopt::design::Setters;
+use regenopt::design::{Design, Setters};
 use regenopt::response::{finish_all, Evaluation, Evaluator};
 use std::hint::black_box;
 use std::time::Instant;
@@ -49,21 +49,37 @@ fn main() {
 }
 
 /// `n` points of `case` over R as the sweep engine runs a grid: blocks of
-/// 256, each point by the checked in-place setter and the evaluation, then
-/// the block's deferred lift-off columns. Returns Σ a_rms.
+/// 256, the points in pairs, each by the checked in-place setter, the pair
+/// evaluated together (`Design::evaluate_pair_with`; with `SINGLE=1` in the
+/// environment one at a time instead), then the block's deferred lift-off
+/// columns. Returns Σ a_rms.
 fn run(case: &Case, n: usize) -> f64 {
     let mut ev = Evaluator::with_options(case.options).deferring_liftoff();
     let setters = Setters::new(["actuator.load_resistance"]);
-    let mut d = case.design;
+    let single = std::env::var_os("SINGLE").is_some();
+    let [mut a, mut b] = [case.design; 2];
+    let set = |d: &mut Design, i: usize| {
+        setters
+            .set(d, |_| 5.0 + (i % 1000) as f64 * 0.05)
+            .expect("a physical resistance");
+    };
     let mut block = Vec::with_capacity(BLOCK);
     let mut sink = 0.0;
     for first in (0..n).step_by(BLOCK) {
         block.clear();
-        for i in first..(first + BLOCK).min(n) {
-            setters
-                .set(&mut d, |_| 5.0 + (i % 1000) as f64 * 0.05)
-                .expect("a physical resistance");
-            block.push(d.evaluate_with(&mut ev));
+        let end = (first + BLOCK).min(n);
+        for i in (first..end).step_by(2) {
+            set(&mut a, i);
+            if i + 1 == end || single {
+                block.push(a.evaluate_with(&mut ev));
+                if i + 1 < end {
+                    set(&mut b, i + 1);
+                    block.push(b.evaluate_with(&mut ev));
+                }
+                continue;
+            }
+            set(&mut b, i + 1);
+            block.extend(Design::evaluate_pair_with([&a, &b], &mut ev));
         }
         finish_all(&mut block);
         for e in &block {

@@ -1,6 +1,7 @@
 //! The sweep engine: evaluates the grid points of a study in parallel and
 //! hands completed chunks, in grid order, to a sink. It knows no file format.
 
+use crate::design::Design;
 use crate::response::{finish_all, EvalOptions, Evaluation, Evaluator};
 use crate::study::{GridPoints, Study};
 use rayon::prelude::*;
@@ -175,16 +176,39 @@ impl<'a> Workers<'a> {
         }
         .get_or_insert_with(|| Evaluator::with_options(self.options).deferring_liftoff());
         let mut summary = SweepSummary::default();
-        // One design for the block, its axes set per point.
-        let mut design = *self.points.base();
-        for (i, slot) in block.iter_mut().enumerate() {
-            let index = first + i;
-            let evaluation = match self.points.set(index, &mut design) {
-                Ok(()) => design.evaluate_with(ev),
-                Err(why) => Evaluation::Invalid(why.into_message()),
-            };
+        // Two designs for the block, their axes set per point: points are
+        // evaluated in pairs (`Design::evaluate_pair_with`, the same
+        // results as one at a time).
+        let [mut a, mut b] = [*self.points.base(); 2];
+        let set = |index: usize, d: &mut Design| {
+            self.points
+                .set(index, d)
+                .map_err(|why| Evaluation::Invalid(why.into_message()))
+        };
+        let mut put = |slot: &mut PointResult, index: usize, evaluation: Evaluation| {
             summary.count(&evaluation);
             *slot = PointResult { index, evaluation };
+        };
+        for (p, pair) in block.chunks_mut(2).enumerate() {
+            let index = first + 2 * p;
+            match pair {
+                [x, y] => {
+                    let [ea, eb] = match (set(index, &mut a), set(index + 1, &mut b)) {
+                        (Ok(()), Ok(())) => Design::evaluate_pair_with([&a, &b], ev),
+                        (ra, rb) => [
+                            ra.map_or_else(|e| e, |()| a.evaluate_with(ev)),
+                            rb.map_or_else(|e| e, |()| b.evaluate_with(ev)),
+                        ],
+                    };
+                    put(x, index, ea);
+                    put(y, index + 1, eb);
+                }
+                [x] => {
+                    let e = set(index, &mut a).map_or_else(|e| e, |()| a.evaluate_with(ev));
+                    put(x, index, e);
+                }
+                _ => unreachable!("chunks of two"),
+            }
         }
         // The lift-off columns the evaluator deferred, over the block's
         // independent points (at throughput, not at a point's latency).

@@ -28,13 +28,17 @@
 //! characteristic polynomial; the fixed filters are stable by construction
 //! (checked once).
 
-use super::kinematic::{KinematicQuarter, MAX_RESIDUAL};
+use super::kinematic::KinematicQuarter;
 use super::lyapunov::{solve_lyapunov, LyapunovError};
 pub use super::small::{is_hurwitz, ROUTH_TOLERANCE};
-use super::small::{resize, routh_hurwitz_4, symmetric_lyapunov, Scratch, MAX_N};
+use super::small::{resize, symmetric_lyapunov, Scratch, MAX_N};
 use crate::linalg::{solve_array, solve_dense_in_place};
 use crate::statespace::Siso;
 use faer::Mat;
+use quarter::solve_blocks_kinematic;
+pub use quarter::{solve_blocks_pair, VehicleBlocks};
+
+mod quarter;
 
 /// The Wk filter with its precomputed Gramian product.
 #[derive(Debug, Clone)]
@@ -47,8 +51,10 @@ pub(super) struct WeightingBlock {
     pub(super) lb: Vec<f64>,
     /// Start of each diagonal block and its size (1 or 2).
     pub(super) blocks: Vec<(usize, usize)>,
-    /// `G`, row-major nw×nf: `P_wf c_fᵀ = G (c_a P_vf)ᵀ` (see
-    /// [`filter_coupling`]); empty until the road is known.
+    /// `G` (nw×nf) stored column by column, `G_rk` at `k * nw + r`:
+    /// `P_wf c_fᵀ = G (c_a P_vf)ᵀ` (see [`filter_coupling`]); empty until
+    /// the road is known. By columns so that the product runs over all nw
+    /// rows at once (each row's sum still in the order of k).
     coupling: Vec<f64>,
 }
 
@@ -234,7 +240,7 @@ fn filter_coupling(w: &WeightingBlock, af: &[f64], cf: &[f64], nf: usize) -> Vec
             y[k * nw..(k + 1) * nw].copy_from_slice(&rhs);
         }
         for r in 0..nw {
-            g[r * nf + j] = (j..nf).map(|k| y[k * nw + r] * cf[k]).sum();
+            g[j * nw + r] = (j..nf).map(|k| y[k * nw + r] * cf[k]).sum();
         }
     }
     g
@@ -245,8 +251,10 @@ fn filter_coupling(w: &WeightingBlock, af: &[f64], cf: &[f64], nf: usize) -> Vec
 pub struct Workspace {
     /// P_vf, column-major: column k at `k*n..(k+1)*n`.
     p_vf: Vec<f64>,
-    /// `c_a P_vf`, nf.
-    r_f: Vec<f64>,
+    /// The second quarter car's P_vf in [`solve_blocks_pair`], 4×nf.
+    p_vf_pair: Vec<f64>,
+    /// `P_wf c_fᵀ`, nw.
+    pwf_cf: Vec<f64>,
     /// P_wv, row-major nw×n.
     p_wv: Vec<f64>,
     /// Dense elimination work.
@@ -268,8 +276,9 @@ impl Workspace {
         let nsym = n * (n + 1) / 2;
         let big = nsym.max(2 * n).max(n);
         resize(&mut self.p_vf, n * env.nf);
+        resize(&mut self.p_vf_pair, 4 * env.nf);
         resize(&mut self.p_wv, nw * n);
-        resize(&mut self.r_f, env.nf);
+        resize(&mut self.pwf_cf, nw);
         self.dense.reserve(n, big);
         resize(&mut self.poly, 2 * (n + 1) * (n + 1));
         resize(&mut self.tmp, n * n.max(nw));
@@ -337,54 +346,7 @@ pub fn solve_blocks(
     symmetric_lyapunov(a_v, n, &ws.tmp, &mut ws.dense, &mut out.p_vv);
     out.residual = 0.0;
     out.a_w_var = match &env.wk {
-        Some(w) => weighted_variance(env, w, None, a_v, b_v, c_a, &out.p_vv, ws),
-        None => f64::NAN,
-    };
-    true
-}
-
-/// [`solve_blocks`] for a quarter car with kinematic rows: every solve is
-/// the reduced elimination of [`KinematicQuarter`], on stack arrays.
-fn solve_blocks_kinematic(
-    env: &Environment,
-    quarter: &KinematicQuarter,
-    a_v: &[f64],
-    b_v: &[f64],
-    c_a: &[f64],
-    ws: &mut Workspace,
-    out: &mut BlockCovariance,
-) -> bool {
-    let characteristic = quarter.characteristic_polynomial();
-    out.characteristic = Some(characteristic);
-    if a_v.iter().any(|v| !v.is_finite()) || !routh_hurwitz_4(&characteristic) {
-        return false;
-    }
-    let b = [b_v[0], b_v[1], b_v[2], b_v[3]];
-    solve_p_vf_4(env, &b, &mut ws.p_vf[..4 * env.nf], |akk, r| {
-        quarter.shifted_solve(akk, r)
-    });
-    let mut h = [0.0; 4];
-    for (column, cf) in ws.p_vf[..4 * env.nf].chunks_exact(4).zip(&env.cf) {
-        for i in 0..4 {
-            h[i] += column[i] * cf;
-        }
-    }
-    let d2 = env.d * env.d;
-    let mut s = [0.0; 16];
-    for (k, sk) in s.iter_mut().enumerate() {
-        let (i, j) = (k / 4, k % 4);
-        *sk = b[i] * h[j] + h[i] * b[j] + d2 * b[i] * b[j];
-    }
-    let p = quarter.lyapunov(&s);
-    out.residual = if quarter.residual_within(&p, &s, MAX_RESIDUAL) {
-        0.0
-    } else {
-        quarter.residual(&p, &s)
-    };
-    out.p_vv.clear();
-    out.p_vv.extend_from_slice(&p);
-    out.a_w_var = match &env.wk {
-        Some(w) => weighted_variance(env, w, Some(quarter), a_v, b_v, c_a, &p, ws),
+        Some(w) => weighted_variance(env, w, a_v, b_v, c_a, &out.p_vv, ws),
         None => f64::NAN,
     };
     true
@@ -425,83 +387,103 @@ fn solve_p_vf(env: &Environment, a_v: &[f64], b_v: &[f64], ws: &mut Workspace) {
 }
 
 /// [`solve_p_vf`] for a 4-state vehicle on fixed-size arrays, with
-/// `shifted(a_kk, r)` solving `(A_v + a_kk I) x = r`. For a cascade of
-/// first-order sections every column of A_f below the diagonal is constant
-/// (`a_kj = γ_j`, the section's output gain), so the coupling
-/// `Σ_{j<k} a_kj x_j` is a running sum.
+/// `shifted(a_kk, r)` solving `(A_v + a_kk I) x = r`.
 fn solve_p_vf_4(
     env: &Environment,
     b: &[f64; 4],
     p_vf: &mut [f64],
     shifted: impl Fn(f64, [f64; 4]) -> [f64; 4],
 ) {
-    let nf = env.nf;
     let mut running = [0.0; 4];
-    for k in 0..nf {
-        let akk = env.af[k * nf + k];
-        let coupling = match &env.cascade_gains {
-            Some(_) => running,
-            None => {
-                let mut s = [0.0; 4];
-                for (j, col) in p_vf[..4 * k].chunks_exact(4).enumerate() {
-                    let akj = env.af[k * nf + j];
-                    for i in 0..4 {
-                        s[i] += akj * col[i];
-                    }
-                }
-                s
-            }
-        };
-        let mut r = [0.0; 4];
-        for (i, ri) in r.iter_mut().enumerate() {
-            *ri = -b[i] * env.g[k] - coupling[i];
-        }
-        let x = shifted(akk, r);
+    for k in 0..env.nf {
+        let x = cascade_column(env, k, b, &p_vf[..4 * k], &mut running, &shifted);
         p_vf[4 * k..4 * k + 4].copy_from_slice(&x);
-        if let Some(gains) = &env.cascade_gains {
-            for i in 0..4 {
-                running[i] += gains[k] * x[i];
+    }
+}
+
+/// Column k of P_vf: `(A_v + a_kk I) x_k = -b_v g_k - Σ_{j<k} a_kj x_j`
+/// from the earlier columns `done` (4k long, column-major), solved by
+/// `shifted`. For a cascade of first-order sections every column of A_f
+/// below the diagonal is constant (`a_kj = γ_j`, the section's output
+/// gain), so the coupling is the running sum `running`, updated here.
+#[inline(always)]
+fn cascade_column(
+    env: &Environment,
+    k: usize,
+    b: &[f64; 4],
+    done: &[f64],
+    running: &mut [f64; 4],
+    shifted: impl Fn(f64, [f64; 4]) -> [f64; 4],
+) -> [f64; 4] {
+    let nf = env.nf;
+    let akk = env.af[k * nf + k];
+    let coupling = match &env.cascade_gains {
+        Some(_) => *running,
+        None => {
+            let mut s = [0.0; 4];
+            for (j, col) in done.chunks_exact(4).enumerate() {
+                let akj = env.af[k * nf + j];
+                for i in 0..4 {
+                    s[i] += akj * col[i];
+                }
             }
+            s
+        }
+    };
+    let mut r = [0.0; 4];
+    for (i, ri) in r.iter_mut().enumerate() {
+        *ri = -b[i] * env.g[k] - coupling[i];
+    }
+    let x = shifted(akk, r);
+    if let Some(gains) = &env.cascade_gains {
+        for i in 0..4 {
+            running[i] += gains[k] * x[i];
+        }
+    }
+    x
+}
+
+/// `P_wf c_fᵀ = G r` with `r = c_a P_vf` (`p_vf` column-major, n rows),
+/// into `out[..nw]`: all rows at once, each row's sum over k in order
+/// (from −0.0, as `Iterator::sum` starts, so the first term is exact).
+fn filter_term(w: &WeightingBlock, c_a: &[f64], p_vf: &[f64], out: &mut [f64]) {
+    let (n, nw) = (c_a.len(), w.n);
+    let out = &mut out[..nw];
+    out.fill(-0.0);
+    for (x, g) in p_vf.chunks_exact(n).zip(w.coupling.chunks_exact(nw)) {
+        let rk: f64 = c_a.iter().zip(x).map(|(c, x)| c * x).sum();
+        for (o, g) in out.iter_mut().zip(g) {
+            *o += g * rk;
         }
     }
 }
 
-// The blocks of the augmented system are passed separately on purpose.
-#[allow(clippy::too_many_arguments)]
+/// `var(a_w)` for any vehicle, by dense block-row solves.
 fn weighted_variance(
     env: &Environment,
     w: &WeightingBlock,
-    quarter: Option<&KinematicQuarter>,
     a_v: &[f64],
     b_v: &[f64],
     c_a: &[f64],
     p_vv: &[f64],
     ws: &mut Workspace,
 ) -> f64 {
-    let (n, nf, nw) = (b_v.len(), env.nf, w.n);
-    // r = c_a P_vf, then P_wf c_fᵀ = G rᵀ (P_wf itself is never formed).
-    let r_f = &mut ws.r_f[..nf];
-    for (rk, x) in r_f.iter_mut().zip(ws.p_vf.chunks_exact(n)) {
-        *rk = c_a.iter().zip(x).map(|(c, x)| c * x).sum();
-    }
+    let (n, nw) = (b_v.len(), w.n);
+    // P_wf c_fᵀ = G rᵀ with r = c_a P_vf (P_wf itself is never formed).
+    let pwf_cf = &mut ws.pwf_cf[..nw];
+    filter_term(w, c_a, &ws.p_vf[..n * env.nf], pwf_cf);
     let mut ca_p = [0.0; MAX_N];
     for (c, v) in ca_p[..n].iter_mut().enumerate() {
         *v = (0..n).map(|i| c_a[i] * p_vv[i * n + c]).sum();
     }
     // R = b_w (c_a P_vv) + (P_wf c_fᵀ) b_vᵀ, row-major nw×n, in tmp.
-    for r in 0..nw {
-        let g_row = &w.coupling[r * nf..(r + 1) * nf];
-        let pwf_cf: f64 = g_row.iter().zip(r_f.iter()).map(|(g, x)| g * x).sum();
+    for (r, (bw, pc)) in w.b.iter().zip(pwf_cf.iter()).enumerate() {
         for c in 0..n {
-            ws.tmp[r * n + c] = w.b[r] * ca_p[c] + pwf_cf * b_v[c];
+            ws.tmp[r * n + c] = bw * ca_p[c] + pc * b_v[c];
         }
     }
     // P_wv by block rows: A_ii Z_i + Z_i A_vᵀ = -(R_i + Σ_{j<i} A_ij Z_j).
     for &(start, size) in &w.blocks {
-        if let Some(q) = quarter {
-            kinematic_block_row(w, q, start, size, ws);
-            continue;
-        }
         let unknowns = size * n;
         let m = &mut ws.dense.m[..unknowns * unknowns];
         m.fill(0.0);
@@ -533,42 +515,6 @@ fn weighted_variance(
     2.0 * (0..nw)
         .map(|r| (0..n).map(|c| ws.p_wv[r * n + c] * c_a[c]).sum::<f64>() * w.lb[r])
         .sum::<f64>()
-}
-
-/// One block row of `P_wv` for a quarter car with kinematic rows (see
-/// [`weighted_variance`]): `R_i` from `ws.tmp`, the result into `ws.p_wv`.
-fn kinematic_block_row(
-    w: &WeightingBlock,
-    q: &KinematicQuarter,
-    start: usize,
-    size: usize,
-    ws: &mut Workspace,
-) {
-    let nw = w.n;
-    let rhs = |a: usize| -> [f64; 4] {
-        let r = start + a;
-        // A loop, not `array::from_fn`: whether the compiler inlines that
-        // closure decided ~500 instructions per point.
-        let mut out = [0.0; 4];
-        for (c, o) in out.iter_mut().enumerate() {
-            let mut v = -ws.tmp[r * 4 + c];
-            for col in 0..start {
-                v -= w.a[r * nw + col] * ws.p_wv[col * 4 + c];
-            }
-            *o = v;
-        }
-        out
-    };
-    let a = |i: usize, j: usize| w.a[(start + i) * nw + start + j];
-    if size == 1 {
-        let z = q.shifted_solve(a(0, 0), rhs(0));
-        ws.p_wv[start * 4..start * 4 + 4].copy_from_slice(&z);
-    } else {
-        let m = [[a(0, 0), a(0, 1)], [a(1, 0), a(1, 1)]];
-        let z = q.sylvester_block(m, [rhs(0), rhs(1)]);
-        ws.p_wv[start * 4..start * 4 + 4].copy_from_slice(&z[0]);
-        ws.p_wv[start * 4 + 4..start * 4 + 8].copy_from_slice(&z[1]);
-    }
 }
 
 /// Solves `(A_w + λ I) y = rhs` in place by forward substitution over the

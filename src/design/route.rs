@@ -3,7 +3,7 @@
 //! solve, cross-checked; the multi-wheel models by their dense route.
 
 use super::{Design, RoadSpec};
-use crate::model::{Rule, Structure, Vehicle};
+use crate::model::{Rule, Structure, Vehicle, VehicleSystem};
 use crate::response::{
     harmonic_response, random_response, EvalOptions, Evaluation, Evaluator, Outputs, ACCURACY,
 };
@@ -126,24 +126,80 @@ impl Design {
                     return random_response(ev.system(), columns, &road, wk.as_ref());
                 }
                 let fast = ev.random_response(&road, columns);
-                let options = ev.options();
-                // A damped quarter car is stable: an `Unstable` verdict for
-                // one is the stability test's tolerance, not the physics.
-                let plausible = !matches!(fast, Evaluation::Unstable) || !self.is_damped();
-                // The kernel's own residual check.
-                let accurate = !matches!(fast, Evaluation::IllConditioned(_));
-                if ev
-                    .characteristic_polynomial()
-                    .is_some_and(within_fast_range)
-                    && complete(&fast, options)
-                    && plausible
-                    && accurate
-                {
-                    return fast;
-                }
-                self.cross_checked(fast, options, stiffness_ratio(ev.system()))
+                let characteristic = ev.characteristic_polynomial();
+                self.checked_fast(fast, characteristic, ev.system(), ev.options())
             }
         }
+    }
+
+    /// [`Design::evaluate_with`] of two designs, with the same results bit
+    /// for bit: two quarter cars on one fitted random road (w ≠ 2) go
+    /// through [`Evaluator::random_response_pair`] (their road-filter
+    /// cascades side by side), any other pair one after the other.
+    pub fn evaluate_pair_with(pair: [&Design; 2], ev: &mut Evaluator) -> [Evaluation; 2] {
+        let [first, second] = pair;
+        // A rational (w = 2) road's filter has a state or two: no chain
+        // to overlap, and pairing would only add its own work.
+        let road = first
+            .road
+            .random_road()
+            .filter(|road| !road.is_rational() && first.pairs_with(second));
+        let Some(road) = road else {
+            return [first.evaluate_with(ev), second.evaluate_with(ev)];
+        };
+        first
+            .vehicle
+            .state_space_into(&first.actuator, ev.system_mut());
+        second
+            .vehicle
+            .state_space_into(&second.actuator, ev.pair_system_mut());
+        let [a, b] = ev.random_response_pair(&road, first.vehicle.columns());
+        let options = ev.options();
+        [
+            first.checked_fast(a, ev.characteristic_polynomial(), ev.system(), options),
+            second.checked_fast(
+                b,
+                ev.pair_characteristic_polynomial(),
+                ev.pair_system(),
+                options,
+            ),
+        ]
+    }
+
+    /// Whether `self` and `other` are quarter cars (the structured kernel's
+    /// models) on the same random road.
+    fn pairs_with(&self, other: &Design) -> bool {
+        matches!(
+            (&self.vehicle, &other.vehicle),
+            (Vehicle::Quarter(_), Vehicle::Quarter(_))
+        ) && matches!(self.road, RoadSpec::Random { .. })
+            && self.road == other.road
+    }
+
+    /// The fast kernel's result `fast` for this design if its checks pass
+    /// (`characteristic` and `system` are the kernel's), else the
+    /// cross-checked one ([`Design::cross_checked`]).
+    #[inline(always)]
+    fn checked_fast(
+        &self,
+        fast: Evaluation,
+        characteristic: Option<[f64; 5]>,
+        system: &VehicleSystem,
+        options: EvalOptions,
+    ) -> Evaluation {
+        // A damped quarter car is stable: an `Unstable` verdict for
+        // one is the stability test's tolerance, not the physics.
+        let plausible = !matches!(fast, Evaluation::Unstable) || !self.is_damped();
+        // The kernel's own residual check.
+        let accurate = !matches!(fast, Evaluation::IllConditioned(_));
+        if characteristic.is_some_and(within_fast_range)
+            && complete(&fast, options)
+            && plausible
+            && accurate
+        {
+            return fast;
+        }
+        self.cross_checked(fast, options, stiffness_ratio(system))
     }
 
     /// Where the fast kernel's accuracy check fails: the accurate route

@@ -8,7 +8,7 @@ use super::outputs::{
 use crate::covariance::kinematic::{KinematicQuarter, MAX_RESIDUAL};
 use crate::covariance::lyapunov::{solve_lyapunov, LyapunovError};
 use crate::covariance::structured::{
-    is_hurwitz, solve_blocks, BlockCovariance, Environment, Workspace,
+    is_hurwitz, solve_blocks, solve_blocks_pair, BlockCovariance, Environment, Workspace,
 };
 use crate::linalg::solve_dense_in_place;
 use crate::model::wheels::{DenseRoute, ModalRoute, Wheels};
@@ -471,6 +471,8 @@ pub struct Evaluator {
     ws: Workspace,
     cov: BlockCovariance,
     system: VehicleSystem,
+    /// The second design of [`Evaluator::random_response_pair`].
+    pair: (VehicleSystem, BlockCovariance),
     /// Routh–Hurwitz work arrays of the harmonic path.
     routh: (Vec<f64>, Vec<f64>),
     /// The multi-wheel models' dense route: road realisations by (road,
@@ -530,53 +532,89 @@ impl Evaluator {
     /// `road`.
     pub fn random_response(&mut self, road: &RandomRoad, columns: OutputSet) -> Evaluation {
         self.cov.characteristic = None;
-        let weighted = self.options.weighted_acceleration;
-        let cached = self
-            .envs
-            .iter()
-            .position(|(r, w, _, _)| r == road && *w == weighted);
-        let slot = match cached {
-            Some(i) => i,
-            None => {
-                let wk = weighted.then(wk_filter);
-                let env = match Environment::new(&road.shaping_filter(), wk.as_ref()) {
-                    Ok(env) => env,
-                    Err(e) => return Evaluation::Invalid(e.to_string()),
-                };
-                if self.envs.len() == ROAD_CACHE {
-                    self.envs.remove(0);
-                }
-                self.envs
-                    .push((*road, weighted, env, road.low_frequency_deficit()));
-                self.envs.len() - 1
-            }
+        let slot = match self.environment(road) {
+            Ok(slot) => slot,
+            Err(why) => return Evaluation::Invalid(why),
         };
         let (_, _, env, deficit) = &self.envs[slot];
         let sys = &self.system;
-        // The structured kernel's own shape check; feedthrough is the
-        // caller's to refuse (a model declaring the quarter car's
-        // structure has none).
-        if sys.order() > MAX_VEHICLE_STATES || sys.inputs != 1 {
-            return Evaluation::Invalid("not a single-input vehicle model".into());
+        if let Some(refusal) = structured_refusal(sys) {
+            return refusal;
         }
-        if !solve_blocks(
+        let stable = solve_blocks(
             env,
             &sys.a,
             &sys.b,
             sys.state_signal(0),
             &mut self.ws,
             &mut self.cov,
-        ) {
-            return Evaluation::Unstable;
+        );
+        block_outputs(sys, &self.cov, stable, columns, *deficit, self.liftoff)
+    }
+
+    /// [`Evaluator::random_response`] of the vehicles in
+    /// [`Evaluator::system`] and [`Evaluator::pair_system_mut`] on one
+    /// road: the same results bit for bit, two quarter cars' road-filter
+    /// cascades solved side by side ([`solve_blocks_pair`]).
+    pub fn random_response_pair(
+        &mut self,
+        road: &RandomRoad,
+        columns: OutputSet,
+    ) -> [Evaluation; 2] {
+        self.cov.characteristic = None;
+        self.pair.1.characteristic = None;
+        let slot = match self.environment(road) {
+            Ok(slot) => slot,
+            Err(why) => return [Evaluation::Invalid(why.clone()), Evaluation::Invalid(why)],
+        };
+        let (_, _, env, deficit) = &self.envs[slot];
+        let (sys, (pair_sys, pair_cov)) = (&self.system, &mut self.pair);
+        if let Some(refusal) = structured_refusal(sys).or_else(|| structured_refusal(pair_sys)) {
+            return [refusal.clone(), refusal];
         }
-        if self.cov.residual > MAX_RESIDUAL {
-            return Evaluation::IllConditioned(format!(
-                "the kinematic covariance solve's residual {:.3e} exceeds {MAX_RESIDUAL:e}",
-                self.cov.residual
-            ));
+        fn blocks(s: &VehicleSystem) -> (&[f64], &[f64], &[f64]) {
+            (&s.a, &s.b, s.state_signal(0))
         }
-        let (p_vv, a_w_var) = (&self.cov.p_vv, self.cov.a_w_var);
-        outputs_deferring(sys, columns, p_vv, a_w_var, *deficit, self.liftoff)
+        let stable = solve_blocks_pair(
+            env,
+            [blocks(sys), blocks(pair_sys)],
+            &mut self.ws,
+            [&mut self.cov, pair_cov],
+        );
+        [
+            block_outputs(sys, &self.cov, stable[0], columns, *deficit, self.liftoff),
+            block_outputs(
+                pair_sys,
+                pair_cov,
+                stable[1],
+                columns,
+                *deficit,
+                self.liftoff,
+            ),
+        ]
+    }
+
+    /// The slot of `road`'s environment (with this evaluator's weighting),
+    /// made and kept on first use; the reason it cannot be made otherwise.
+    #[inline(always)]
+    fn environment(&mut self, road: &RandomRoad) -> Result<usize, String> {
+        let weighted = self.options.weighted_acceleration;
+        let cached = self
+            .envs
+            .iter()
+            .position(|(r, w, _, _)| r == road && *w == weighted);
+        if let Some(slot) = cached {
+            return Ok(slot);
+        }
+        let wk = weighted.then(wk_filter);
+        let env =
+            Environment::new(&road.shaping_filter(), wk.as_ref()).map_err(|e| e.to_string())?;
+        if self.envs.len() == ROAD_CACHE {
+            self.envs.remove(0);
+        }
+        self.envs
+            .push((*road, weighted, env, road.low_frequency_deficit()));
+        Ok(self.envs.len() - 1)
     }
 
     /// `[1, c1, c2, c3, c4]` of `det(sI − A)` for the quarter car the last
@@ -584,6 +622,12 @@ impl Evaluator {
     /// for another route or an early refusal).
     pub fn characteristic_polynomial(&self) -> Option<[f64; 5]> {
         self.cov.characteristic
+    }
+
+    /// [`Evaluator::characteristic_polynomial`] of the second design of
+    /// the last [`Evaluator::random_response_pair`].
+    pub fn pair_characteristic_polynomial(&self) -> Option<[f64; 5]> {
+        self.pair.1.characteristic
     }
 
     /// Harmonic steady-state outputs of the vehicle in [`Evaluator::system`]
@@ -652,6 +696,48 @@ impl Evaluator {
     pub fn system(&self) -> &VehicleSystem {
         &self.system
     }
+
+    /// The second design's system buffer of
+    /// [`Evaluator::random_response_pair`].
+    pub fn pair_system_mut(&mut self) -> &mut VehicleSystem {
+        &mut self.pair.0
+    }
+
+    /// The second design's system buffer.
+    pub fn pair_system(&self) -> &VehicleSystem {
+        &self.pair.0
+    }
+}
+
+/// Why the structured kernel refuses `sys`, if it does: its own shape
+/// check (feedthrough is the caller's to refuse; a model declaring the
+/// quarter car's structure has none).
+fn structured_refusal(sys: &VehicleSystem) -> Option<Evaluation> {
+    (sys.order() > MAX_VEHICLE_STATES || sys.inputs != 1)
+        .then(|| Evaluation::Invalid("not a single-input vehicle model".into()))
+}
+
+/// The outputs of a structured solve of `sys` (`stable` its verdict, `cov`
+/// its blocks).
+#[inline(always)]
+fn block_outputs(
+    sys: &VehicleSystem,
+    cov: &BlockCovariance,
+    stable: bool,
+    columns: OutputSet,
+    deficit: f64,
+    liftoff: Liftoff,
+) -> Evaluation {
+    if !stable {
+        return Evaluation::Unstable;
+    }
+    if cov.residual > MAX_RESIDUAL {
+        return Evaluation::IllConditioned(format!(
+            "the kinematic covariance solve's residual {:.3e} exceeds {MAX_RESIDUAL:e}",
+            cov.residual
+        ));
+    }
+    outputs_deferring(sys, columns, &cov.p_vv, cov.a_w_var, deficit, liftoff)
 }
 
 #[cfg(test)]
