@@ -49,10 +49,10 @@ fn main() {
 }
 
 /// `n` points of `case` over R as the sweep engine runs a grid: blocks of
-/// 256, the points in pairs, each by the checked in-place setter, the pair
-/// evaluated together (`Design::evaluate_pair_with`; with `SINGLE=1` in the
-/// environment one at a time instead), then the block's deferred lift-off
-/// columns. Returns Σ a_rms.
+/// 256, each point by the checked in-place setter and the evaluation, two
+/// at a time side by side (`Design::evaluate_pair_with`) where the design
+/// `Design::takes_pairs` (with `SINGLE=1` in the environment one at a time
+/// always), then the block's deferred lift-off columns. Returns Σ a_rms.
 fn run(case: &Case, n: usize) -> f64 {
     let mut ev = Evaluator::with_options(case.options).deferring_liftoff();
     let setters = Setters::new(["actuator.load_resistance"]);
@@ -70,7 +70,7 @@ fn run(case: &Case, n: usize) -> f64 {
         let end = (first + BLOCK).min(n);
         for i in (first..end).step_by(2) {
             set(&mut a, i);
-            if i + 1 == end || single {
+            if i + 1 == end || single || !a.takes_pairs() {
                 block.push(a.evaluate_with(&mut ev));
                 if i + 1 < end {
                     set(&mut b, i + 1);

@@ -175,10 +175,53 @@ impl<'a> Workers<'a> {
             None => &mut spare,
         }
         .get_or_insert_with(|| Evaluator::with_options(self.options).deferring_liftoff());
+        let mut design = *self.points.base();
+        // A block of quarter cars on a fitted road goes in pairs
+        // (`Design::evaluate_pair_with`, the same results as one at a time);
+        // any other block, where pairing gains nothing, one point at a time.
+        let paired = self.points.set(first, &mut design).is_ok() && design.takes_pairs();
+        let summary = if paired {
+            self.evaluate_pairs(first, block, ev)
+        } else {
+            self.evaluate_singles(first, block, ev, design)
+        };
+        // The lift-off columns the evaluator deferred, over the block's
+        // independent points (at throughput, not at a point's latency).
+        finish_all(block.iter_mut().map(|slot| &mut slot.evaluation));
+        summary
+    }
+
+    /// The points of `block` one at a time, `design` the one to set their
+    /// axes on.
+    fn evaluate_singles(
+        &self,
+        first: usize,
+        block: &mut [PointResult],
+        ev: &mut Evaluator,
+        mut design: Design,
+    ) -> SweepSummary {
         let mut summary = SweepSummary::default();
-        // Two designs for the block, their axes set per point: points are
-        // evaluated in pairs (`Design::evaluate_pair_with`, the same
-        // results as one at a time).
+        for (i, slot) in block.iter_mut().enumerate() {
+            let index = first + i;
+            let evaluation = match self.points.set(index, &mut design) {
+                Ok(()) => design.evaluate_with(ev),
+                Err(why) => Evaluation::Invalid(why.into_message()),
+            };
+            summary.count(&evaluation);
+            *slot = PointResult { index, evaluation };
+        }
+        summary
+    }
+
+    /// The points of `block` two at a time, side by side where
+    /// [`Design::pairs_with`] allows.
+    fn evaluate_pairs(
+        &self,
+        first: usize,
+        block: &mut [PointResult],
+        ev: &mut Evaluator,
+    ) -> SweepSummary {
+        let mut summary = SweepSummary::default();
         let [mut a, mut b] = [*self.points.base(); 2];
         let set = |index: usize, d: &mut Design| {
             self.points
@@ -191,28 +234,25 @@ impl<'a> Workers<'a> {
         };
         for (p, pair) in block.chunks_mut(2).enumerate() {
             let index = first + 2 * p;
-            match pair {
-                [x, y] => {
-                    let [ea, eb] = match (set(index, &mut a), set(index + 1, &mut b)) {
-                        (Ok(()), Ok(())) => Design::evaluate_pair_with([&a, &b], ev),
-                        (ra, rb) => [
-                            ra.map_or_else(|e| e, |()| a.evaluate_with(ev)),
-                            rb.map_or_else(|e| e, |()| b.evaluate_with(ev)),
-                        ],
-                    };
-                    put(x, index, ea);
-                    put(y, index + 1, eb);
-                }
-                [x] => {
-                    let e = set(index, &mut a).map_or_else(|e| e, |()| a.evaluate_with(ev));
-                    put(x, index, e);
-                }
-                _ => unreachable!("chunks of two"),
+            let [x, y] = pair else {
+                let e = set(index, &mut a).map_or_else(|e| e, |()| a.evaluate_with(ev));
+                put(&mut pair[0], index, e);
+                continue;
+            };
+            let (ra, rb) = (set(index, &mut a), set(index + 1, &mut b));
+            if ra.is_ok() && rb.is_ok() && a.pairs_with(&b) {
+                let [ea, eb] = Design::evaluate_pair_with([&a, &b], ev);
+                put(x, index, ea);
+                put(y, index + 1, eb);
+            } else {
+                put(x, index, ra.map_or_else(|e| e, |()| a.evaluate_with(ev)));
+                put(
+                    y,
+                    index + 1,
+                    rb.map_or_else(|e| e, |()| b.evaluate_with(ev)),
+                );
             }
         }
-        // The lift-off columns the evaluator deferred, over the block's
-        // independent points (at throughput, not at a point's latency).
-        finish_all(block.iter_mut().map(|slot| &mut slot.evaluation));
         summary
     }
 }

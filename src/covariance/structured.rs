@@ -267,6 +267,7 @@ pub struct Workspace {
 }
 
 impl Workspace {
+    #[inline]
     fn reserve(&mut self, n: usize, env: &Environment) {
         let nw = env.wk.as_ref().map_or(0, |w| w.n);
         if self.sized == (n, env.nf, nw) {

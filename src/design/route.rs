@@ -138,12 +138,10 @@ impl Design {
     /// cascades side by side), any other pair one after the other.
     pub fn evaluate_pair_with(pair: [&Design; 2], ev: &mut Evaluator) -> [Evaluation; 2] {
         let [first, second] = pair;
-        // A rational (w = 2) road's filter has a state or two: no chain
-        // to overlap, and pairing would only add its own work.
         let road = first
             .road
             .random_road()
-            .filter(|road| !road.is_rational() && first.pairs_with(second));
+            .filter(|_| first.pairs_with(second));
         let Some(road) = road else {
             return [first.evaluate_with(ev), second.evaluate_with(ev)];
         };
@@ -166,14 +164,20 @@ impl Design {
         ]
     }
 
-    /// Whether `self` and `other` are quarter cars (the structured kernel's
-    /// models) on the same random road.
-    fn pairs_with(&self, other: &Design) -> bool {
-        matches!(
-            (&self.vehicle, &other.vehicle),
-            (Vehicle::Quarter(_), Vehicle::Quarter(_))
-        ) && matches!(self.road, RoadSpec::Random { .. })
-            && self.road == other.road
+    /// Whether designs of this one's kind are evaluated side by side by
+    /// [`Design::evaluate_pair_with`]: a quarter car (the structured
+    /// kernel's model) on a fitted random road. A rational (w = 2) road's
+    /// filter has a state or two: no chain to overlap, and pairing would
+    /// only add work.
+    pub fn takes_pairs(&self) -> bool {
+        matches!(self.vehicle, Vehicle::Quarter(_))
+            && matches!(self.road, RoadSpec::Random { waviness, .. } if waviness != 2.0)
+    }
+
+    /// Whether [`Design::evaluate_pair_with`] evaluates `self` and `other`
+    /// side by side: both [`Design::takes_pairs`], on the same road.
+    pub fn pairs_with(&self, other: &Design) -> bool {
+        self.takes_pairs() && other.takes_pairs() && self.road == other.road
     }
 
     /// The fast kernel's result `fast` for this design if its checks pass

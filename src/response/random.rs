@@ -712,6 +712,7 @@ impl Evaluator {
 /// Why the structured kernel refuses `sys`, if it does: its own shape
 /// check (feedthrough is the caller's to refuse; a model declaring the
 /// quarter car's structure has none).
+#[inline(always)]
 fn structured_refusal(sys: &VehicleSystem) -> Option<Evaluation> {
     (sys.order() > MAX_VEHICLE_STATES || sys.inputs != 1)
         .then(|| Evaluation::Invalid("not a single-input vehicle model".into()))

@@ -11,6 +11,9 @@ use crate::covariance::small::routh_hurwitz_4;
 
 /// [`solve_blocks`] for a quarter car with kinematic rows: every solve is
 /// the reduced elimination of [`KinematicQuarter`], on stack arrays.
+/// Inlined into [`solve_blocks`] (its own module would otherwise make it a
+/// call, the white road ~8 % slower).
+#[inline]
 pub(super) fn solve_blocks_kinematic(
     env: &Environment,
     quarter: &KinematicQuarter,
@@ -111,7 +114,7 @@ pub fn solve_blocks_pair(
 fn kinematic_stable(quarter: &KinematicQuarter, a_v: &[f64], out: &mut BlockCovariance) -> bool {
     let characteristic = quarter.characteristic_polynomial();
     out.characteristic = Some(characteristic);
-    a_v.iter().all(|v| v.is_finite()) && routh_hurwitz_4(&characteristic)
+    !a_v.iter().any(|v| !v.is_finite()) && routh_hurwitz_4(&characteristic)
 }
 
 /// P_vv of a quarter car with kinematic rows from its P_vf (4×nf,
