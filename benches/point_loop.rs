@@ -9,7 +9,7 @@
 //! white, white + Wk, w = 2.1, w = 2.1 + Wk; 4–6: the multi-wheel cases of
 //! `wheel_cases`). With `REPS=K` in the environment the loop runs K times
 //! and the fastest pass's seconds go to stderr (`best 0.1917`).
-use regenopt::bench::{cases, wheel_cases, Case};
+use regenopt::bench::{cases, loop_arguments, wheel_cases, Case};
 use regenopt::design::{Design, Setters};
 use regenopt::response::{finish_all, Evaluation, Evaluator};
 use std::hint::black_box;
@@ -19,13 +19,7 @@ use std::time::Instant;
 const BLOCK: usize = 256;
 
 fn main() {
-    // As `regenopt run` and `bench` do: no threads inside a design point.
-    faer::set_global_parallelism(faer::Par::Seq);
-    // `cargo bench` passes `--bench`; positional arguments are ours.
-    let args: Vec<usize> = std::env::args()
-        .skip(1)
-        .filter_map(|a| a.parse().ok())
-        .collect();
+    let args = loop_arguments();
     let n = args.first().copied().unwrap_or(1000);
     let only = args.get(1).copied();
     let reps: usize = std::env::var("REPS")
@@ -56,7 +50,8 @@ fn main() {
 fn run(case: &Case, n: usize) -> f64 {
     let mut ev = Evaluator::with_options(case.options).deferring_liftoff();
     let setters = Setters::new(["actuator.load_resistance"]);
-    let single = std::env::var_os("SINGLE").is_some();
+    // Per block as the engine decides it (every point here is of one kind).
+    let paired = std::env::var_os("SINGLE").is_none() && case.design.takes_pairs();
     let [mut a, mut b] = [case.design; 2];
     let set = |d: &mut Design, i: usize| {
         setters
@@ -70,16 +65,17 @@ fn run(case: &Case, n: usize) -> f64 {
         let end = (first + BLOCK).min(n);
         for i in (first..end).step_by(2) {
             set(&mut a, i);
-            if i + 1 == end || single || !a.takes_pairs() {
+            if i + 1 == end {
                 block.push(a.evaluate_with(&mut ev));
-                if i + 1 < end {
-                    set(&mut b, i + 1);
-                    block.push(b.evaluate_with(&mut ev));
-                }
-                continue;
+                break;
             }
             set(&mut b, i + 1);
-            block.extend(Design::evaluate_pair_with([&a, &b], &mut ev));
+            if paired {
+                block.extend(Design::evaluate_pair_with([&a, &b], &mut ev));
+            } else {
+                block.push(a.evaluate_with(&mut ev));
+                block.push(b.evaluate_with(&mut ev));
+            }
         }
         finish_all(&mut block);
         for e in &block {

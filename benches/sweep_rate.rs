@@ -7,16 +7,10 @@
 //! Wk, w = 2.1, w = 2.1 + Wk): the grid of `regenopt bench` with about
 //! POINTS points, evaluated REPEAT times on THREADS threads without rows;
 //! prints the best rate, points/s.
-use regenopt::bench::{cases, grid_study, sweep_rate};
+use regenopt::bench::{cases, grid_study, loop_arguments, sweep_rate};
 
 fn main() {
-    // As `regenopt run` and `bench` do: no threads inside a design point.
-    faer::set_global_parallelism(faer::Par::Seq);
-    // `cargo bench` passes `--bench`; positional arguments are ours.
-    let args: Vec<usize> = std::env::args()
-        .skip(1)
-        .filter_map(|a| a.parse().ok())
-        .collect();
+    let args = loop_arguments();
     let arg = |k: usize, default: usize| args.get(k).copied().unwrap_or(default);
     let (case, points, threads, repeat) = (arg(0, 0), arg(1, 20_000), arg(2, 1), arg(3, 1));
     let Some(case) = cases().into_iter().nth(case) else {

@@ -42,6 +42,19 @@ pub fn paper_design(waviness: f64) -> Design {
         .expect("the paper's design is valid")
 }
 
+/// For the fixed-work bench loops (`benches/point_loop.rs`,
+/// `benches/sweep_rate.rs`): sets faer to one thread, as `regenopt run` and
+/// `bench` do (no threads inside a design point), and returns the command
+/// line's integer arguments (`cargo bench` passes `--bench`, which is not
+/// one).
+pub fn loop_arguments() -> Vec<usize> {
+    faer::set_global_parallelism(faer::Par::Seq);
+    std::env::args()
+        .skip(1)
+        .filter_map(|a| a.parse().ok())
+        .collect()
+}
+
 /// White road and fitted w = 2.1 road, each with and without Wk.
 pub fn cases() -> [Case; 4] {
     let no_wk = EvalOptions {

@@ -181,7 +181,7 @@ impl<'a> Workers<'a> {
         // any other block, where pairing gains nothing, one point at a time.
         let paired = self.points.set(first, &mut design).is_ok() && design.takes_pairs();
         let summary = if paired {
-            self.evaluate_pairs(first, block, ev)
+            self.evaluate_pairs(first, block, ev, design)
         } else {
             self.evaluate_singles(first, block, ev, design)
         };
@@ -213,16 +213,18 @@ impl<'a> Workers<'a> {
         summary
     }
 
-    /// The points of `block` two at a time, side by side where
-    /// [`Design::pairs_with`] allows.
+    /// The points of `block` two at a time ([`Design::evaluate_pair_with`],
+    /// side by side where [`Design::pairs_with`] allows), `design` the one
+    /// to start from.
     fn evaluate_pairs(
         &self,
         first: usize,
         block: &mut [PointResult],
         ev: &mut Evaluator,
+        design: Design,
     ) -> SweepSummary {
         let mut summary = SweepSummary::default();
-        let [mut a, mut b] = [*self.points.base(); 2];
+        let [mut a, mut b] = [design; 2];
         let set = |index: usize, d: &mut Design| {
             self.points
                 .set(index, d)
@@ -240,7 +242,7 @@ impl<'a> Workers<'a> {
                 continue;
             };
             let (ra, rb) = (set(index, &mut a), set(index + 1, &mut b));
-            if ra.is_ok() && rb.is_ok() && a.pairs_with(&b) {
+            if ra.is_ok() && rb.is_ok() {
                 let [ea, eb] = Design::evaluate_pair_with([&a, &b], ev);
                 put(x, index, ea);
                 put(y, index + 1, eb);

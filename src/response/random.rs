@@ -567,11 +567,18 @@ impl Evaluator {
             Ok(slot) => slot,
             Err(why) => return [Evaluation::Invalid(why.clone()), Evaluation::Invalid(why)],
         };
+        if structured_refusal(&self.system).is_some() || structured_refusal(&self.pair.0).is_some()
+        {
+            // Each design its own verdict (a pair is two quarter cars, so
+            // in practice never).
+            let first = self.random_response(road, columns);
+            self.swap_pair();
+            let second = self.random_response(road, columns);
+            self.swap_pair();
+            return [first, second];
+        }
         let (_, _, env, deficit) = &self.envs[slot];
         let (sys, (pair_sys, pair_cov)) = (&self.system, &mut self.pair);
-        if let Some(refusal) = structured_refusal(sys).or_else(|| structured_refusal(pair_sys)) {
-            return [refusal.clone(), refusal];
-        }
         fn blocks(s: &VehicleSystem) -> (&[f64], &[f64], &[f64]) {
             (&s.a, &s.b, s.state_signal(0))
         }
@@ -592,6 +599,12 @@ impl Evaluator {
                 self.liftoff,
             ),
         ]
+    }
+
+    /// Exchanges the first design's system and blocks with the second's.
+    fn swap_pair(&mut self) {
+        std::mem::swap(&mut self.system, &mut self.pair.0);
+        std::mem::swap(&mut self.cov, &mut self.pair.1);
     }
 
     /// The slot of `road`'s environment (with this evaluator's weighting),

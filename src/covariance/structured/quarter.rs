@@ -31,15 +31,36 @@ pub(super) fn solve_blocks_kinematic(
         quarter.shifted_solve(akk, r)
     });
     let p = kinematic_vehicle_block(env, quarter, &b, &ws.p_vf, out);
-    out.a_w_var = match &env.wk {
-        Some(w) if w.n == KINEMATIC_NW => {
-            let c_a = [c_a[0], c_a[1], c_a[2], c_a[3]];
-            weighted_variance_kinematic(env, w, quarter, &b, &c_a, &p, &ws.p_vf)
-        }
-        Some(w) => weighted_variance(env, w, a_v, b_v, c_a, &p, ws),
-        None => f64::NAN,
+    out.a_w_var = match kinematic_weighted_variance(env, quarter, &b, c_a, &p, &ws.p_vf) {
+        Some(var) => var,
+        // A weighting of another order: the generic block rows.
+        None => weighted_variance(env, env.wk.as_ref().unwrap(), a_v, b_v, c_a, &p, ws),
     };
     true
+}
+
+/// `var(a_w)` of a quarter car with kinematic rows on stack arrays
+/// ([`weighted_variance_kinematic`]), NaN without a weighting; None for a
+/// weighting other than Wk's [`KINEMATIC_NW`] states.
+#[inline(always)]
+fn kinematic_weighted_variance(
+    env: &Environment,
+    quarter: &KinematicQuarter,
+    b: &[f64; 4],
+    c_a: &[f64],
+    p_vv: &[f64; 16],
+    p_vf: &[f64],
+) -> Option<f64> {
+    match &env.wk {
+        Some(w) if w.n == KINEMATIC_NW => {
+            let c_a = [c_a[0], c_a[1], c_a[2], c_a[3]];
+            Some(weighted_variance_kinematic(
+                env, w, quarter, b, &c_a, p_vv, p_vf,
+            ))
+        }
+        Some(_) => None,
+        None => Some(f64::NAN),
+    }
 }
 
 /// A vehicle as [`solve_blocks`] takes it: `(a_v, b_v, c_a)`.
@@ -97,13 +118,9 @@ pub fn solve_blocks_pair(
     let p_vf = [&ws.p_vf[..4 * nf], &ws.p_vf_pair[..4 * nf]];
     for (lane, out) in [first, second].into_iter().enumerate() {
         let p = kinematic_vehicle_block(env, &q[lane], &b[lane], p_vf[lane], out);
-        out.a_w_var = match &env.wk {
-            Some(w) => {
-                let c_a = column(vehicles[lane].2);
-                weighted_variance_kinematic(env, w, &q[lane], &b[lane], &c_a, &p, p_vf[lane])
-            }
-            None => f64::NAN,
-        };
+        let c_a = vehicles[lane].2;
+        out.a_w_var = kinematic_weighted_variance(env, &q[lane], &b[lane], c_a, &p, p_vf[lane])
+            .expect("Wk's order, checked above");
     }
     [true, true]
 }
@@ -254,6 +271,8 @@ mod tests {
     use super::*;
     use crate::road::{FilterFit, RandomRoad};
     use crate::weighting::wk_filter;
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
 
     /// Bits of every field [`solve_blocks`] writes, with its verdict.
     fn bits(stable: bool, c: &BlockCovariance) -> (bool, Vec<u64>, u64, u64, Option<[u64; 5]>) {
@@ -302,13 +321,8 @@ mod tests {
     /// side), and pairs with an unstable car (one after the other).
     #[test]
     fn a_pair_is_two_single_solves_bit_for_bit() {
-        let mut state = 15u64;
-        let mut u = move || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = StdRng::seed_from_u64(15);
+        let mut u = move || rng.random::<f64>();
         let road = |waviness: f64, cutoff: f64| RandomRoad {
             gq_n0: 256e-6,
             waviness,
