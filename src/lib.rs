@@ -37,6 +37,7 @@ pub mod road;
 pub mod run;
 pub mod rundir;
 pub mod schedule;
+pub mod simd;
 pub mod special;
 pub mod statespace;
 pub mod study;

@@ -28,6 +28,9 @@
 use crate::linalg::solve_array;
 use std::ops::{Add, Mul, Sub};
 
+mod pair;
+pub use pair::KinematicPair;
+
 /// The free entries of a quarter-car system matrix with kinematic rows
 /// (rad/s² for the stiffness terms `a20, a30, a31`, 1/s for the others).
 #[derive(Debug, Clone, Copy, PartialEq)]

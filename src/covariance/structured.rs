@@ -58,6 +58,19 @@ pub(super) struct WeightingBlock {
     coupling: Vec<f64>,
 }
 
+/// One first-order section `k` of a cascade road filter, as column k of
+/// P_vf takes it: `(A_v + shift I) x_k = -b_v drive - Σ_{j<k} γ_j x_j`.
+#[derive(Debug, Clone, Copy)]
+struct CascadeStep {
+    /// `a_kk`, the section's pole (1/s, negative).
+    shift: f64,
+    /// `g_k` of `g = P_ff c_fᵀ + d b_f`.
+    drive: f64,
+    /// `γ_k`, the section's output gain into every later section (0 for
+    /// the last).
+    gain: f64,
+}
+
 /// Design-independent part of the augmented system, precomputed once.
 #[derive(Debug, Clone)]
 pub struct Environment {
@@ -68,9 +81,10 @@ pub struct Environment {
     d: f64,
     /// `g = P_ff c_fᵀ + d b_f`.
     g: Vec<f64>,
-    /// `γ_j` when every column j of A_f below the diagonal is the constant
-    /// `γ_j` (a cascade of first-order sections), else None.
-    cascade_gains: Option<Vec<f64>>,
+    /// Every section's [`CascadeStep`] when every column j of A_f below
+    /// the diagonal is a constant `γ_j` (a cascade of first-order
+    /// sections), else None.
+    cascade: Option<Vec<CascadeStep>>,
     wk: Option<WeightingBlock>,
 }
 
@@ -150,7 +164,7 @@ impl Environment {
             return Err(EnvironmentError::RoadNotStable);
         }
         let p_ff = lower_triangular_lyapunov(&af, &road.b, nf);
-        let g = (0..nf)
+        let g: Vec<f64> = (0..nf)
             .map(|i| {
                 (0..nf).map(|j| p_ff[i * nf + j] * road.c[j]).sum::<f64>() + road.d * road.b[i]
             })
@@ -159,16 +173,18 @@ impl Environment {
         if let Some(w) = &mut wk {
             w.coupling = filter_coupling(w, &af, &road.c, nf);
         }
-        let cascade_gains = (0..nf)
+        let cascade = (0..nf)
             .all(|j| (j + 1..nf).all(|k| af[k * nf + j] == af[(j + 1).min(nf - 1) * nf + j]))
             .then(|| {
                 (0..nf)
-                    .map(|j| {
-                        if j + 1 < nf {
+                    .map(|j| CascadeStep {
+                        shift: af[j * nf + j],
+                        drive: g[j],
+                        gain: if j + 1 < nf {
                             af[(j + 1) * nf + j]
                         } else {
                             0.0
-                        }
+                        },
                     })
                     .collect()
             });
@@ -178,7 +194,7 @@ impl Environment {
             cf: road.c.clone(),
             d: road.d,
             g,
-            cascade_gains,
+            cascade,
             wk,
         })
     }
@@ -395,53 +411,64 @@ fn solve_p_vf_4(
     p_vf: &mut [f64],
     shifted: impl Fn(f64, [f64; 4]) -> [f64; 4],
 ) {
+    let Some(steps) = &env.cascade else {
+        for k in 0..env.nf {
+            let x = triangular_column(env, k, b, &p_vf[..4 * k], &shifted);
+            p_vf[4 * k..4 * k + 4].copy_from_slice(&x);
+        }
+        return;
+    };
     let mut running = [0.0; 4];
-    for k in 0..env.nf {
-        let x = cascade_column(env, k, b, &p_vf[..4 * k], &mut running, &shifted);
-        p_vf[4 * k..4 * k + 4].copy_from_slice(&x);
+    for (step, column) in steps.iter().zip(p_vf.chunks_exact_mut(4)) {
+        column.copy_from_slice(&cascade_column(step, b, &mut running, &shifted));
     }
 }
 
-/// Column k of P_vf: `(A_v + a_kk I) x_k = -b_v g_k - Σ_{j<k} a_kj x_j`
-/// from the earlier columns `done` (4k long, column-major), solved by
-/// `shifted`. For a cascade of first-order sections every column of A_f
-/// below the diagonal is constant (`a_kj = γ_j`, the section's output
-/// gain), so the coupling is the running sum `running`, updated here.
+/// Column k of P_vf for a cascade road filter: `(A_v + a_kk I) x_k = -b_v
+/// g_k - Σ_{j<k} γ_j x_j`, the sum being the running sum `running` of the
+/// earlier columns, updated here (every column of A_f below the diagonal
+/// is constant), solved by `shifted`.
 #[inline(always)]
 fn cascade_column(
+    step: &CascadeStep,
+    b: &[f64; 4],
+    running: &mut [f64; 4],
+    shifted: impl Fn(f64, [f64; 4]) -> [f64; 4],
+) -> [f64; 4] {
+    let mut r = [0.0; 4];
+    for (i, ri) in r.iter_mut().enumerate() {
+        *ri = -b[i] * step.drive - running[i];
+    }
+    let x = shifted(step.shift, r);
+    for i in 0..4 {
+        running[i] += step.gain * x[i];
+    }
+    x
+}
+
+/// Column k of P_vf for any lower-triangular road filter: `(A_v + a_kk I)
+/// x_k = -b_v g_k - Σ_{j<k} a_kj x_j` from the earlier columns `done` (4k
+/// long, column-major), solved by `shifted`.
+fn triangular_column(
     env: &Environment,
     k: usize,
     b: &[f64; 4],
     done: &[f64],
-    running: &mut [f64; 4],
     shifted: impl Fn(f64, [f64; 4]) -> [f64; 4],
 ) -> [f64; 4] {
     let nf = env.nf;
-    let akk = env.af[k * nf + k];
-    let coupling = match &env.cascade_gains {
-        Some(_) => *running,
-        None => {
-            let mut s = [0.0; 4];
-            for (j, col) in done.chunks_exact(4).enumerate() {
-                let akj = env.af[k * nf + j];
-                for i in 0..4 {
-                    s[i] += akj * col[i];
-                }
-            }
-            s
+    let mut coupling = [0.0; 4];
+    for (j, col) in done.chunks_exact(4).enumerate() {
+        let akj = env.af[k * nf + j];
+        for i in 0..4 {
+            coupling[i] += akj * col[i];
         }
-    };
+    }
     let mut r = [0.0; 4];
     for (i, ri) in r.iter_mut().enumerate() {
         *ri = -b[i] * env.g[k] - coupling[i];
     }
-    let x = shifted(akk, r);
-    if let Some(gains) = &env.cascade_gains {
-        for i in 0..4 {
-            running[i] += gains[k] * x[i];
-        }
-    }
-    x
+    shifted(env.af[k * nf + k], r)
 }
 
 /// `P_wf c_fᵀ = G r` with `r = c_a P_vf` (`p_vf` column-major, n rows),

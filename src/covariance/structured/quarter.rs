@@ -3,11 +3,12 @@
 //! car at a time or two side by side ([`solve_blocks_pair`]).
 
 use super::{
-    cascade_column, solve_blocks, solve_p_vf_4, weighted_variance, BlockCovariance, Environment,
-    WeightingBlock, Workspace,
+    solve_blocks, solve_p_vf_4, weighted_variance, BlockCovariance, Environment, WeightingBlock,
+    Workspace,
 };
-use crate::covariance::kinematic::{KinematicQuarter, MAX_RESIDUAL};
+use crate::covariance::kinematic::{KinematicPair, KinematicQuarter, MAX_RESIDUAL};
 use crate::covariance::small::routh_hurwitz_4;
+use crate::simd::F64x2;
 
 /// [`solve_blocks`] for a quarter car with kinematic rows: every solve is
 /// the reduced elimination of [`KinematicQuarter`], on stack arrays.
@@ -167,9 +168,10 @@ fn kinematic_vehicle_block(
     p
 }
 
-/// [`solve_p_vf_4`] for two quarter cars with kinematic rows, column by
-/// column side by side: each car's operations are those of
-/// [`solve_p_vf_4`], in the same order, so its bits are too.
+/// [`solve_p_vf_4`] for two quarter cars with kinematic rows, on a cascade
+/// road filter column by column side by side: each car's operations are
+/// those of [`solve_p_vf_4`], in the same order, so its bits are too. Any
+/// other lower-triangular filter is solved for one car after the other.
 fn solve_p_vf_4_pair(
     env: &Environment,
     b: [&[f64; 4]; 2],
@@ -177,14 +179,25 @@ fn solve_p_vf_4_pair(
     p_vf: [&mut [f64]; 2],
 ) {
     let [p0, p1] = p_vf;
-    let [mut running0, mut running1] = [[0.0; 4]; 2];
-    for k in 0..env.nf {
-        let shifted0 = |akk, r| q[0].shifted_solve(akk, r);
-        let shifted1 = |akk, r| q[1].shifted_solve(akk, r);
-        let x0 = cascade_column(env, k, b[0], &p0[..4 * k], &mut running0, shifted0);
-        let x1 = cascade_column(env, k, b[1], &p1[..4 * k], &mut running1, shifted1);
-        p0[4 * k..4 * k + 4].copy_from_slice(&x0);
-        p1[4 * k..4 * k + 4].copy_from_slice(&x1);
+    let Some(steps) = &env.cascade else {
+        solve_p_vf_4(env, b[0], p0, |akk, r| q[0].shifted_solve(akk, r));
+        solve_p_vf_4(env, b[1], p1, |akk, r| q[1].shifted_solve(akk, r));
+        return;
+    };
+    let pair = KinematicPair::new(q);
+    let b: [F64x2; 4] = std::array::from_fn(|i| F64x2::new(b[0][i], b[1][i]));
+    let mut running = [F64x2::splat(0.0); 4];
+    let columns = p0.chunks_exact_mut(4).zip(p1.chunks_exact_mut(4));
+    for (step, (c0, c1)) in steps.iter().zip(columns) {
+        let (drive, gain) = (F64x2::splat(step.drive), F64x2::splat(step.gain));
+        let r = std::array::from_fn(|i| -b[i] * drive - running[i]);
+        let x = pair.shifted_solve(step.shift, r);
+        for i in 0..4 {
+            running[i] = running[i] + gain * x[i];
+        }
+        let [x0, x1] = [0, 1].map(|l| x.map(|v| v.to_array()[l]));
+        c0.copy_from_slice(&x0);
+        c1.copy_from_slice(&x1);
     }
 }
 
