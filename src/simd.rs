@@ -83,6 +83,18 @@ impl Mask2 {
         }
     }
 
+    /// False in both lanes.
+    #[inline(always)]
+    pub fn none() -> Self {
+        unsafe { Mask2(_mm_setzero_pd()) }
+    }
+
+    /// `self` and not `o`, lane by lane.
+    #[inline(always)]
+    pub fn and_not(self, o: Mask2) -> Mask2 {
+        unsafe { Mask2(_mm_andnot_pd(o.0, self.0)) }
+    }
+
     /// The condition in each lane.
     #[inline(always)]
     pub fn to_array(self) -> [bool; 2] {
@@ -156,6 +168,14 @@ impl Mask2 {
     #[inline(always)]
     pub fn select(self, a: F64x2, b: F64x2) -> F64x2 {
         F64x2([0, 1].map(|l| if self.0[l] { a.0[l] } else { b.0[l] }))
+    }
+    #[inline(always)]
+    pub fn none() -> Self {
+        Mask2([false; 2])
+    }
+    #[inline(always)]
+    pub fn and_not(self, o: Mask2) -> Mask2 {
+        Mask2([self.0[0] && !o.0[0], self.0[1] && !o.0[1]])
     }
     #[inline(always)]
     pub fn to_array(self) -> [bool; 2] {
@@ -238,6 +258,10 @@ mod tests {
                 check(F64x2::splat(a), [a, a], "splat");
                 assert_eq!(x.le(y).to_array(), [a <= b, b <= a]);
                 assert_eq!(x.gt(y).to_array(), [a > b, b > a]);
+                let (gt, le) = (x.gt(y), x.le(y));
+                assert_eq!(gt.and_not(le).to_array(), [a > b, b > a]);
+                assert_eq!(gt.and_not(gt).to_array(), [false; 2]);
+                assert_eq!(Mask2::none().to_array(), [false; 2]);
                 let pick = |p: f64, q: f64| if p > q { p } else { q };
                 check(x.gt(y).select(x, y), [pick(a, b), pick(b, a)], "select");
             }

@@ -117,12 +117,19 @@ pub fn solve_blocks_pair(
         [&mut ws.p_vf[..4 * nf], &mut ws.p_vf_pair[..4 * nf]],
     );
     let p_vf = [&ws.p_vf[..4 * nf], &ws.p_vf_pair[..4 * nf]];
-    for (lane, out) in [first, second].into_iter().enumerate() {
-        let p = kinematic_vehicle_block(env, &q[lane], &b[lane], p_vf[lane], out);
-        let c_a = vehicles[lane].2;
-        out.a_w_var = kinematic_weighted_variance(env, &q[lane], &b[lane], c_a, &p, p_vf[lane])
-            .expect("Wk's order, checked above");
-    }
+    let p = [
+        kinematic_vehicle_block(env, &q[0], &b[0], p_vf[0], first),
+        kinematic_vehicle_block(env, &q[1], &b[1], p_vf[1], second),
+    ];
+    let var = match &env.wk {
+        Some(w) => {
+            let c_a = [column(vehicles[0].2), column(vehicles[1].2)];
+            let pair = KinematicPair::new([&q[0], &q[1]]);
+            weighted_variance_pair(env, w, &pair, &b, &c_a, &p, p_vf)
+        }
+        None => [f64::NAN; 2],
+    };
+    (first.a_w_var, second.a_w_var) = (var[0], var[1]);
     [true, true]
 }
 
@@ -277,6 +284,71 @@ fn weighted_variance_kinematic(
         sum += (((z[0] * c_a[0] + z[1] * c_a[1]) + z[2] * c_a[2]) + z[3] * c_a[3]) * lb;
     }
     2.0 * sum
+}
+
+/// [`weighted_variance_kinematic`] for two quarter cars, lane by lane in
+/// [`F64x2`]: their block rows solved together by
+/// [`KinematicPair::shifted_solve`] and [`KinematicPair::sylvester_block`].
+/// Each car's operations are those of [`weighted_variance_kinematic`], in
+/// the same order, so its bits are too. Out of line, as that one.
+#[inline(never)]
+fn weighted_variance_pair(
+    env: &Environment,
+    w: &WeightingBlock,
+    pair: &KinematicPair,
+    b_v: &[[f64; 4]; 2],
+    c_a: &[[f64; 4]; 2],
+    p_vv: &[[f64; 16]; 2],
+    p_vf: [&[f64]; 2],
+) -> [f64; 2] {
+    const NW: usize = KINEMATIC_NW;
+    let lanes = |v: [f64; 2]| F64x2::new(v[0], v[1]);
+    let [f0, f1] =
+        [0, 1].map(|l| filter_term_fixed::<NW>(&w.coupling, &c_a[l], &p_vf[l][..4 * env.nf]));
+    let pwf_cf: [F64x2; NW] = std::array::from_fn(|r| F64x2::new(f0[r], f1[r]));
+    let ca_p: [F64x2; 4] = std::array::from_fn(|c| {
+        lanes([0, 1].map(|l| {
+            let (c_a, p_vv) = (&c_a[l], &p_vv[l]);
+            ((c_a[0] * p_vv[c] + c_a[1] * p_vv[4 + c]) + c_a[2] * p_vv[8 + c])
+                + c_a[3] * p_vv[12 + c]
+        }))
+    });
+    let b_v: [F64x2; 4] = std::array::from_fn(|c| F64x2::new(b_v[0][c], b_v[1][c]));
+    let c_a: [F64x2; 4] = std::array::from_fn(|c| F64x2::new(c_a[0][c], c_a[1][c]));
+    let mut p_wv = [[F64x2::splat(0.0); 4]; NW];
+    let w_a: &[f64; NW * NW] = w.a[..].try_into().expect("an 8-state weighting");
+    for &(start, size) in &w.blocks {
+        // -(R_r + Σ_{j<start} A_rj Z_j), R = b_w (c_a P_vv) + (P_wf c_fᵀ) b_vᵀ.
+        let rhs = |r: usize, p_wv: &[[F64x2; 4]; NW]| -> [F64x2; 4] {
+            let b_r = F64x2::splat(w.b[r]);
+            let mut out: [F64x2; 4] =
+                std::array::from_fn(|c| -(b_r * ca_p[c] + pwf_cf[r] * b_v[c]));
+            for (col, z) in p_wv[..start].iter().enumerate() {
+                let a = F64x2::splat(w_a[r * NW + col]);
+                for (o, z) in out.iter_mut().zip(z) {
+                    *o = *o - a * *z;
+                }
+            }
+            out
+        };
+        let a = |i: usize, j: usize| w_a[(start + i) * NW + start + j];
+        if size == 1 {
+            p_wv[start] = pair.shifted_solve(a(0, 0), rhs(start, &p_wv));
+        } else {
+            let m = [[a(0, 0), a(0, 1)], [a(1, 0), a(1, 1)]];
+            let [z0, z1] = pair.sylvester_block(m, [rhs(start, &p_wv), rhs(start + 1, &p_wv)]);
+            p_wv[start] = z0;
+            p_wv[start + 1] = z1;
+        }
+    }
+    // var(a_w) = 2 (P_wv c_aᵀ)·(L b_w)
+    let mut sum = F64x2::splat(-0.0);
+    for (z, lb) in p_wv.iter().zip(&w.lb) {
+        sum = sum
+            + (((z[0] * c_a[0] + z[1] * c_a[1]) + z[2] * c_a[2]) + z[3] * c_a[3])
+                * F64x2::splat(*lb);
+    }
+    (F64x2::splat(2.0) * sum).to_array()
 }
 
 #[cfg(test)]
