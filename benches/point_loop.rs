@@ -51,7 +51,7 @@ fn run(case: &Case, n: usize) -> f64 {
     let mut ev = Evaluator::with_options(case.options).deferring_liftoff();
     let setters = Setters::new(["actuator.load_resistance"]);
     // Per block as the engine decides it (every point here is of one kind).
-    let paired = std::env::var_os("SINGLE").is_none() && case.design.takes_pairs();
+    let paired = std::env::var_os("SINGLE").is_none() && case.design.takes_pairs(case.options);
     let [mut a, mut b] = [case.design; 2];
     let set = |d: &mut Design, i: usize| {
         setters

@@ -176,10 +176,11 @@ impl<'a> Workers<'a> {
         }
         .get_or_insert_with(|| Evaluator::with_options(self.options).deferring_liftoff());
         let mut design = *self.points.base();
-        // A block of quarter cars on a fitted road goes in pairs
+        // A block of quarter cars on a fitted road or with Wk goes in pairs
         // (`Design::evaluate_pair_with`, the same results as one at a time);
         // any other block, where pairing gains nothing, one point at a time.
-        let paired = self.points.set(first, &mut design).is_ok() && design.takes_pairs();
+        let paired =
+            self.points.set(first, &mut design).is_ok() && design.takes_pairs(self.options);
         let summary = if paired {
             self.evaluate_pairs(first, block, ev, design)
         } else {

@@ -133,15 +133,16 @@ impl Design {
     }
 
     /// [`Design::evaluate_with`] of two designs, with the same results bit
-    /// for bit: two quarter cars on one fitted random road (w ≠ 2) go
-    /// through [`Evaluator::random_response_pair`] (their road-filter
-    /// cascades side by side), any other pair one after the other.
+    /// for bit: two quarter cars on one random road that is fitted or with
+    /// Wk ([`Design::pairs_with`]) go through
+    /// [`Evaluator::random_response_pair`] (their road-filter cascades and
+    /// Wk block rows side by side), any other pair one after the other.
     pub fn evaluate_pair_with(pair: [&Design; 2], ev: &mut Evaluator) -> [Evaluation; 2] {
         let [first, second] = pair;
         let road = first
             .road
             .random_road()
-            .filter(|_| first.pairs_with(second));
+            .filter(|_| first.pairs_with(second, ev.options()));
         let Some(road) = road else {
             return [first.evaluate_with(ev), second.evaluate_with(ev)];
         };
@@ -165,19 +166,22 @@ impl Design {
     }
 
     /// Whether designs of this one's kind are evaluated side by side by
-    /// [`Design::evaluate_pair_with`]: a quarter car (the structured
-    /// kernel's model) on a fitted random road. A rational (w = 2) road's
-    /// filter has a state or two: no chain to overlap, and pairing would
-    /// only add work.
-    pub fn takes_pairs(&self) -> bool {
+    /// [`Design::evaluate_pair_with`] under `options`: a quarter car (the
+    /// structured kernel's model) on a random road that is fitted (w ≠ 2:
+    /// the road-filter cascade is a chain to overlap) or with Wk (its block
+    /// rows are one). A rational (w = 2) road's filter has a state or two,
+    /// and without Wk pairing would only add work (3.5 % of a white point).
+    pub fn takes_pairs(&self, options: EvalOptions) -> bool {
+        let weighted = options.weighted_acceleration;
         matches!(self.vehicle, Vehicle::Quarter(_))
-            && matches!(self.road, RoadSpec::Random { waviness, .. } if waviness != 2.0)
+            && matches!(self.road, RoadSpec::Random { waviness, .. } if waviness != 2.0 || weighted)
     }
 
     /// Whether [`Design::evaluate_pair_with`] evaluates `self` and `other`
-    /// side by side: both [`Design::takes_pairs`], on the same road.
-    pub fn pairs_with(&self, other: &Design) -> bool {
-        self.takes_pairs() && other.takes_pairs() && self.road == other.road
+    /// side by side under `options`: both [`Design::takes_pairs`], on the
+    /// same road.
+    pub fn pairs_with(&self, other: &Design, options: EvalOptions) -> bool {
+        self.takes_pairs(options) && other.takes_pairs(options) && self.road == other.road
     }
 
     /// The fast kernel's result `fast` for this design if its checks pass
