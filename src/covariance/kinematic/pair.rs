@@ -1,15 +1,16 @@
-//! Two quarter cars' shifted solves in the two lanes of a vector register.
+//! Two quarter cars' eliminations in the two lanes of a vector register.
 //!
 //! A fitted road's P_vf cascade solves `(A + λ I) x = r` once per filter
-//! section, for every design point with the same λ. Two design points'
-//! cascades side by side ([`crate::covariance::structured::solve_blocks_pair`])
-//! do the same operations on different numbers, so they are written here
-//! lane by lane on `[f64; 2]`, which the compiler turns into packed SSE2
-//! arithmetic (one instruction for both cars). Each lane's operations are
-//! those of [`KinematicQuarter::shifted_solve`], in the same order and
-//! without fused multiply-adds (Rust never contracts), so each car's bits
-//! are those of a point alone; a unit test below holds the two to each
-//! other bit for bit.
+//! section, and Wk's block rows solve a Sylvester block each, with the same
+//! λ and filter blocks for every design point. Two design points side by
+//! side ([`crate::covariance::structured::solve_blocks_pair`]) do the same
+//! operations on different numbers, so they are written here on
+//! [`F64x2`], one packed SSE2 instruction for both cars. Each lane's
+//! operations are those of [`KinematicQuarter::shifted_solve`],
+//! [`KinematicQuarter::sylvester_block`] and [`crate::linalg::solve_array`],
+//! in the same order and without fused multiply-adds, so each car's bits
+//! are those of a point alone; the unit tests below hold each lane to the
+//! scalar routine bit for bit.
 
 use super::KinematicQuarter;
 use crate::simd::{F64x2, Mask2};
