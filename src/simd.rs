@@ -5,28 +5,30 @@
 //! arithmetic rounds each lane as the scalar instruction does; nothing is
 //! fused), so a lane's result has the bits the same scalar code gives.
 //! On x86-64 (where SSE2 is part of the baseline) the lanes are an
-//! `__m128d`; elsewhere two `f64`s, with the same results.
+//! `__m128d`; elsewhere two `f64`s, with the same results. Building with
+//! `RUSTFLAGS="--cfg portable_lanes"` takes the two `f64`s on x86-64 too,
+//! so that their tests run on this machine.
 
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", not(portable_lanes)))]
 use std::arch::x86_64::*;
 
 /// Two `f64` lanes.
 #[derive(Clone, Copy, Debug)]
 pub struct F64x2(
-    #[cfg(target_arch = "x86_64")] __m128d,
-    #[cfg(not(target_arch = "x86_64"))] [f64; 2],
+    #[cfg(all(target_arch = "x86_64", not(portable_lanes)))] __m128d,
+    #[cfg(not(all(target_arch = "x86_64", not(portable_lanes))))] [f64; 2],
 );
 
 /// A per-lane condition from [`F64x2::le`] or [`F64x2::gt`].
 #[derive(Clone, Copy, Debug)]
 pub struct Mask2(
-    #[cfg(target_arch = "x86_64")] __m128d,
-    #[cfg(not(target_arch = "x86_64"))] [bool; 2],
+    #[cfg(all(target_arch = "x86_64", not(portable_lanes)))] __m128d,
+    #[cfg(not(all(target_arch = "x86_64", not(portable_lanes))))] [bool; 2],
 );
 
 // SAFETY (every `unsafe` block of the x86-64 lanes): the intrinsics are
 // SSE2's, which every x86-64 processor has (the target's baseline).
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", not(portable_lanes)))]
 impl F64x2 {
     /// `[lo, hi]`.
     #[inline(always)]
@@ -70,7 +72,7 @@ impl F64x2 {
     }
 }
 
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", not(portable_lanes)))]
 impl Mask2 {
     /// `a` in the lanes where the condition holds, `b` elsewhere.
     #[inline(always)]
@@ -103,7 +105,7 @@ impl Mask2 {
     }
 }
 
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", not(portable_lanes)))]
 impl std::ops::Neg for F64x2 {
     type Output = F64x2;
     /// The sign flipped, as scalar negation (`-0.0` for `0.0`).
@@ -113,7 +115,7 @@ impl std::ops::Neg for F64x2 {
     }
 }
 
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", not(portable_lanes)))]
 macro_rules! packed {
     ($trait:ident, $method:ident, $intrinsic:ident) => {
         impl std::ops::$trait for F64x2 {
@@ -126,16 +128,16 @@ macro_rules! packed {
     };
 }
 
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", not(portable_lanes)))]
 packed!(Add, add, _mm_add_pd);
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", not(portable_lanes)))]
 packed!(Sub, sub, _mm_sub_pd);
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", not(portable_lanes)))]
 packed!(Mul, mul, _mm_mul_pd);
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", not(portable_lanes)))]
 packed!(Div, div, _mm_div_pd);
 
-#[cfg(not(target_arch = "x86_64"))]
+#[cfg(not(all(target_arch = "x86_64", not(portable_lanes))))]
 impl F64x2 {
     #[inline(always)]
     pub fn new(lo: f64, hi: f64) -> Self {
@@ -163,7 +165,7 @@ impl F64x2 {
     }
 }
 
-#[cfg(not(target_arch = "x86_64"))]
+#[cfg(not(all(target_arch = "x86_64", not(portable_lanes))))]
 impl Mask2 {
     #[inline(always)]
     pub fn select(self, a: F64x2, b: F64x2) -> F64x2 {
@@ -183,7 +185,7 @@ impl Mask2 {
     }
 }
 
-#[cfg(not(target_arch = "x86_64"))]
+#[cfg(not(all(target_arch = "x86_64", not(portable_lanes))))]
 impl std::ops::Neg for F64x2 {
     type Output = F64x2;
     #[inline(always)]
@@ -192,7 +194,7 @@ impl std::ops::Neg for F64x2 {
     }
 }
 
-#[cfg(not(target_arch = "x86_64"))]
+#[cfg(not(all(target_arch = "x86_64", not(portable_lanes))))]
 macro_rules! lane_wise {
     ($trait:ident, $method:ident, $op:tt) => {
         impl std::ops::$trait for F64x2 {
@@ -205,13 +207,13 @@ macro_rules! lane_wise {
     };
 }
 
-#[cfg(not(target_arch = "x86_64"))]
+#[cfg(not(all(target_arch = "x86_64", not(portable_lanes))))]
 lane_wise!(Add, add, +);
-#[cfg(not(target_arch = "x86_64"))]
+#[cfg(not(all(target_arch = "x86_64", not(portable_lanes))))]
 lane_wise!(Sub, sub, -);
-#[cfg(not(target_arch = "x86_64"))]
+#[cfg(not(all(target_arch = "x86_64", not(portable_lanes))))]
 lane_wise!(Mul, mul, *);
-#[cfg(not(target_arch = "x86_64"))]
+#[cfg(not(all(target_arch = "x86_64", not(portable_lanes))))]
 lane_wise!(Div, div, /);
 
 #[cfg(test)]
