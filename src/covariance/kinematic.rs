@@ -155,16 +155,7 @@ impl KinematicQuarter {
         let (r0, r1, r2, r3) = (col(0), col(1), col(2), col(3));
         let r01 = [r0[0] + r1[0], r0[1] + r1[1]];
         // M², as the coefficient blocks need (M + aI) M = M² + a M.
-        let m2 = [
-            [
-                m[0][0] * m[0][0] + m[0][1] * m[1][0],
-                m[0][0] * m[0][1] + m[0][1] * m[1][1],
-            ],
-            [
-                m[1][0] * m[0][0] + m[1][1] * m[1][0],
-                m[1][0] * m[0][1] + m[1][1] * m[1][1],
-            ],
-        ];
+        let m2 = square(m);
         let eye = |i: usize, j: usize| if i == j { 1.0 } else { 0.0 };
         let mut c = [[0.0; 4]; 4];
         for i in 0..2 {
@@ -257,6 +248,22 @@ impl KinematicQuarter {
             v30, v31, v32, v33,
         ]
     }
+}
+
+/// `M²` of a filter's 2×2 block, as [`KinematicQuarter::sylvester_block`]
+/// forms its coefficient blocks `(M + aI) M = M² + a M`.
+#[inline(always)]
+fn square(m: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
+    [
+        [
+            m[0][0] * m[0][0] + m[0][1] * m[1][0],
+            m[0][0] * m[0][1] + m[0][1] * m[1][1],
+        ],
+        [
+            m[1][0] * m[0][0] + m[1][1] * m[1][0],
+            m[1][0] * m[0][1] + m[1][1] * m[1][1],
+        ],
+    ]
 }
 
 /// Largest componentwise relative residual of the kinematic covariance

@@ -12,7 +12,7 @@
 //! are those of a point alone; the unit tests below hold each lane to the
 //! scalar routine bit for bit.
 
-use super::KinematicQuarter;
+use super::{square, KinematicQuarter};
 use crate::simd::{F64x2, Mask2};
 
 /// Two quarter cars with kinematic rows, entry by entry across the lanes.
@@ -36,6 +36,11 @@ impl KinematicPair {
             entries: std::array::from_fn(|k| F64x2::new(e0[k], e1[k])),
             scale: F64x2::new(s0, s1),
         }
+    }
+
+    /// Car `l` (0 or 1).
+    pub fn car(&self, l: usize) -> &KinematicQuarter {
+        &self.cars[l]
     }
 
     /// [`KinematicQuarter::shifted_solve`] for both cars with the same
@@ -75,17 +80,8 @@ impl KinematicPair {
         let col = |c: usize| [r[0][c], r[1][c]];
         let (r0, r1, r2, r3) = (col(0), col(1), col(2), col(3));
         let r01 = [r0[0] + r1[0], r0[1] + r1[1]];
-        // M², as the coefficient blocks need (M + aI) M = M² + a M.
-        let m2 = [
-            [
-                m[0][0] * m[0][0] + m[0][1] * m[1][0],
-                m[0][0] * m[0][1] + m[0][1] * m[1][1],
-            ],
-            [
-                m[1][0] * m[0][0] + m[1][1] * m[1][0],
-                m[1][0] * m[0][1] + m[1][1] * m[1][1],
-            ],
-        ];
+        // M², the same for both cars.
+        let m2 = square(m);
         let eye = |i: usize, j: usize| F64x2::splat(if i == j { 1.0 } else { 0.0 });
         let mut c = [[F64x2::splat(0.0); 4]; 4];
         for i in 0..2 {

@@ -109,11 +109,12 @@ pub fn solve_blocks_pair(
     let column = |v: &[f64]| [v[0], v[1], v[2], v[3]];
     let b = [column(vehicles[0].1), column(vehicles[1].1)];
     let q = [q0, q1];
+    let pair = KinematicPair::new([&q[0], &q[1]]);
     let nf = env.nf;
     solve_p_vf_4_pair(
         env,
         [&b[0], &b[1]],
-        [&q[0], &q[1]],
+        &pair,
         [&mut ws.p_vf[..4 * nf], &mut ws.p_vf_pair[..4 * nf]],
     );
     let p_vf = [&ws.p_vf[..4 * nf], &ws.p_vf_pair[..4 * nf]];
@@ -124,7 +125,6 @@ pub fn solve_blocks_pair(
     let var = match &env.wk {
         Some(w) => {
             let c_a = [column(vehicles[0].2), column(vehicles[1].2)];
-            let pair = KinematicPair::new([&q[0], &q[1]]);
             weighted_variance_pair(env, w, &pair, &b, &c_a, &p, p_vf)
         }
         None => [f64::NAN; 2],
@@ -182,16 +182,15 @@ fn kinematic_vehicle_block(
 fn solve_p_vf_4_pair(
     env: &Environment,
     b: [&[f64; 4]; 2],
-    q: [&KinematicQuarter; 2],
+    pair: &KinematicPair,
     p_vf: [&mut [f64]; 2],
 ) {
     let [p0, p1] = p_vf;
     let Some(steps) = &env.cascade else {
-        solve_p_vf_4(env, b[0], p0, |akk, r| q[0].shifted_solve(akk, r));
-        solve_p_vf_4(env, b[1], p1, |akk, r| q[1].shifted_solve(akk, r));
+        solve_p_vf_4(env, b[0], p0, |akk, r| pair.car(0).shifted_solve(akk, r));
+        solve_p_vf_4(env, b[1], p1, |akk, r| pair.car(1).shifted_solve(akk, r));
         return;
     };
-    let pair = KinematicPair::new(q);
     let b: [F64x2; 4] = std::array::from_fn(|i| F64x2::new(b[0][i], b[1][i]));
     let mut running = [F64x2::splat(0.0); 4];
     let columns = p0.chunks_exact_mut(4).zip(p1.chunks_exact_mut(4));
@@ -223,6 +222,14 @@ fn filter_term_fixed<const NW: usize>(coupling: &[f64], c_a: &[f64; 4], p_vf: &[
     out
 }
 
+/// `c_a P_vv`: the body-acceleration row of the vehicle block.
+#[inline(always)]
+fn acceleration_row(c_a: &[f64; 4], p_vv: &[f64; 16]) -> [f64; 4] {
+    std::array::from_fn(|c| {
+        ((c_a[0] * p_vv[c] + c_a[1] * p_vv[4 + c]) + c_a[2] * p_vv[8 + c]) + c_a[3] * p_vv[12 + c]
+    })
+}
+
 /// Order of the weighting filter the quarter car's route solves on stack
 /// arrays: Wk's eight states. Another order takes [`weighted_variance`].
 const KINEMATIC_NW: usize = 8;
@@ -246,11 +253,7 @@ fn weighted_variance_kinematic(
 ) -> f64 {
     const NW: usize = KINEMATIC_NW;
     let pwf_cf = filter_term_fixed::<NW>(&w.coupling, c_a, &p_vf[..4 * env.nf]);
-    let mut ca_p = [0.0; 4];
-    for (c, v) in ca_p.iter_mut().enumerate() {
-        *v = ((c_a[0] * p_vv[c] + c_a[1] * p_vv[4 + c]) + c_a[2] * p_vv[8 + c])
-            + c_a[3] * p_vv[12 + c];
-    }
+    let ca_p = acceleration_row(c_a, p_vv);
     let mut p_wv = [[0.0; 4]; NW];
     let w_a: &[f64; NW * NW] = w.a[..].try_into().expect("an 8-state weighting");
     for &(start, size) in &w.blocks {
@@ -302,17 +305,11 @@ fn weighted_variance_pair(
     p_vf: [&[f64]; 2],
 ) -> [f64; 2] {
     const NW: usize = KINEMATIC_NW;
-    let lanes = |v: [f64; 2]| F64x2::new(v[0], v[1]);
     let [f0, f1] =
         [0, 1].map(|l| filter_term_fixed::<NW>(&w.coupling, &c_a[l], &p_vf[l][..4 * env.nf]));
     let pwf_cf: [F64x2; NW] = std::array::from_fn(|r| F64x2::new(f0[r], f1[r]));
-    let ca_p: [F64x2; 4] = std::array::from_fn(|c| {
-        lanes([0, 1].map(|l| {
-            let (c_a, p_vv) = (&c_a[l], &p_vv[l]);
-            ((c_a[0] * p_vv[c] + c_a[1] * p_vv[4 + c]) + c_a[2] * p_vv[8 + c])
-                + c_a[3] * p_vv[12 + c]
-        }))
-    });
+    let [g0, g1] = [0, 1].map(|l| acceleration_row(&c_a[l], &p_vv[l]));
+    let ca_p: [F64x2; 4] = std::array::from_fn(|c| F64x2::new(g0[c], g1[c]));
     let b_v: [F64x2; 4] = std::array::from_fn(|c| F64x2::new(b_v[0][c], b_v[1][c]));
     let c_a: [F64x2; 4] = std::array::from_fn(|c| F64x2::new(c_a[0][c], c_a[1][c]));
     let mut p_wv = [[F64x2::splat(0.0); 4]; NW];
